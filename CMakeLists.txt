@@ -1,0 +1,68 @@
+# segflux — segregation forces in dense sheared granular flows.
+# One library target per module (laws, drag, flux, solvers, dem) with a
+# namespaced alias segflux::<module>; the executable lands at build/segflux.
+cmake_minimum_required(VERSION 3.25)
+project(segflux VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+string(COMPARE EQUAL "${CMAKE_SOURCE_DIR}" "${PROJECT_SOURCE_DIR}" SEGFLUX_TOP_LEVEL)
+option(SEGFLUX_BUILD_TESTS "Build the tests and examples-as-tests" ${SEGFLUX_TOP_LEVEL})
+option(SEGFLUX_BUILD_BENCH "Build the benchmarks in bench/" ${SEGFLUX_TOP_LEVEL})
+
+include(GNUInstallDirs)
+
+# --- dependencies (Debian 12 packages; see README) ---------------------------
+find_package(Eigen3 3.3 REQUIRED CONFIG)
+find_package(SUNDIALS REQUIRED CONFIG)
+find_package(HDF5 REQUIRED COMPONENTS CXX)
+find_package(Boost 1.74 REQUIRED)
+find_package(CLI11 REQUIRED CONFIG)
+find_package(tomlplusplus REQUIRED CONFIG)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+
+# Warnings for our own targets only.
+add_library(segflux_warnings INTERFACE)
+target_compile_options(segflux_warnings INTERFACE
+  $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic -Wshadow=local>)
+install(TARGETS segflux_warnings EXPORT segfluxTargets)
+
+# Shared HDF5/TOML helpers used by several modules (private implementation detail).
+add_subdirectory(laws)
+add_subdirectory(drag)
+add_subdirectory(solvers)
+add_subdirectory(flux)
+add_subdirectory(dem)
+add_subdirectory(cli)
+
+# The executable at build/segflux (the README promises this path).
+set_target_properties(segflux PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${PROJECT_BINARY_DIR}")
+
+if(SEGFLUX_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED CONFIG)
+  add_subdirectory(tests)
+  add_subdirectory(examples)
+endif()
+if(SEGFLUX_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+
+# --- install: headers, libraries, CMake package, pkg-config ------------------
+include(CMakePackageConfigHelpers)
+install(EXPORT segfluxTargets NAMESPACE segflux:: FILE segfluxTargets.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/segflux)
+configure_package_config_file(cmake/segfluxConfig.cmake.in
+  ${PROJECT_BINARY_DIR}/segfluxConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/segflux)
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/segfluxConfigVersion.cmake
+  COMPATIBILITY SameMajorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/segfluxConfig.cmake
+              ${PROJECT_BINARY_DIR}/segfluxConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/segflux)

@@ -1,0 +1,1 @@
+# Benchmarks: fixed sizes, ratios against a baseline measured in the same run.

@@ -1,0 +1,11 @@
+# The segflux command. Each subcommand registers itself from its own file.
+add_executable(segflux
+  main.cpp
+  predict.cpp
+  force.cpp
+  dem.cpp)
+target_link_libraries(segflux PRIVATE
+  segflux::flux segflux::solvers segflux::laws segflux::dem
+  CLI11::CLI11 tomlplusplus::tomlplusplus HDF5::HDF5 OpenMP::OpenMP_CXX segflux_warnings)
+target_compile_definitions(segflux PRIVATE SEGFLUX_VERSION="${PROJECT_VERSION}")
+install(TARGETS segflux)

@@ -1,0 +1,9 @@
+# segflux::dem — 2D DEM engine, experiments, measurements.
+add_library(segflux_dem
+  src/placeholder.cpp)
+add_library(segflux::dem ALIAS segflux_dem)
+set_target_properties(segflux_dem PROPERTIES EXPORT_NAME dem OUTPUT_NAME segflux_dem)
+target_include_directories(segflux_dem PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(segflux_dem PUBLIC segflux::laws PRIVATE OpenMP::OpenMP_CXX HDF5::HDF5 tomlplusplus::tomlplusplus segflux_warnings)
+install(TARGETS segflux_dem EXPORT segfluxTargets)

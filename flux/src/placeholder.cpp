@@ -1,0 +1,1 @@
+// replaced by the flux module's sources

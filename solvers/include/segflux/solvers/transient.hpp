@@ -1,0 +1,61 @@
+#pragma once
+// Time integration of the semi-discrete (linear, tridiagonal) system dc/dt = A c.
+// Back ends, chosen by name at the edge (CLI / bench):
+//   "implicit"    own scheme: TR-BDF2 or backward Euler on a tridiagonal (Thomas) solve
+//   "cvode"       SUNDIALS CVODE, BDF, band linear solver, analytic Jacobian
+//   "arkode-imex" SUNDIALS ARKODE ARKStep, advection explicit, diffusion implicit
+//   "dopri5"      Boost.Odeint runge_kutta_dopri5, adaptive
+//   "rosenbrock4" Boost.Odeint rosenbrock4, adaptive, with the Jacobian
+// Every back end returns the solution with its counters and wall time; library
+// failures become SolverError naming the back end and the flag.
+#include <functional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "segflux/solvers/problem.hpp"
+
+namespace segflux::solvers {
+
+struct SolverError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+struct TransientOptions {
+  double t_end = 1.0;        ///< [s]
+  double rtol = 1e-6;
+  double atol = 1e-12;       ///< absolute tolerance in units of c
+  double max_wall_s = 600;   ///< refuse to run longer (SolverError)
+  long max_steps = 50'000'000;
+  /// Called now and then with (t, t_end); the CLI draws progress from it.
+  std::function<void(double, double)> progress;
+};
+
+struct Counters {
+  long steps = 0;
+  long rhs_evals = 0;
+  long jac_evals = 0;
+  long linear_solves = 0;
+  long failed_steps = 0;
+};
+
+struct TransientResult {
+  std::vector<double> c;
+  Counters counters;
+  double wall_s = 0.0;
+  double mass_drift = 0.0;  ///< |m(t_end) − m(0)| / m(0)
+  double min_c = 0.0;
+  std::string method;
+};
+
+/// The names above, in that order.
+const std::vector<std::string>& transient_methods();
+
+/// Integrate from c0 to t_end. Throws std::invalid_argument for an unknown
+/// method (listing the known ones) and SolverError for a failure. An explicit
+/// method refuses (SolverError naming the stability limit Δt ≤ Δz²/(2D) and
+/// suggesting an implicit method) when the steps it would need exceed max_steps.
+TransientResult integrate(const Problem& p, const std::vector<double>& c0,
+                          const std::string& method, const TransientOptions& opt);
+
+}  // namespace segflux::solvers
