@@ -1,1 +1,6 @@
 # Benchmarks: fixed sizes, ratios against a baseline measured in the same run.
+foreach(dir embed dem solvers)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
+    add_subdirectory(${dir})
+  endif()
+endforeach()

@@ -1,1 +1,8 @@
-# Every example scene runs as a ctest test (label regression) with short settings.
+# Every example runs as a ctest test with short settings, checked by an answer
+# file or a regular expression. One folder per owner: scenes/ (segflux predict),
+# embed/ (consumers of the installed library), dem/ (DEM experiments).
+foreach(dir scenes embed dem calibrate)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
+    add_subdirectory(${dir})
+  endif()
+endforeach()

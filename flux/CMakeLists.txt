@@ -1,6 +1,6 @@
 # segflux::flux — scenes (1D fields), segregation velocity and diffusivity.
 add_library(segflux_flux
-  src/placeholder.cpp)
+  src/local.cpp)
 add_library(segflux::flux ALIAS segflux_flux)
 set_target_properties(segflux_flux PROPERTIES EXPORT_NAME flux OUTPUT_NAME segflux_flux)
 target_include_directories(segflux_flux PUBLIC

@@ -1,1 +1,0 @@
-// replaced by the flux module's sources
