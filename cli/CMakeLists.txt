@@ -3,7 +3,11 @@ add_executable(segflux
   main.cpp
   predict.cpp
   force.cpp
-  dem.cpp)
+  dem.cpp
+  calibrate.cpp
+  bench.cpp
+  bench_solvers.cpp
+  bench_dem.cpp)
 target_link_libraries(segflux PRIVATE
   segflux::flux segflux::solvers segflux::laws segflux::dem
   CLI11::CLI11 tomlplusplus::tomlplusplus HDF5::HDF5 OpenMP::OpenMP_CXX segflux_warnings)

@@ -3,7 +3,11 @@
 #include <CLI/CLI.hpp>
 
 namespace segflux::cli {
-void register_predict(CLI::App& app);   // predict.cpp
-void register_force(CLI::App& app);     // force.cpp
-void register_dem(CLI::App& app);       // dem.cpp
+void register_predict(CLI::App& app);    // predict.cpp
+void register_force(CLI::App& app);      // force.cpp
+void register_dem(CLI::App& app);        // dem.cpp
+void register_calibrate(CLI::App& app);  // calibrate.cpp
+void register_bench(CLI::App& app);      // bench.cpp: `segflux bench solvers|dem|...`
+void register_bench_solvers(CLI::App& bench);  // bench_solvers.cpp
+void register_bench_dem(CLI::App& bench);      // bench_dem.cpp
 }  // namespace segflux::cli

@@ -14,6 +14,8 @@ int main(int argc, char** argv) {
   segflux::cli::register_predict(app);
   segflux::cli::register_force(app);
   segflux::cli::register_dem(app);
+  segflux::cli::register_calibrate(app);
+  segflux::cli::register_bench(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

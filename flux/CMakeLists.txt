@@ -8,3 +8,8 @@ target_include_directories(segflux_flux PUBLIC
 target_link_libraries(segflux_flux PUBLIC segflux::laws segflux::drag PRIVATE segflux_warnings)
 install(TARGETS segflux_flux EXPORT segfluxTargets)
 install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+
+# The C ABI (segflux.h) and its Fortran module sit on top of the local evaluator.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/capi/CMakeLists.txt)
+  add_subdirectory(capi)
+endif()
