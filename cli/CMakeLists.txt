@@ -1,4 +1,5 @@
 # The segflux command. Each subcommand registers itself from its own file.
+add_subdirectory(common)
 add_executable(segflux
   main.cpp
   predict.cpp
@@ -10,6 +11,6 @@ add_executable(segflux
   bench_dem.cpp)
 target_link_libraries(segflux PRIVATE
   segflux::flux segflux::solvers segflux::laws segflux::dem
-  CLI11::CLI11 tomlplusplus::tomlplusplus HDF5::HDF5 OpenMP::OpenMP_CXX segflux_warnings)
+  segflux::common CLI11::CLI11 tomlplusplus::tomlplusplus HDF5::HDF5 OpenMP::OpenMP_CXX segflux_warnings)
 target_compile_definitions(segflux PRIVATE SEGFLUX_VERSION="${PROJECT_VERSION}")
 install(TARGETS segflux)
