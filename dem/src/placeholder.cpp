@@ -1,1 +1,0 @@
-// replaced by the dem module's sources

@@ -1,0 +1,2 @@
+// Slab-averaged profiles (stub; implementation follows).
+#include "segflux/dem/profiles.hpp"

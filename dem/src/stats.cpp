@@ -1,0 +1,2 @@
+// Statistics of correlated time series (stub; implementation follows).
+#include "segflux/dem/stats.hpp"
