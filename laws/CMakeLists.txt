@@ -11,3 +11,4 @@ target_include_directories(segflux_laws PUBLIC
 target_link_libraries(segflux_laws PRIVATE HDF5::HDF5 segflux_warnings)
 install(TARGETS segflux_laws EXPORT segfluxTargets)
 install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+target_compile_definitions(segflux_laws PRIVATE SEGFLUX_VERSION="${PROJECT_VERSION}")

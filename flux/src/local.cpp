@@ -1,1 +1,69 @@
-// to be written (owner: laws helper)
+// evaluate_local: the segregation law at one point (formulas in local.hpp).
+// Tables are looked up only when their term contributes (a zero gradient needs
+// no table; a plug, γ̇ = 0, needs none), so a scene needs only what it uses.
+#include "segflux/flux/local.hpp"
+
+#include <cmath>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+
+#include "segflux/drag/drag.hpp"
+#include "segflux/laws/segregation.hpp"
+
+namespace segflux::flux {
+namespace {
+
+[[noreturn]] void bad(const char* what, double v, const char* why) {
+  std::ostringstream os;
+  os.precision(17);
+  os << "evaluate_local: " << what << " = " << v << " " << why;
+  throw std::invalid_argument(os.str());
+}
+
+void check(const Grain& g, const LocalState& s) {
+  if (!(g.d > 0.0) || !std::isfinite(g.d)) bad("grain.d", g.d, "must be finite and > 0");
+  if (!(g.dc > 0.0) || !std::isfinite(g.dc)) bad("grain.dc", g.dc, "must be finite and > 0");
+  if (!(g.rho > 0.0) || !std::isfinite(g.rho)) bad("grain.rho", g.rho, "must be finite and > 0");
+  if (!(s.P > 0.0) || !std::isfinite(s.P)) bad("P", s.P, "must be finite and > 0");
+  if (!(s.gammadot >= 0.0) || !std::isfinite(s.gammadot)) bad("gammadot", s.gammadot, "must be finite and >= 0");
+  if (!(s.mu >= 0.0) || !std::isfinite(s.mu)) bad("mu", s.mu, "must be finite and >= 0");
+  if (s.gammadot > 0.0 && s.mu == 0.0) bad("mu", s.mu, "must be > 0 where gammadot > 0 (xi = C_d mu P / gammadot)");
+  if (!std::isfinite(s.dPdz)) bad("dPdz", s.dPdz, "must be finite");
+  if (!std::isfinite(s.dabstau_dz)) bad("dabstau_dz", s.dabstau_dz, "must be finite");
+  if (!std::isfinite(s.gz)) bad("gz", s.gz, "must be finite");
+}
+
+}  // namespace
+
+LocalFlux evaluate_local(const laws::LawSet& laws, const Grain& grain, const LocalState& s,
+                         laws::OutOfRange policy) {
+  check(grain, s);
+  constexpr double nan = std::numeric_limits<double>::quiet_NaN();
+  LocalFlux out;
+  out.I = s.gammadot * grain.d / std::sqrt(s.P / grain.rho);
+  if (s.gammadot == 0.0) {
+    // Plug: the local rheology has no flow and eq. (3.3) is not valid; the grain
+    // cannot move (ξ = ∞) and nothing diffuses.
+    out.F = out.G = out.F_pressure = out.F_shear = out.F_seg = out.F_net = nan;
+    out.w = out.D = 0.0;
+    return out;
+  }
+  const double R = grain.ratio();
+  out.F = s.dPdz != 0.0 ? laws.require("F")(s.mu, R, policy) : nan;
+  out.G = s.dabstau_dz != 0.0 ? laws.require("G")(s.mu, R, policy) : nan;
+  const laws::SegregationForce f = laws::segregation_force(s.dPdz != 0.0 ? out.F : 0.0,
+                                                           s.dabstau_dz != 0.0 ? out.G : 0.0, grain.dc, s.dPdz,
+                                                           s.dabstau_dz);
+  out.F_pressure = f.pressure_term;
+  out.F_shear = f.shear_term;
+  out.F_seg = f.total;
+  out.F_net = f.total + laws::intruder_weight_z(grain.rho, grain.dc, s.gz);
+  const double C_d = laws.require("drag")(out.I, R, policy);
+  const double a = laws.require("diffusivity")(out.I, R, policy);
+  out.w = drag::segregation_velocity(out.F_net, C_d, s.mu, s.P, s.gammadot);
+  out.D = drag::diffusivity(a, s.gammadot, grain.d);
+  return out;
+}
+
+}  // namespace segflux::flux

@@ -14,6 +14,20 @@
 
 namespace segflux::laws {
 
+/// PROVISIONAL drag coefficient of the built-in law, C_d = 3π (ξ = C_d μP/γ̇).
+/// Tripathi & Khakhar, Phys. Fluids 23, 113302 (2011) (cited by GFP 2016 for the
+/// drag) report a Stokes-like drag on an intruder in dense shear: proportional
+/// to the local effective viscosity η = μP/γ̇, the intruder size and its
+/// velocity. We take Stokes's prefactor 3π. Their study is 3D: this constant is
+/// a placeholder of the right order, NOT a 2D calibration (the DEM `drag`
+/// experiment replaces it).
+inline constexpr double kProvisionalDragCd = 9.42477796076937972;  // 3π
+/// PROVISIONAL diffusivity coefficient of the built-in law, a = D/(γ̇ d²) = 0.04,
+/// within the dense-shear self-diffusivity D ≈ 0.01–0.1 γ̇ d² measured in 2D by
+/// Utter & Behringer, Phys. Rev. E 69, 031308 (2004). A placeholder, not a
+/// calibration (the DEM `diffusivity` experiment replaces it).
+inline constexpr double kProvisionalDiffusivityA = 0.04;
+
 struct Provenance {
   std::string source;       ///< e.g. "built-in: GFP 2016 fits" or the campaign file
   std::string command;      ///< command line that produced it
