@@ -1,2 +1,2 @@
-// Unit tests of the DEM statistics and coarse-graining module.
+# Unit tests of the DEM statistics and coarse-graining module.
 segflux_add_gtest(test_dem_stats unit SOURCES test_stats.cpp test_profiles.cpp LIBS segflux::dem)
