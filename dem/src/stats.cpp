@@ -1,2 +1,256 @@
-// Statistics of correlated time series (stub; implementation follows).
+// Statistics of correlated time series; formulas and references in stats.hpp.
 #include "segflux/dem/stats.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <complex>
+#include <numbers>
+#include <stdexcept>
+#include <string>
+#include <utility>
+
+namespace segflux::dem {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+void check_finite(std::span<const double> x, const char* who, const char* what) {
+  for (std::size_t i = 0; i < x.size(); ++i)
+    if (!std::isfinite(x[i]))
+      throw std::invalid_argument(std::string(who) + ": " + what + "[" + std::to_string(i) +
+                                  "] = " + std::to_string(x[i]) + " is not finite");
+}
+
+double mean_of(std::span<const double> x) {
+  double s = 0;
+  for (double v : x) s += v;
+  return s / static_cast<double>(x.size());
+}
+
+// Biased variance (divisor n) about m.
+double var_of(std::span<const double> x, double m) {
+  double s = 0;
+  for (double v : x) s += (v - m) * (v - m);
+  return s / static_cast<double>(x.size());
+}
+
+// chi^2 quantile at probability 0.99 with k degrees of freedom: tabulated for
+// k <= 10 (standard tables), Wilson–Hilferty approximation above (relative
+// error < 0.2 % for k > 10).
+double chi2_q99(long k) {
+  static constexpr double table[] = {6.634897, 9.210340, 11.344867, 13.276704, 15.086272,
+                                     16.811894, 18.475307, 20.090235, 21.665994, 23.209251};
+  if (k >= 1 && k <= 10) return table[k - 1];
+  const double z = 2.3263479;  // standard normal quantile at 0.99
+  const double kk = static_cast<double>(k);
+  const double h = 2.0 / (9.0 * kk);
+  const double t = 1.0 - h + z * std::sqrt(h);
+  return kk * t * t * t;
+}
+
+void fill_common(MeanError& r, double mean, double var0, long n) {
+  r.mean = mean;
+  r.n = n;
+  r.naive_stderr = n > 1 ? std::sqrt(var0 * static_cast<double>(n) / static_cast<double>(n - 1) /
+                                     static_cast<double>(n))
+                         : kNaN;
+}
+
+// In-place iterative radix-2 FFT (size a power of two); sign -1 forward, +1 inverse (unscaled).
+void fft(std::vector<std::complex<double>>& a, int sign) {
+  const std::size_t n = a.size();
+  for (std::size_t i = 1, j = 0; i < n; ++i) {  // bit-reversal permutation
+    std::size_t bit = n >> 1;
+    for (; j & bit; bit >>= 1) j ^= bit;
+    j ^= bit;
+    if (i < j) std::swap(a[i], a[j]);
+  }
+  for (std::size_t len = 2; len <= n; len <<= 1) {
+    const double ang = sign * 2.0 * std::numbers::pi / static_cast<double>(len);
+    const std::complex<double> wl(std::cos(ang), std::sin(ang));
+    for (std::size_t i = 0; i < n; i += len) {
+      std::complex<double> w(1.0, 0.0);
+      for (std::size_t k = 0; k < len / 2; ++k) {
+        const auto u = a[i + k], v = a[i + k + len / 2] * w;
+        a[i + k] = u + v;
+        a[i + k + len / 2] = u - v;
+        w *= wl;
+      }
+    }
+  }
+}
+
+}  // namespace
+
+MeanError block_average(std::span<const double> x) {
+  if (x.empty()) throw std::invalid_argument("block_average: empty series");
+  check_finite(x, "block_average", "x");
+  MeanError r;
+  const long n = static_cast<long>(x.size());
+  const double m = mean_of(x);
+  const double var0 = var_of(x, m);
+  fill_common(r, m, var0, n);
+  if (n == 1) {
+    r.stderr_ = r.tau_int = r.n_eff = kNaN;
+    r.reliable = false;
+    return r;
+  }
+  if (var0 == 0.0) {  // constant series: no fluctuation, no correlation to measure
+    r.stderr_ = 0;
+    r.tau_int = 0.5;
+    r.n_eff = static_cast<double>(n);
+    r.blocks = n;
+    return r;
+  }
+  // Per level k: n_k, biased variance s_k^2 and lag-1 autocovariance gamma_k of the block means.
+  std::vector<double> level(x.begin(), x.end());
+  std::vector<long> nk;
+  std::vector<double> s2, g;
+  while (level.size() >= 2) {
+    const std::span<const double> lv(level);
+    const double mk = mean_of(lv), vk = var_of(lv, mk);
+    double gk = 0;
+    for (std::size_t i = 0; i + 1 < level.size(); ++i) gk += (level[i] - mk) * (level[i + 1] - mk);
+    nk.push_back(static_cast<long>(level.size()));
+    s2.push_back(vk);
+    g.push_back(gk / static_cast<double>(level.size()));
+    const std::size_t half = level.size() / 2;  // drop a trailing odd sample (Flyvbjerg–Petersen)
+    for (std::size_t i = 0; i < half; ++i) level[i] = 0.5 * (level[2 * i] + level[2 * i + 1]);
+    level.resize(half);
+  }
+  const long L = static_cast<long>(nk.size());
+  // M_j accumulated from the top level down (Jonsson 2018, eq. for M_j; see header).
+  std::vector<double> M(static_cast<std::size_t>(L), 0.0);
+  double acc = 0;
+  for (long k = L - 1; k >= 0; --k) {
+    const auto ku = static_cast<std::size_t>(k);
+    if (s2[ku] > 0) acc += static_cast<double>(nk[ku]) * (g[ku] / s2[ku]) * (g[ku] / s2[ku]);
+    M[ku] = acc;
+  }
+  long j = L - 1;
+  for (long k = 0; k < L; ++k)
+    if (M[static_cast<std::size_t>(k)] < chi2_q99(L - k)) {
+      j = k;
+      break;
+    }
+  const auto ju = static_cast<std::size_t>(j);
+  r.stderr_ = std::sqrt(s2[ju] / static_cast<double>(nk[ju] - 1));
+  r.blocks = nk[ju];
+  r.block_size = 1L << j;
+  r.reliable = r.blocks >= 16;
+  // 2 tau_int = (true variance of the mean) / (naive variance of the mean).
+  r.tau_int = 0.5 * (r.stderr_ * r.stderr_) / (r.naive_stderr * r.naive_stderr);
+  r.n_eff = static_cast<double>(n) / (2.0 * r.tau_int);
+  return r;
+}
+
+MeanError autocorrelation_mean(std::span<const double> x) { return autocorrelation_mean(x, 6.0); }
+
+MeanError autocorrelation_mean(std::span<const double> x, double c) {
+  if (x.empty()) throw std::invalid_argument("autocorrelation_mean: empty series");
+  if (!(c > 0)) throw std::invalid_argument("autocorrelation_mean: window factor c = " +
+                                            std::to_string(c) + " must be > 0");
+  check_finite(x, "autocorrelation_mean", "x");
+  MeanError r;
+  const long n = static_cast<long>(x.size());
+  const double m = mean_of(x);
+  const double var0 = var_of(x, m);
+  fill_common(r, m, var0, n);
+  if (n == 1) {
+    r.stderr_ = r.tau_int = r.n_eff = r.tau_int_err = kNaN;
+    r.reliable = false;
+    return r;
+  }
+  if (var0 == 0.0) {
+    r.stderr_ = 0;
+    r.tau_int = 0.5;
+    r.n_eff = static_cast<double>(n);
+    return r;
+  }
+  // C(t) for all t by the Wiener–Khinchin theorem on the zero-padded series (no wrap-around).
+  std::size_t N2 = 1;
+  while (N2 < 2 * x.size()) N2 <<= 1;
+  std::vector<std::complex<double>> a(N2, {0.0, 0.0});
+  for (std::size_t i = 0; i < x.size(); ++i) a[i] = x[i] - m;
+  fft(a, -1);
+  for (auto& v : a) v = std::norm(v);
+  fft(a, +1);
+  const double c0 = a[0].real();  // = n var0 (times N2 from the unscaled inverse; cancels in rho)
+  double tau = 0.5;
+  long M = 0;
+  bool found = false;
+  for (long t = 1; t < n / 2; ++t) {
+    tau += a[static_cast<std::size_t>(t)].real() / c0;
+    if (static_cast<double>(t) >= c * tau) {
+      M = t;
+      found = true;
+      break;
+    }
+    M = t;
+  }
+  if (tau <= 0) tau = kNaN;  // anticorrelation beyond what a variance can express
+  r.tau_int = tau;
+  r.block_size = M;
+  r.reliable = found;
+  r.stderr_ = std::sqrt(2.0 * tau * var0 / static_cast<double>(n));
+  r.n_eff = static_cast<double>(n) / (2.0 * tau);
+  r.tau_int_err = tau * std::sqrt(2.0 * (2.0 * static_cast<double>(M) + 1.0) / static_cast<double>(n));
+  return r;
+}
+
+double LinearFit::err_at(double x) const {
+  const double v = intercept_err * intercept_err + x * x * slope_err * slope_err + 2.0 * x * cov;
+  return std::sqrt(std::max(v, 0.0));
+}
+
+LinearFit weighted_linear_fit(std::span<const double> x, std::span<const double> y,
+                              std::span<const double> sigma) {
+  const std::string who = "weighted_linear_fit";
+  if (x.size() != y.size())
+    throw std::invalid_argument(who + ": x has " + std::to_string(x.size()) + " values, y has " +
+                                std::to_string(y.size()));
+  if (!sigma.empty() && sigma.size() != x.size())
+    throw std::invalid_argument(who + ": sigma has " + std::to_string(sigma.size()) +
+                                " values, x has " + std::to_string(x.size()) + " (empty sigma = unweighted)");
+  if (x.size() < 2)
+    throw std::invalid_argument(who + ": needs at least 2 points, got " + std::to_string(x.size()));
+  check_finite(x, who.c_str(), "x");
+  check_finite(y, who.c_str(), "y");
+  const bool weighted = !sigma.empty();
+  if (weighted)
+    for (std::size_t i = 0; i < sigma.size(); ++i)
+      if (!(sigma[i] > 0) || !std::isfinite(sigma[i]))
+        throw std::invalid_argument(who + ": sigma[" + std::to_string(i) + "] = " +
+                                    std::to_string(sigma[i]) + " must be finite and > 0");
+  auto w = [&](std::size_t i) { return weighted ? 1.0 / (sigma[i] * sigma[i]) : 1.0; };
+  // Centred sums (numerically stable when x is far from 0).
+  double S = 0, Sx = 0, Sy = 0;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    S += w(i);
+    Sx += w(i) * x[i];
+    Sy += w(i) * y[i];
+  }
+  const double xb = Sx / S, yb = Sy / S;
+  double Sxx = 0, Sxy = 0;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    Sxx += w(i) * (x[i] - xb) * (x[i] - xb);
+    Sxy += w(i) * (x[i] - xb) * (y[i] - yb);
+  }
+  if (!(Sxx > 0)) throw std::invalid_argument(who + ": all x equal (x = " + std::to_string(xb) + ")");
+  LinearFit f;
+  f.slope = Sxy / Sxx;
+  f.intercept = yb - f.slope * xb;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    const double res = y[i] - f.value_at(x[i]);
+    f.chi2 += w(i) * res * res;
+  }
+  f.dof = static_cast<long>(x.size()) - 2;
+  double scale = 1.0;
+  if (!weighted) scale = f.dof > 0 ? f.chi2 / static_cast<double>(f.dof) : kNaN;
+  f.slope_err = std::sqrt(scale / Sxx);
+  f.intercept_err = std::sqrt(scale * (1.0 / S + xb * xb / Sxx));
+  f.cov = -scale * xb / Sxx;
+  return f;
+}
+
+}  // namespace segflux::dem
