@@ -2,7 +2,17 @@
 add_library(segflux_solvers
   src/problem.cpp
   src/steady.cpp
-  src/transient.cpp)
+  src/transient.cpp
+  src/operator.cpp
+  src/implicit.cpp
+  src/sundials.cpp)
+# Boost 1.74's ublas (needed by odeint's rosenbrock4) uses std::allocator::construct,
+# removed in C++20: that one file is compiled as C++17 (it uses nothing newer).
+add_library(segflux_solvers_odeint OBJECT src/odeint.cpp)
+set_target_properties(segflux_solvers_odeint PROPERTIES CXX_STANDARD 17 POSITION_INDEPENDENT_CODE ON)
+target_include_directories(segflux_solvers_odeint PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(segflux_solvers_odeint PRIVATE Boost::headers segflux_warnings)
+target_sources(segflux_solvers PRIVATE $<TARGET_OBJECTS:segflux_solvers_odeint>)
 add_library(segflux::solvers ALIAS segflux_solvers)
 set_target_properties(segflux_solvers PROPERTIES EXPORT_NAME solvers OUTPUT_NAME segflux_solvers)
 target_include_directories(segflux_solvers PUBLIC

@@ -1,1 +1,124 @@
-// to be written
+// integrate(): dispatch to the back ends by name, and what they share.
+#include "segflux/solvers/transient.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "backend.hpp"
+#include "sum.hpp"
+
+namespace segflux::solvers {
+
+const std::vector<std::string>& transient_methods() {
+  static const std::vector<std::string> names{"implicit", "cvode", "arkode-imex", "dopri5",
+                                              "rosenbrock4"};
+  return names;
+}
+
+namespace detail {
+
+void refuse_if_hopeless(const std::string& method, const Problem& p, const ExplicitLimits& lim,
+                        double dt_stable, double seconds_per_step, const TransientOptions& opt) {
+  if (!(dt_stable > 0) || std::isinf(dt_stable)) return;
+  const double steps = opt.t_end / dt_stable;
+  const double wall = steps * seconds_per_step;
+  if (steps <= static_cast<double>(opt.max_steps) && wall <= opt.max_wall_s) return;
+  const auto cz = [&](std::size_t f) { return 0.5 * (p.faces[f + 2] - p.faces[f]); };
+  std::ostringstream os;
+  os.precision(3);
+  os << method << ": refusing a stiff problem: the explicit stability limit is ";
+  if (std::isfinite(lim.dt_diffusion))
+    os << "dt <= dz^2/(2D) = " << lim.dt_diffusion << " s (interior face " << lim.face_diffusion
+       << ", dz = " << cz(lim.face_diffusion) << " m, D = " << p.D[lim.face_diffusion] << " m^2/s)";
+  if (std::isfinite(lim.dt_cfl))
+    os << (std::isfinite(lim.dt_diffusion) ? " and " : "") << "the advective CFL dt <= dz/|w| = "
+       << lim.dt_cfl << " s (interior face " << lim.face_cfl << ", w = " << p.w[lim.face_cfl]
+       << " m/s)";
+  os << "; stable step of " << method << " ~ " << dt_stable << " s, so t_end = " << opt.t_end
+     << " s needs ~" << steps << " steps";
+  if (steps > static_cast<double>(opt.max_steps)) os << " > max_steps = " << opt.max_steps;
+  else os << " (~" << wall << " s > max_wall_s = " << opt.max_wall_s << " s)";
+  os << "; use method \"implicit\" or \"cvode\"";
+  throw SolverError(os.str());
+}
+
+}  // namespace detail
+
+TransientResult integrate(const Problem& p, const std::vector<double>& c0,
+                          const std::string& method, const TransientOptions& opt) {
+  const auto& names = transient_methods();
+  if (std::find(names.begin(), names.end(), method) == names.end()) {
+    std::string list;
+    for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
+    throw std::invalid_argument("solvers::integrate: unknown method \"" + method +
+                                "\"; known: " + list);
+  }
+  p.validate();
+  const std::size_t n = p.cells();
+  if (c0.size() != n)
+    throw std::invalid_argument("solvers::integrate: c0 has " + std::to_string(c0.size()) +
+                                " entries, the problem has " + std::to_string(n) + " cells");
+  for (std::size_t i = 0; i < n; ++i)
+    if (!std::isfinite(c0[i]) || c0[i] < 0) {
+      std::ostringstream os;
+      os << "solvers::integrate: c0[" << i << "] = " << c0[i] << ": must be finite and >= 0";
+      throw std::invalid_argument(os.str());
+    }
+  auto bad_opt = [&](const char* key, double v, const char* why) {
+    std::ostringstream os;
+    os << "solvers::integrate: TransientOptions." << key << " = " << v << ": " << why;
+    throw std::invalid_argument(os.str());
+  };
+  if (!(opt.t_end >= 0) || !std::isfinite(opt.t_end)) bad_opt("t_end", opt.t_end, "must be finite and >= 0");
+  if (!(opt.rtol > 0) || opt.rtol >= 1) bad_opt("rtol", opt.rtol, "must be in (0, 1)");
+  if (!(opt.atol > 0) || !std::isfinite(opt.atol)) bad_opt("atol", opt.atol, "must be finite and > 0");
+  if (!(opt.max_wall_s > 0)) bad_opt("max_wall_s", opt.max_wall_s, "must be > 0");
+  if (opt.max_steps <= 0) bad_opt("max_steps", static_cast<double>(opt.max_steps), "must be > 0");
+  if (!(opt.h0 >= 0) || !std::isfinite(opt.h0)) bad_opt("h0", opt.h0, "must be finite and >= 0");
+
+  TransientResult r;
+  r.method = method;
+  r.c = c0;
+  const double m0 = mass(p, c0);
+  detail::Monitor mon(method, opt);
+  // One cell or t_end = 0: nothing moves (zero-flux walls); no library is called.
+  if (n > 1 && opt.t_end > 0) {
+    const detail::Tridiag a = detail::build_operator(p);
+    if (method == "implicit") detail::run_implicit(p, a, r.c, opt, r.counters, mon);
+    else if (method == "cvode") detail::run_cvode(p, a, r.c, opt, r.counters, mon);
+    else if (method == "arkode-imex") detail::run_arkode_imex(p, r.c, opt, r.counters, mon);
+    else if (method == "dopri5") detail::run_dopri5(p, a, r.c, opt, r.counters, mon);
+    else detail::run_rosenbrock4(p, a, r.c, opt, r.counters, mon);
+  }
+  r.t_reached = opt.t_end;
+  for (std::size_t i = 0; i < n; ++i)
+    if (!std::isfinite(r.c[i])) {
+      std::ostringstream os;
+      os << method << ": non-finite c[" << i << "] = " << r.c[i] << " at t_end = " << opt.t_end;
+      throw SolverError(os.str());
+    }
+  r.raw_min_c = *std::min_element(r.c.begin(), r.c.end());
+  if (opt.clip_negative && r.raw_min_c < 0) {
+    // Set the negatives to 0 and rescale the rest so that Σ h c is unchanged.
+    const double m_raw = mass(p, r.c);
+    detail::NeumaierSum neg;
+    for (std::size_t i = 0; i < n; ++i)
+      if (r.c[i] < 0) {
+        neg.add(-r.c[i] * (p.faces[i + 1] - p.faces[i]));
+        r.c[i] = 0.0;
+      }
+    const double m_pos = mass(p, r.c);
+    if (m_pos > 0)
+      for (double& ci : r.c) ci *= m_raw / m_pos;
+    r.clipped_mass = (m0 > 0) ? neg.value() / m0 : neg.value();
+  }
+  r.min_c = *std::min_element(r.c.begin(), r.c.end());
+  const double m1 = mass(p, r.c);
+  r.mass_drift = (m0 > 0) ? std::fabs(m1 - m0) / m0 : std::fabs(m1);
+  r.wall_s = mon.elapsed();
+  if (opt.progress) opt.progress(opt.t_end, opt.t_end);
+  return r;
+}
+
+}  // namespace segflux::solvers

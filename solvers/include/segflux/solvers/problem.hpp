@@ -33,6 +33,16 @@ double bernoulli(double x) noexcept;
 /// face with velocity w, diffusivity D and centre distance dz.
 double sg_flux(double w, double D, double dz, double cl, double cr) noexcept;
 
+/// The two non-negative weights of the SG flux, J = a·c_left − b·c_right:
+///   a = (D/dz) B(−Pe),  b = (D/dz) B(Pe),  so a − b = w and a/b = e^Pe.
+/// D = 0 (or Pe overflowing) gives first-order upwind, a = max(w,0), b = max(−w,0);
+/// D = w = 0 gives a = b = 0 (a plug face: no exchange).
+struct SgWeights {
+  double a = 0.0;
+  double b = 0.0;
+};
+SgWeights sg_weights(double w, double D, double dz) noexcept;
+
 /// Σ c_i Δz_i.
 double mass(const Problem& p, const std::vector<double>& c);
 

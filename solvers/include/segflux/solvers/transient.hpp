@@ -8,6 +8,7 @@
 //   "rosenbrock4" Boost.Odeint rosenbrock4, adaptive, with the Jacobian
 // Every back end returns the solution with its counters and wall time; library
 // failures become SolverError naming the back end and the flag.
+#include <cstddef>
 #include <functional>
 #include <stdexcept>
 #include <string>
@@ -28,7 +29,23 @@ struct TransientOptions {
   double max_wall_s = 600;   ///< refuse to run longer (SolverError)
   long max_steps = 50'000'000;
   /// Called now and then with (t, t_end); the CLI draws progress from it.
+  /// At most every 0.1 s of wall time, and once at t_end.
   std::function<void(double, double)> progress;
+  /// Initial step [s]; 0 lets each back end choose.
+  double h0 = 0.0;
+  /// Negative values of the order of the local error tolerance can appear
+  /// with every back end except backward Euler (none of the higher-order
+  /// schemes is positivity preserving). When true, the returned c has them set
+  /// to 0 and the positive cells rescaled so the mass is unchanged;
+  /// TransientResult::raw_min_c and clipped_mass say how much was removed.
+  bool clip_negative = true;
+  /// CVODE only: CVodeSetConstraints(c ≥ 0). Off by default: CVODE meets the
+  /// constraint by projecting small violations onto 0, which breaks the
+  /// 1e-12 mass conservation (see transient.cpp).
+  bool cvode_constraints = false;
+  /// rosenbrock4 works on odeint's dense ublas matrices (O(N²) memory,
+  /// O(N³) per step); it refuses above this many cells.
+  std::size_t rosenbrock4_max_cells = 2000;
 };
 
 struct Counters {
@@ -45,6 +62,9 @@ struct TransientResult {
   double wall_s = 0.0;
   double mass_drift = 0.0;  ///< |m(t_end) − m(0)| / m(0)
   double min_c = 0.0;
+  double raw_min_c = 0.0;     ///< min c as integrated, before clip_negative
+  double clipped_mass = 0.0;  ///< mass of the negative values removed / m(0)
+  double t_reached = 0.0;     ///< = t_end on success
   std::string method;
 };
 

@@ -1,0 +1,243 @@
+// "cvode" and "arkode-imex": SUNDIALS 6.4 back ends.
+//
+// cvode: CVODE BDF (orders 1–5), Newton with the banded (ml = mu = 1) direct
+//   solver SUNLinSol_Band on the analytic Jacobian A (the system is linear,
+//   so the Jacobian is exact and constant).
+// arkode-imex: ARKStep additive Runge–Kutta (default ARK 4(3) tableau). The SG
+//   flux is split exactly into an upwind-advection part (explicit) and the
+//   remaining symmetric diffusion D·B(|Pe|) (implicit, linear, banded solve);
+//   see operator.hpp. The explicit part is stable for dt ≲ dz/|w| (advective
+//   CFL), which is passed to ARKStepSetStabilityFn.
+// Every SUNDIALS object is owned by an RAII holder; every flag is checked and a
+// failure becomes SolverError naming the function, the flag and SUNDIALS' message.
+#include <arkode/arkode_arkstep.h>
+#include <cvode/cvode.h>
+#include <nvector/nvector_serial.h>
+#include <sundials/sundials_context.h>
+#include <sunlinsol/sunlinsol_band.h>
+#include <sunmatrix/sunmatrix_band.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <memory>
+#include <string>
+
+#include "backend.hpp"
+
+namespace segflux::solvers::detail {
+
+namespace {
+
+struct Context {
+  SUNContext ctx = nullptr;
+  Context() {
+    if (const int f = SUNContext_Create(nullptr, &ctx); f != 0 || !ctx)
+      throw SolverError("SUNContext_Create failed with flag " + std::to_string(f));
+  }
+  ~Context() { SUNContext_Free(&ctx); }
+  Context(const Context&) = delete;
+  Context& operator=(const Context&) = delete;
+};
+
+struct NVecDel {
+  void operator()(_generic_N_Vector* v) const { N_VDestroy(v); }
+};
+struct MatDel {
+  void operator()(_generic_SUNMatrix* m) const { SUNMatDestroy(m); }
+};
+struct LSDel {
+  void operator()(_generic_SUNLinearSolver* s) const { SUNLinSolFree(s); }
+};
+using NVec = std::unique_ptr<_generic_N_Vector, NVecDel>;
+using Mat = std::unique_ptr<_generic_SUNMatrix, MatDel>;
+using LinSol = std::unique_ptr<_generic_SUNLinearSolver, LSDel>;
+
+template <class P>
+P made(P p, const std::string& what) {
+  if (!p) throw SolverError(what + " returned NULL (out of memory or bad arguments)");
+  return p;
+}
+
+/// The last message SUNDIALS reported, so that it ends up in the exception.
+void keep_message(int, const char* module, const char* function, char* msg, void* data) {
+  auto* s = static_cast<std::string*>(data);
+  *s = std::string(module ? module : "") + "::" + (function ? function : "") + ": " + (msg ? msg : "");
+}
+
+struct UserData {
+  const Tridiag* whole = nullptr;     // cvode: A; arkode: the implicit (diffusion) part
+  const Tridiag* explicit_ = nullptr;  // arkode: the explicit (advection) part
+  double dt_cfl = 0;
+};
+
+int rhs_whole(realtype, N_Vector y, N_Vector yd, void* ud) {
+  static_cast<UserData*>(ud)->whole->apply(N_VGetArrayPointer(y), N_VGetArrayPointer(yd));
+  return 0;
+}
+int rhs_explicit(realtype, N_Vector y, N_Vector yd, void* ud) {
+  static_cast<UserData*>(ud)->explicit_->apply(N_VGetArrayPointer(y), N_VGetArrayPointer(yd));
+  return 0;
+}
+int jac_band(realtype, N_Vector, N_Vector, SUNMatrix J, void* ud, N_Vector, N_Vector, N_Vector) {
+  const Tridiag& a = *static_cast<UserData*>(ud)->whole;
+  const sunindextype n = static_cast<sunindextype>(a.size());
+  SUNMatZero(J);
+  for (sunindextype j = 0; j < n; ++j) {
+    realtype* col = SUNBandMatrix_Column(J, j);
+    if (j > 0) SM_COLUMN_ELEMENT_B(col, j - 1, j) = a.up[j - 1];
+    SM_COLUMN_ELEMENT_B(col, j, j) = a.di[j];
+    if (j + 1 < n) SM_COLUMN_ELEMENT_B(col, j + 1, j) = a.lo[j + 1];
+  }
+  return 0;
+}
+int stab_cfl(N_Vector, realtype, realtype* hstab, void* ud) {
+  *hstab = static_cast<UserData*>(ud)->dt_cfl;
+  return 0;
+}
+
+class Checker {
+ public:
+  Checker(std::string method, char* (*name)(long), const std::string& msg)
+      : method_(std::move(method)), name_(name), msg_(msg) {}
+  void operator()(int flag, const char* fn) const {
+    if (flag >= 0) return;
+    char* nm = name_(flag);
+    const std::string s = nm ? nm : "?";
+    std::free(nm);  // the *GetReturnFlagName functions return malloc'ed strings
+    throw SolverError(method_ + ": " + fn + " failed with flag " + std::to_string(flag) + " (" + s +
+                      ")" + (msg_.empty() ? "" : ": " + msg_));
+  }
+
+ private:
+  std::string method_;
+  char* (*name_)(long);
+  const std::string& msg_;
+};
+
+void copy_in(N_Vector y, const std::vector<double>& c) {
+  std::copy(c.begin(), c.end(), N_VGetArrayPointer(y));
+}
+void copy_out(N_Vector y, std::vector<double>& c) {
+  const double* p = N_VGetArrayPointer(y);
+  std::copy(p, p + c.size(), c.begin());
+}
+
+}  // namespace
+
+// CVODE's constraint handling (cvode.c, cvCheckConstraints in 6.x): a
+// corrected y that violates c ≥ 0 by a little is projected onto 0 instead of
+// the step being retried; that projection adds mass, which is why
+// TransientOptions::cvode_constraints is off by default.
+void run_cvode(const Problem&, const Tridiag& a, std::vector<double>& c,
+               const TransientOptions& opt, Counters& k, Monitor& mon) {
+  const sunindextype n = static_cast<sunindextype>(c.size());
+  Context sc;
+  std::string msg;
+  const Checker check("cvode", CVodeGetReturnFlagName, msg);
+  NVec y(made(N_VNew_Serial(n, sc.ctx), "N_VNew_Serial"));
+  copy_in(y.get(), c);
+  struct CvodeMem {
+    void* p = nullptr;
+    ~CvodeMem() { CVodeFree(&p); }
+  } mem;
+  mem.p = made(CVodeCreate(CV_BDF, sc.ctx), "CVodeCreate");
+  check(CVodeSetErrHandlerFn(mem.p, keep_message, &msg), "CVodeSetErrHandlerFn");
+  UserData ud;
+  ud.whole = &a;
+  check(CVodeInit(mem.p, rhs_whole, 0.0, y.get()), "CVodeInit");
+  check(CVodeSetUserData(mem.p, &ud), "CVodeSetUserData");
+  check(CVodeSStolerances(mem.p, opt.rtol, opt.atol), "CVodeSStolerances");
+  Mat J(made(SUNBandMatrix(n, 1, 1, sc.ctx), "SUNBandMatrix"));
+  LinSol ls(made(SUNLinSol_Band(y.get(), J.get(), sc.ctx), "SUNLinSol_Band"));
+  check(CVodeSetLinearSolver(mem.p, ls.get(), J.get()), "CVodeSetLinearSolver");
+  check(CVodeSetJacFn(mem.p, jac_band), "CVodeSetJacFn");
+  check(CVodeSetMaxNumSteps(mem.p, opt.max_steps), "CVodeSetMaxNumSteps");
+  check(CVodeSetStopTime(mem.p, opt.t_end), "CVodeSetStopTime");
+  if (opt.h0 > 0) check(CVodeSetInitStep(mem.p, opt.h0), "CVodeSetInitStep");
+  NVec cons;
+  if (opt.cvode_constraints) {
+    cons.reset(made(N_VNew_Serial(n, sc.ctx), "N_VNew_Serial"));
+    N_VConst(1.0, cons.get());  // 1.0: component must be ≥ 0
+    check(CVodeSetConstraints(mem.p, cons.get()), "CVodeSetConstraints");
+  }
+  realtype t = 0.0;
+  long steps = 0;
+  while (t < opt.t_end) {
+    mon.tick(t);
+    check(CVode(mem.p, opt.t_end, y.get(), &t, CV_ONE_STEP), "CVode");
+    mon.check_steps(++steps, t);
+  }
+  copy_out(y.get(), c);
+  long v = 0;
+  check(CVodeGetNumSteps(mem.p, &v), "CVodeGetNumSteps");
+  k.steps = v;
+  check(CVodeGetNumRhsEvals(mem.p, &v), "CVodeGetNumRhsEvals");
+  k.rhs_evals = v;
+  check(CVodeGetNumJacEvals(mem.p, &v), "CVodeGetNumJacEvals");
+  k.jac_evals = v;
+  check(CVodeGetNumNonlinSolvIters(mem.p, &v), "CVodeGetNumNonlinSolvIters");
+  k.linear_solves = v;
+  check(CVodeGetNumErrTestFails(mem.p, &v), "CVodeGetNumErrTestFails");
+  k.failed_steps = v;
+}
+
+void run_arkode_imex(const Problem& p, std::vector<double>& c, const TransientOptions& opt,
+                     Counters& k, Monitor& mon) {
+  const Tridiag adv = build_operator(p, Part::advection);
+  const Tridiag dif = build_operator(p, Part::diffusion);
+  const ExplicitLimits lim = explicit_limits(p, adv);
+  // Upwind advection: the explicit ERK of ARK 4(3) is stable for Courant
+  // numbers up to about 1 on it; refuse when that alone needs too many steps
+  // (a rough 20 ns per cell and stage for the cost estimate).
+  refuse_if_hopeless("arkode-imex", p, lim, lim.dt_cfl, 1e-8 * static_cast<double>(c.size()) * 6,
+                     opt);
+  const sunindextype n = static_cast<sunindextype>(c.size());
+  Context sc;
+  std::string msg;
+  const Checker check("arkode-imex", ARKStepGetReturnFlagName, msg);
+  NVec y(made(N_VNew_Serial(n, sc.ctx), "N_VNew_Serial"));
+  copy_in(y.get(), c);
+  UserData ud;
+  ud.whole = &dif;
+  ud.explicit_ = &adv;
+  ud.dt_cfl = std::isfinite(lim.dt_cfl) ? lim.dt_cfl : 0.0;
+  struct ArkMem {
+    void* p = nullptr;
+    ~ArkMem() { ARKStepFree(&p); }
+  } mem;
+  mem.p = made(ARKStepCreate(rhs_explicit, rhs_whole, 0.0, y.get(), sc.ctx), "ARKStepCreate");
+  check(ARKStepSetErrHandlerFn(mem.p, keep_message, &msg), "ARKStepSetErrHandlerFn");
+  check(ARKStepSetUserData(mem.p, &ud), "ARKStepSetUserData");
+  check(ARKStepSStolerances(mem.p, opt.rtol, opt.atol), "ARKStepSStolerances");
+  Mat J(made(SUNBandMatrix(n, 1, 1, sc.ctx), "SUNBandMatrix"));
+  LinSol ls(made(SUNLinSol_Band(y.get(), J.get(), sc.ctx), "SUNLinSol_Band"));
+  check(ARKStepSetLinearSolver(mem.p, ls.get(), J.get()), "ARKStepSetLinearSolver");
+  check(ARKStepSetJacFn(mem.p, jac_band), "ARKStepSetJacFn");
+  check(ARKStepSetLinear(mem.p, 0), "ARKStepSetLinear");  // f_i linear, Jacobian constant in t
+  if (ud.dt_cfl > 0) check(ARKStepSetStabilityFn(mem.p, stab_cfl, &ud), "ARKStepSetStabilityFn");
+  check(ARKStepSetMaxNumSteps(mem.p, opt.max_steps), "ARKStepSetMaxNumSteps");
+  check(ARKStepSetStopTime(mem.p, opt.t_end), "ARKStepSetStopTime");
+  if (opt.h0 > 0) check(ARKStepSetInitStep(mem.p, opt.h0), "ARKStepSetInitStep");
+  realtype t = 0.0;
+  long steps = 0;
+  while (t < opt.t_end) {
+    mon.tick(t);
+    check(ARKStepEvolve(mem.p, opt.t_end, y.get(), &t, ARK_ONE_STEP), "ARKStepEvolve");
+    mon.check_steps(++steps, t);
+  }
+  copy_out(y.get(), c);
+  long v = 0, fe = 0, fi = 0;
+  check(ARKStepGetNumSteps(mem.p, &v), "ARKStepGetNumSteps");
+  k.steps = v;
+  check(ARKStepGetNumRhsEvals(mem.p, &fe, &fi), "ARKStepGetNumRhsEvals");
+  k.rhs_evals = fe + fi;
+  check(ARKStepGetNumJacEvals(mem.p, &v), "ARKStepGetNumJacEvals");
+  k.jac_evals = v;
+  check(ARKStepGetNumNonlinSolvIters(mem.p, &v), "ARKStepGetNumNonlinSolvIters");
+  k.linear_solves = v;
+  check(ARKStepGetNumErrTestFails(mem.p, &v), "ARKStepGetNumErrTestFails");
+  k.failed_steps = v;
+}
+
+}  // namespace segflux::solvers::detail
