@@ -1,0 +1,94 @@
+// The built-in law set against the published formulas, computed here.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "segflux/laws/law_set.hpp"
+
+using namespace segflux::laws;
+
+namespace {
+double F4(double mu) { return 2.4 + 0.73 * std::exp(-(mu - 0.28) / 0.051); }
+double G4(double mu) { return -(2.0 + 5.5 * std::exp(-(mu - 0.28) / 0.076)); }
+// Provisional linear rheology: I = (μ − μ_c)/b, φ = φ_c − a_φ I.
+double phi_of_mu(double mu) { return 0.82 - 0.31 * (mu - 0.28) / 1.1; }
+}  // namespace
+
+TEST(DefaultLawSet, PaperFitsAtR4) {
+  const LawSet& s = default_law_set();
+  for (double mu : {0.3, 0.39, 0.5}) {
+    EXPECT_NEAR(s.require("F")(mu, 4.0), F4(mu), 1e-6 * std::abs(F4(mu))) << "mu = " << mu;
+    EXPECT_NEAR(s.require("G")(mu, 4.0), G4(mu), 1e-6 * std::abs(G4(mu))) << "mu = " << mu;
+  }
+}
+
+TEST(DefaultLawSet, ReproducesFormulasEverywhereToOnePpm) {
+  const LawSet& s = default_law_set();
+  for (int k = 0; k <= 5400; ++k) {
+    const double mu = 0.28 + 0.27 * k / 5400.0;
+    ASSERT_NEAR((*s.F)(mu, 4.0), F4(mu), 1e-6 * F4(mu)) << mu;
+    ASSERT_NEAR((*s.G)(mu, 4.0), G4(mu), 1e-6 * std::abs(G4(mu))) << mu;
+    ASSERT_NEAR((*s.F)(mu, 1.0), 1.0 / phi_of_mu(mu), 1e-6 / phi_of_mu(mu)) << mu;
+  }
+}
+
+TEST(DefaultLawSet, ExactConstraintsAtR1) {
+  const LawSet& s = default_law_set();
+  for (double mu : {0.28, 0.3, 0.39, 0.5, 0.55}) {
+    EXPECT_NEAR(s.require("F")(mu, 1.0), 1.0 / phi_of_mu(mu), 1e-6 / phi_of_mu(mu));
+    EXPECT_EQ(s.require("G")(mu, 1.0), 0.0);
+  }
+}
+
+TEST(DefaultLawSet, R2IsNotInventedAndRangeIsEnforced) {
+  const LawSet& s = default_law_set();
+  try {
+    s.require("F")(0.39, 2.0);
+    FAIL() << "R = 2 evaluated";
+  } catch (const OutOfRangeError& e) {
+    EXPECT_NE(std::string(e.what()).find("1, 4"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(s.require("G")(0.39, 2.0, OutOfRange::clamp), OutOfRangeError);
+  EXPECT_THROW(s.require("F")(0.27, 4.0), OutOfRangeError);  // below μ_c: quasi-static
+  EXPECT_THROW(s.require("F")(0.56, 4.0), OutOfRangeError);
+  EXPECT_DOUBLE_EQ(s.require("F")(0.27, 4.0, OutOfRange::clamp), s.require("F")(0.28, 4.0));
+  EXPECT_DOUBLE_EQ(s.F->x_min(), 0.28);
+  EXPECT_DOUBLE_EQ(s.F->x_max(), 0.55);
+}
+
+TEST(DefaultLawSet, SampledNodesHaveNoStatistics) {
+  const LawSet& s = default_law_set();
+  for (const char* name : {"F", "G", "drag", "diffusivity"}) {
+    const Table& t = s.require(name);
+    for (double e : t.stderrs()) ASSERT_TRUE(std::isnan(e)) << name;
+    for (int c : t.counts()) ASSERT_EQ(c, 0) << name;
+  }
+}
+
+TEST(DefaultLawSet, ProvisionalDragAndDiffusivity) {
+  const LawSet& s = default_law_set();
+  EXPECT_TRUE(s.provisional);
+  for (const char* part : {"rheology", "drag", "diffusivity"})
+    EXPECT_NE(s.provisional_parts.find(part), std::string::npos) << part;
+  EXPECT_NEAR(s.require("drag")(0.1, 4.0), 3.0 * std::numbers::pi, 1e-12);
+  EXPECT_NEAR(s.require("drag")(0.1, 2.0), 3.0 * std::numbers::pi, 1e-12);  // placeholder: ratio-independent
+  EXPECT_NEAR(s.require("diffusivity")(0.2, 4.0), 0.04, 1e-15);
+  EXPECT_THROW(s.require("drag")(0.3, 4.0), OutOfRangeError);  // outside the dense regime
+  EXPECT_FALSE(s.provenance.source.empty());
+  EXPECT_FALSE(s.provenance.version.empty());
+}
+
+TEST(LawSet, RequireNamesMissingTable) {
+  LawSet s = default_law_set();
+  s.G.reset();
+  s.provenance.source = "test.h5";
+  try {
+    s.require("G");
+    FAIL() << "no throw";
+  } catch (const std::runtime_error& e) {
+    EXPECT_STREQ(e.what(), "law set test.h5 has no G table");
+  }
+  EXPECT_NO_THROW(s.require("F"));
+  EXPECT_THROW(s.require("H"), std::invalid_argument);
+}

@@ -1,0 +1,146 @@
+// evaluate_local against numbers computed by hand from the formulas of
+// local.hpp (not from the library's tables), and its lazy table lookups.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "segflux/flux/local.hpp"
+
+using namespace segflux;
+
+namespace {
+constexpr double pi = std::numbers::pi;
+double F4(double mu) { return 2.4 + 0.73 * std::exp(-(mu - 0.28) / 0.051); }
+double G4(double mu) { return -(2.0 + 5.5 * std::exp(-(mu - 0.28) / 0.076)); }
+
+flux::LocalState reference_state() {
+  flux::LocalState s;
+  s.mu = 0.39;
+  s.P = 1000.0;
+  s.dPdz = -2500.0 * 0.8 * 9.81;  // ∂P/∂z = ρφg_z with g_z = −9.81
+  s.dabstau_dz = 3000.0;
+  s.gammadot = 50.0;
+  s.gz = -9.81;
+  return s;
+}
+}  // namespace
+
+TEST(EvaluateLocal, HandComputedReferenceState) {
+  const flux::Grain g;  // d = 1.5 mm, d_c = 6 mm, ρ = 2500: R = 4
+  const flux::LocalState s = reference_state();
+  const flux::LocalFlux r = flux::evaluate_local(laws::default_law_set(), g, s);
+  // I = γ̇ d / √(P/ρ) = 50 · 1.5e-3 / √0.4 = 0.11858541...
+  const double I = 50.0 * 1.5e-3 / std::sqrt(1000.0 / 2500.0);
+  EXPECT_NEAR(r.I, 0.118585412, 1e-9);
+  EXPECT_NEAR(r.I, I, 1e-15);
+  const double area = pi * 6e-3 * 6e-3 / 4.0;  // 2.827e-5 m²
+  const double Fp = -area * F4(0.39) * s.dPdz;
+  const double Fs = -area * G4(0.39) * s.dabstau_dz;
+  EXPECT_NEAR(r.F, F4(0.39), 1e-6 * F4(0.39));
+  EXPECT_NEAR(r.G, G4(0.39), 1e-6 * std::abs(G4(0.39)));
+  EXPECT_NEAR(r.F_pressure, Fp, 1e-6 * std::abs(Fp));
+  EXPECT_NEAR(r.F_shear, Fs, 1e-6 * std::abs(Fs));
+  EXPECT_NEAR(r.F_seg, Fp + Fs, 1e-6 * (std::abs(Fp) + std::abs(Fs)));
+  const double weight = 2500.0 * area * -9.81;
+  const double Fnet = Fp + Fs + weight;
+  EXPECT_NEAR(r.F_net, Fnet, 1e-6 * (std::abs(Fp) + std::abs(Fs) + std::abs(weight)));
+  // w = F_net γ̇ / (C_d μ P), C_d = 3π (provisional); D = a γ̇ d², a = 0.04.
+  const double w = Fnet * 50.0 / (3.0 * pi * 0.39 * 1000.0);
+  EXPECT_NEAR(r.w, w, 1e-6 * std::abs(w) + 1e-18);
+  EXPECT_NEAR(r.D, 0.04 * 50.0 * 1.5e-3 * 1.5e-3, 1e-20);
+  // Upward pressure force exceeds the weight at R = 4 (F > 1/φ): the grain rises.
+  EXPECT_GT(r.F_pressure + weight, 0.0);
+}
+
+TEST(EvaluateLocal, PecletRatioIndependentOfShearRate) {
+  // w/D = F_net/(C_d a μ P d²): DESIGN.md's identity.
+  const flux::Grain g;
+  flux::LocalState s = reference_state();
+  const flux::LocalFlux a = flux::evaluate_local(laws::default_law_set(), g, s);
+  s.gammadot = 20.0;
+  const flux::LocalFlux b = flux::evaluate_local(laws::default_law_set(), g, s);
+  EXPECT_NEAR(a.w / a.D, b.w / b.D, 1e-12 * std::abs(a.w / a.D));
+  EXPECT_NEAR(a.w / a.D, a.F_net / (3.0 * pi * 0.04 * 0.39 * 1000.0 * 1.5e-3 * 1.5e-3), 1e-6 * std::abs(a.w / a.D));
+}
+
+TEST(EvaluateLocal, ZeroShearGradientNeedsNoGTable) {
+  laws::LawSet L = laws::default_law_set();
+  L.G.reset();
+  flux::LocalState s = reference_state();
+  s.dabstau_dz = 0.0;
+  const flux::LocalFlux r = flux::evaluate_local(L, flux::Grain{}, s);
+  EXPECT_EQ(r.F_shear, 0.0);
+  EXPECT_TRUE(std::isnan(r.G));
+  EXPECT_EQ(r.F_seg, r.F_pressure);
+  s.dabstau_dz = 1.0;
+  try {
+    flux::evaluate_local(L, flux::Grain{}, s);
+    FAIL() << "no throw";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("no G table"), std::string::npos) << e.what();
+  }
+}
+
+TEST(EvaluateLocal, ZeroPressureGradientNeedsNoFTable) {
+  laws::LawSet L = laws::default_law_set();
+  L.F.reset();
+  flux::LocalState s = reference_state();
+  s.dPdz = 0.0;
+  const flux::LocalFlux r = flux::evaluate_local(L, flux::Grain{}, s);
+  EXPECT_EQ(r.F_pressure, 0.0);
+  EXPECT_NEAR(r.F_shear, -pi * 36e-6 / 4.0 * G4(0.39) * 3000.0, 1e-6 * std::abs(r.F_shear));
+}
+
+TEST(EvaluateLocal, PlugNeedsNoTableAndDoesNotMove) {
+  const laws::LawSet empty;  // no table at all
+  flux::LocalState s = reference_state();
+  s.gammadot = 0.0;
+  s.mu = 0.1;  // below μ_c: outside every table, must not be looked up
+  const flux::LocalFlux r = flux::evaluate_local(empty, flux::Grain{}, s);
+  EXPECT_EQ(r.w, 0.0);
+  EXPECT_EQ(r.D, 0.0);
+  EXPECT_EQ(r.I, 0.0);
+  EXPECT_TRUE(std::isnan(r.F_seg));
+}
+
+TEST(EvaluateLocal, MissingDragIsNamed) {
+  laws::LawSet L = laws::default_law_set();
+  L.drag.reset();
+  try {
+    flux::evaluate_local(L, flux::Grain{}, reference_state());
+    FAIL() << "no throw";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("no drag table"), std::string::npos) << e.what();
+  }
+}
+
+TEST(EvaluateLocal, OutOfRangeAndClamp) {
+  flux::LocalState s = reference_state();
+  s.mu = 0.25;  // quasi-static side of μ_c
+  EXPECT_THROW(flux::evaluate_local(laws::default_law_set(), flux::Grain{}, s), laws::OutOfRangeError);
+  const flux::LocalFlux c = flux::evaluate_local(laws::default_law_set(), flux::Grain{}, s, laws::OutOfRange::clamp);
+  EXPECT_NEAR(c.F, F4(0.28), 1e-6 * F4(0.28));
+  flux::Grain g2;
+  g2.dc = 3e-3;  // R = 2: not calibrated
+  try {
+    flux::evaluate_local(laws::default_law_set(), g2, reference_state());
+    FAIL() << "no throw";
+  } catch (const laws::OutOfRangeError& e) {
+    EXPECT_NE(std::string(e.what()).find("1, 4"), std::string::npos) << e.what();
+  }
+}
+
+TEST(EvaluateLocal, InvalidInputNamesField) {
+  flux::LocalState s = reference_state();
+  s.P = -1.0;
+  try {
+    flux::evaluate_local(laws::default_law_set(), flux::Grain{}, s);
+    FAIL() << "no throw";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("P = -1"), std::string::npos) << e.what();
+  }
+  s = reference_state();
+  s.gammadot = std::nan("");
+  EXPECT_THROW(flux::evaluate_local(laws::default_law_set(), flux::Grain{}, s), std::invalid_argument);
+}
