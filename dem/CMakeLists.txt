@@ -1,6 +1,7 @@
 # segflux::dem — 2D DEM engine, experiments, measurements.
 add_library(segflux_dem
-  src/stats.cpp src/profiles.cpp)
+  src/stats.cpp src/profiles.cpp
+  src/system.cpp src/build.cpp)
 add_library(segflux::dem ALIAS segflux_dem)
 set_target_properties(segflux_dem PROPERTIES EXPORT_NAME dem OUTPUT_NAME segflux_dem)
 target_include_directories(segflux_dem PUBLIC

@@ -1,0 +1,92 @@
+#pragma once
+// Hooke contact with tangential history between two disks, as LIGGGHTS
+// `model hooke tangential history` (Kloss et al. 2012) and the paper's fig. 1b
+// (Guillard, Forterre & Pouliquen 2016, §2), with ABSOLUTE damping in kg/s.
+//
+// Geometry (2D, x–z plane, rotations ω about the out-of-plane axis e_y' with
+// e_y' × e_x = e_z): n = (x_i − x_j)/|x_i − x_j| points from j to i,
+// t = (−n_z, n_x), overlap δ = r_i + r_j − |x_i − x_j| > 0 in contact.
+// Relative velocity of i's surface with respect to j's at the contact point:
+//   v_n = (v_i − v_j)·n,   v_t = (v_i − v_j)·t − (r_i ω_i + r_j ω_j).
+// Forces on i (those on j are opposite):
+//   F_n = k_n δ − γ_n v_n                     (no tension clamp, as LIGGGHTS/LAMMPS)
+//   s  ← s + v_t Δt                           (the tangential spring, one scalar in 2D:
+//                                              the tangent line is one-dimensional, so
+//                                              LIGGGHTS' rotation of the history into the
+//                                              new tangent plane keeps s unchanged)
+//   F_t = −k_t s − γ_t v_t                    if k_t |s| ≤ μ_g |F_n|
+//   F_t = −μ_g |F_n| sign(s),  s = −F_t/k_t   otherwise (sliding: the spring is rescaled
+//                                              to the Coulomb cap and, as in LIGGGHTS,
+//                                              the dashpot does not act)
+//   force on i = F_n n + F_t t;  torques: T_i = −r_i F_t, T_j = −r_j F_t.
+// Binary collision of a linear spring–dashpot with absolute damping:
+//   ω0² = k_n/m_eff, β = γ_n/(2 m_eff ω0), t_c = π / (ω0 √(1 − β²)),
+//   e = exp(−π β/√(1 − β²)),  m_eff = m_i m_j/(m_i + m_j).
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+#include <string>
+
+namespace segflux::dem {
+
+struct ContactParams {
+  double kn = 8.1e5;     ///< normal stiffness [N/m] (per unit depth, paper fig. 1b)
+  double kt = 8.6e5;     ///< tangential stiffness [N/m]
+  double gamma_n = 12;   ///< normal damping [kg/s], absolute (not per unit mass)
+  double gamma_t = 12;   ///< tangential damping [kg/s]
+  double mu_g = 0.5;     ///< contact (Coulomb) friction
+  void validate() const {
+    auto need = [](bool ok, const char* what, double v) {
+      if (!ok) throw std::invalid_argument(std::string("contact.") + what + " = " + std::to_string(v) + ": invalid");
+    };
+    need(kn > 0 && std::isfinite(kn), "kn", kn);
+    need(kt >= 0 && std::isfinite(kt), "kt", kt);
+    need(gamma_n >= 0 && std::isfinite(gamma_n), "gamma_n", gamma_n);
+    need(gamma_t >= 0 && std::isfinite(gamma_t), "gamma_t", gamma_t);
+    need(mu_g >= 0 && std::isfinite(mu_g), "mu_g", mu_g);
+  }
+};
+
+/// Binary collision time t_c of the normal spring–dashpot for effective mass
+/// m_eff; throws if the contact is overdamped (β ≥ 1: no rebound, no t_c).
+inline double collision_time(const ContactParams& p, double m_eff) {
+  const double w0sq = p.kn / m_eff;
+  const double g = p.gamma_n / (2.0 * m_eff);
+  const double arg = w0sq - g * g;
+  if (!(arg > 0))
+    throw std::invalid_argument("contact: overdamped normal contact (gamma_n = " + std::to_string(p.gamma_n) +
+                                " kg/s, m_eff = " + std::to_string(m_eff) + " kg): no collision time");
+  return std::numbers::pi / std::sqrt(arg);
+}
+
+/// Analytic restitution coefficient of the same collision.
+inline double restitution(const ContactParams& p, double m_eff) {
+  const double w0 = std::sqrt(p.kn / m_eff);
+  const double beta = p.gamma_n / (2.0 * m_eff * w0);
+  return std::exp(-std::numbers::pi * beta / std::sqrt(1.0 - beta * beta));
+}
+
+struct ContactForce {
+  double fn;  ///< normal force on i along n [N]
+  double ft;  ///< tangential force on i along t [N]
+};
+
+/// One evaluation of the contact law; updates the tangential spring s [m].
+/// Pure function of local state plus the explicit per-contact store s.
+inline ContactForce hooke_history(const ContactParams& p, double delta, double vn, double vt, double dt,
+                                  double& s) noexcept {
+  ContactForce f;
+  f.fn = p.kn * delta - p.gamma_n * vn;
+  s += vt * dt;
+  const double spring = -p.kt * s;
+  const double cap = p.mu_g * std::fabs(f.fn);
+  if (std::fabs(spring) > cap) {
+    f.ft = std::copysign(cap, spring);
+    s = p.kt > 0 ? -f.ft / p.kt : 0.0;
+  } else {
+    f.ft = spring - p.gamma_t * vt;
+  }
+  return f;
+}
+
+}  // namespace segflux::dem

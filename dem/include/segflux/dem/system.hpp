@@ -1,0 +1,160 @@
+#pragma once
+// The 2D DEM system: disks in a cell periodic in x, between two rough walls
+// made of glued disks (bottom fixed; top a rigid body moving at V along x,
+// free along z, pushed towards −z with the total force P0·L), gravity any
+// vector in the x–z plane, and optionally one intruder held along z by a trap
+// F = −k (z − z0), pulled by a constant force, or free.
+//
+// Integration: velocity Verlet (kick–drift–kick; symplectic for conservative
+// forces); the velocity-dependent contact forces use the half-step velocities,
+// as LAMMPS/LIGGGHTS do. The top plate's z coordinate is integrated the same way
+// with its mass M = Σ m of its glued disks; its x velocity is imposed. Gravity
+// acts on free disks only (not on the plates), so P at the top plate is P0.
+//
+// Forces: a half neighbour list (pairs i < j, CSR rows, each with its periodic
+// x shift) built from cell lists with a Verlet skin; the list is rebuilt when a
+// disk has moved more than skin/2 since the last build. The tangential spring of
+// every contact is stored beside its pair and carried over at rebuilds by the
+// pair (i, j), so it survives them. The force loop runs over rows with OpenMP
+// (static schedule) into one force buffer per thread, summed in thread order:
+// no races and the result is deterministic for a given thread count.
+#include <cstdint>
+#include <random>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "segflux/dem/contact.hpp"
+
+namespace segflux::dem {
+
+enum class Kind : std::uint8_t { bulk = 0, bottom = 1, top = 2, intruder = 3 };
+
+/// Structure of arrays; index i is one disk.
+struct Particles {
+  std::vector<double> x, z, vx, vz, w;  ///< position [m], velocity [m/s], angular velocity [rad/s]
+  std::vector<double> r, m, inertia;    ///< radius [m], mass [kg] (unit depth), m r²/2 [kg m²]
+  std::vector<double> fx, fz, tq;       ///< force [N], torque [N m] of the last evaluation
+  std::vector<Kind> kind;
+  std::size_t size() const { return x.size(); }
+  void add(double x0, double z0, double radius, double rho, Kind k);
+};
+
+enum class IntruderMode { none, trap, force, free };
+
+struct SystemParams {
+  ContactParams contact;
+  double Lx = 0;               ///< periodic width [m]
+  double gx = 0, gz = 0;       ///< gravity [m/s²]
+  double V = 0;                ///< top plate velocity along x [m/s]
+  double P0 = 0;               ///< confining pressure [Pa] = force per unit length of wall
+  double dt = 0;               ///< time step [s]
+  double skin = 0;             ///< Verlet skin [m]
+  double max_overlap = 0;      ///< blow-up threshold on δ / min(d_i, d_j)
+  IntruderMode intruder_mode = IntruderMode::none;
+  double trap_k = 70;          ///< trap stiffness [N/m]
+  double trap_z0 = 0;          ///< trap centre [m]
+  double pull_fz = 0;          ///< constant force along z on the intruder (mode force) [N]
+};
+
+/// Thrown when the run blows up; what() says what, where and when.
+struct BlowUp : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+/// One contact for the measurements (force on i from j, branch vector j − i).
+struct ContactRecord {
+  int i, j;
+  double fx, fz, bx, bz;
+};
+
+class System {
+ public:
+  System() = default;
+  System(SystemParams p, Particles particles, int threads);
+
+  /// Advance n steps (throws BlowUp).
+  void run(long n);
+  void step();
+
+  const SystemParams& params() const { return p_; }
+  SystemParams& mutable_params() { return p_; }
+  const Particles& particles() const { return P_; }
+  Particles& mutable_particles() { return P_; }
+  long steps() const { return step_; }
+  double time() const { return time_; }
+  double strain() const { return strain_; }  ///< ∫ V/h dt
+  int threads() const { return threads_; }
+  void set_threads(int t);
+
+  // Walls and plate.
+  double plate_z() const { return plate_z_; }   ///< offset of the top plate from its reference [m]
+  double plate_vz() const { return plate_vz_; }
+  double plate_mass() const { return plate_mass_; }
+  double bottom_surface() const { return bottom_surface_; }  ///< mean top of the bottom wall disks [m]
+  double top_surface() const;                                ///< mean bottom of the top wall disks [m]
+  double gap() const { return top_surface() - bottom_surface(); }
+  /// Contact force on the top plate from the grains, summed [N], of the last evaluation.
+  double top_fx() const { return top_fx_; }
+  double top_fz() const { return top_fz_; }
+  double bottom_fx() const { return bottom_fx_; }
+  double bottom_fz() const { return bottom_fz_; }
+
+  int intruder() const { return intruder_; }   ///< index or −1
+  /// z contact force on the intruder from the grains, last evaluation [N].
+  double intruder_contact_fz() const { return intruder_fz_; }
+  double intruder_contact_fx() const { return intruder_fx_; }
+
+  /// Contacts of the current configuration (recomputes forces without touching
+  /// the tangential springs: s is advanced on a copy).
+  std::vector<ContactRecord> contacts() const;
+  double max_overlap_ratio() const { return max_overlap_seen_; }
+  long rebuilds() const { return rebuilds_; }
+  double kinetic_energy() const;
+
+  /// Re-evaluate forces for the current state (after construction or a change
+  /// of parameters); it advances no spring (s untouched).
+  void refresh_forces();
+
+  // --- state for checkpoints (see checkpoint.hpp) ---
+  void save(std::ostream& out) const;
+  void load(std::istream& in);
+
+ private:
+  void build_neighbours();
+  bool need_rebuild() const;
+  void compute_forces(bool advance_springs);
+  void check_state() const;
+  [[noreturn]] void blow_up(const std::string& what, int i) const;
+
+  SystemParams p_;
+  Particles P_;
+  int threads_ = 1;
+  long step_ = 0;
+  double time_ = 0, strain_ = 0;
+
+  // top plate
+  std::vector<int> top_idx_;
+  std::vector<double> top_zref_;
+  double plate_z_ = 0, plate_vz_ = 0, plate_mass_ = 0;
+  double bottom_surface_ = 0, top_ref_surface_ = 0;
+  int intruder_ = -1;
+
+  // half neighbour list (CSR) with the tangential spring of each pair
+  std::vector<int> first_, nbr_;
+  std::vector<double> shift_, spring_;
+  std::vector<double> xb_, zb_;  // positions at the last build
+  double plate_x_since_build_ = 0;
+  long rebuilds_ = 0;
+  double r_small_max_ = 0;
+
+  // per-thread force buffers
+  std::vector<std::vector<double>> tfx_, tfz_, ttq_;
+  double top_fx_ = 0, top_fz_ = 0, bottom_fx_ = 0, bottom_fz_ = 0;
+  double intruder_fx_ = 0, intruder_fz_ = 0;
+  double max_overlap_seen_ = 0;
+  int worst_pair_i_ = -1, worst_pair_j_ = -1;
+  double worst_ratio_ = 0;
+};
+
+}  // namespace segflux::dem

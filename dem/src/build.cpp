@@ -1,0 +1,110 @@
+#include "segflux/dem/build.hpp"
+
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+#include <string>
+
+namespace segflux::dem {
+
+void CellSpec::validate() const {
+  auto need = [](bool ok, const char* key, double v) {
+    if (!ok) throw std::invalid_argument(std::string("cell: ") + key + " = " + std::to_string(v) + " is invalid");
+  };
+  need(d > 0 && std::isfinite(d), "d", d);
+  need(polydispersity >= 0 && polydispersity < 1, "polydispersity", polydispersity);
+  need(rho > 0 && std::isfinite(rho), "rho", rho);
+  need(width_d >= 3 * (1 + polydispersity) + 1, "width_d", width_d);
+  need(particles >= 1, "particles", static_cast<double>(particles));
+  need(roughness >= 0 && roughness <= 2, "roughness", roughness);
+  need(dc_d >= 0 && dc_d < width_d / 2, "dc_d", dc_d);
+  need(intruder_height > 0 && intruder_height < 1, "intruder_height", intruder_height);
+}
+
+double lightest_pair_meff(const CellSpec& s) {
+  const double rmin = 0.5 * s.d * (1 - s.polydispersity);
+  const double m = s.rho * std::numbers::pi * rmin * rmin;
+  return 0.5 * m;
+}
+
+namespace {
+// One row of touching disks closing over the period L; returns their radii and x centres.
+void wall_row(const CellSpec& s, double L, std::mt19937_64& rng, std::vector<double>& rad, std::vector<double>& xc) {
+  std::uniform_real_distribution<double> U(s.d * (1 - s.polydispersity), s.d * (1 + s.polydispersity));
+  double used = 0;
+  rad.clear();
+  for (;;) {
+    const double dd = U(rng);
+    if (used + dd > L) break;
+    rad.push_back(0.5 * dd);
+    used += dd;
+  }
+  const double gap = (L - used) / static_cast<double>(rad.size());  // spread the rest evenly
+  xc.clear();
+  double x = 0;
+  for (double r : rad) {
+    xc.push_back(x + r);
+    x += 2 * r + gap;
+  }
+}
+}  // namespace
+
+Particles build_cell(const CellSpec& s, std::mt19937_64& rng) {
+  s.validate();
+  const double L = s.width_d * s.d;
+  const double dmax = s.d * (1 + s.polydispersity);
+  std::uniform_real_distribution<double> U01(0.0, 1.0);
+  std::uniform_real_distribution<double> Ud(s.d * (1 - s.polydispersity), dmax);
+  Particles P;
+  std::vector<double> rad, xc;
+  wall_row(s, L, rng, rad, xc);
+  double wall_top = 0;
+  for (std::size_t k = 0; k < rad.size(); ++k) {
+    const double zc = rad[k] + s.roughness * s.d * U01(rng);
+    P.add(xc[k], zc, rad[k], s.rho, Kind::bottom);
+    wall_top = std::max(wall_top, zc + rad[k]);
+  }
+  // loose square grid, spacing 1.1 dmax, with a small random x jitter
+  const double sp = 1.1 * dmax;
+  const long ncol = static_cast<long>(std::floor(L / sp));
+  const double sx = L / static_cast<double>(ncol);
+  const long nrow_est = (s.particles + ncol - 1) / ncol;
+  const double z0 = wall_top + 0.6 * dmax;
+  const double rc = 0.5 * s.dc_d * s.d;
+  double xi = 0, zi = 0;
+  long extra_rows = 0;
+  if (s.dc_d > 0) {
+    xi = 0.5 * L;
+    zi = z0 + s.intruder_height * static_cast<double>(nrow_est) * sp;
+    extra_rows = static_cast<long>(std::ceil((2 * rc + sp) * (2 * rc + sp) / (sx * sp) / ncol)) + 1;
+  }
+  long placed = 0, row = 0;
+  double ztop = z0;
+  while (placed < s.particles) {
+    const double zr = z0 + static_cast<double>(row) * sp;
+    for (long c = 0; c < ncol && placed < s.particles; ++c) {
+      const double xr = (static_cast<double>(c) + 0.5 + 0.05 * (U01(rng) - 0.5)) * sx;
+      if (s.dc_d > 0) {
+        const double dx = xr - xi, dz = zr - zi;
+        const double lim = rc + 0.5 * sp + 0.05 * s.d;
+        if (dx * dx + dz * dz < lim * lim) continue;
+      }
+      P.add(xr, zr, 0.5 * Ud(rng), s.rho, Kind::bulk);
+      ++placed;
+      ztop = zr;
+    }
+    ++row;
+    if (row > nrow_est + extra_rows + 1000) throw std::logic_error("build_cell: grid does not close");
+  }
+  if (s.dc_d > 0) ztop = std::max(ztop, zi + rc);
+  wall_row(s, L, rng, rad, xc);
+  const double base = ztop + 0.6 * dmax + 0.5 * dmax;
+  for (std::size_t k = 0; k < rad.size(); ++k) {
+    const double zc = base + rad[k] + s.roughness * s.d * U01(rng);
+    P.add(xc[k], zc, rad[k], s.rho, Kind::top);
+  }
+  if (s.dc_d > 0) P.add(xi, zi, rc, s.rho, Kind::intruder);
+  return P;
+}
+
+}  // namespace segflux::dem

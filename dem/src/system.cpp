@@ -1,0 +1,499 @@
+// The DEM system: neighbour lists, the force loop, velocity Verlet, walls.
+// See system.hpp for the model and contact.hpp for the contact law.
+#include "segflux/dem/system.hpp"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <istream>
+#include <limits>
+#include <numbers>
+#include <ostream>
+#include <sstream>
+
+namespace segflux::dem {
+
+void Particles::add(double x0, double z0, double radius, double rho, Kind k) {
+  const double mass = rho * std::numbers::pi * radius * radius;  // unit depth (DESIGN.md "Units")
+  x.push_back(x0);
+  z.push_back(z0);
+  vx.push_back(0);
+  vz.push_back(0);
+  w.push_back(0);
+  r.push_back(radius);
+  m.push_back(mass);
+  inertia.push_back(0.5 * mass * radius * radius);
+  fx.push_back(0);
+  fz.push_back(0);
+  tq.push_back(0);
+  kind.push_back(k);
+}
+
+namespace {
+inline bool is_wall(Kind k) { return k == Kind::bottom || k == Kind::top; }
+inline bool is_free(Kind k) { return k == Kind::bulk || k == Kind::intruder; }
+}  // namespace
+
+System::System(SystemParams p, Particles particles, int threads) : p_(p), P_(std::move(particles)) {
+  p_.contact.validate();
+  if (!(p_.Lx > 0)) throw std::invalid_argument("dem: cell width Lx = " + std::to_string(p_.Lx) + " must be > 0");
+  if (!(p_.dt > 0)) throw std::invalid_argument("dem: time step dt = " + std::to_string(p_.dt) + " must be > 0");
+  if (!(p_.skin > 0)) throw std::invalid_argument("dem: skin = " + std::to_string(p_.skin) + " must be > 0");
+  const std::size_t n = P_.size();
+  double sb = 0, st = 0;
+  int nb = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    switch (P_.kind[i]) {
+      case Kind::bottom: sb += P_.z[i] + P_.r[i]; ++nb; break;
+      case Kind::top:
+        top_idx_.push_back(static_cast<int>(i));
+        top_zref_.push_back(P_.z[i]);
+        plate_mass_ += P_.m[i];
+        st += P_.z[i] - P_.r[i];
+        break;
+      case Kind::intruder:
+        if (intruder_ >= 0) throw std::invalid_argument("dem: more than one intruder (disks " +
+                                                        std::to_string(intruder_) + " and " + std::to_string(i) + ")");
+        intruder_ = static_cast<int>(i);
+        break;
+      case Kind::bulk: break;
+    }
+    if (P_.kind[i] != Kind::intruder) r_small_max_ = std::max(r_small_max_, P_.r[i]);
+  }
+  if (intruder_ >= 0 && r_small_max_ == 0) r_small_max_ = P_.r[intruder_];
+  bottom_surface_ = nb ? sb / nb : 0.0;
+  top_ref_surface_ = top_idx_.empty() ? 0.0 : st / static_cast<double>(top_idx_.size());
+  set_threads(threads);
+  build_neighbours();
+  refresh_forces();
+}
+
+void System::set_threads(int t) {
+  if (t < 1) throw std::invalid_argument("dem: threads = " + std::to_string(t) + " must be >= 1");
+  threads_ = t;
+  tfx_.assign(t, std::vector<double>(P_.size()));
+  tfz_.assign(t, std::vector<double>(P_.size()));
+  ttq_.assign(t, std::vector<double>(P_.size()));
+}
+
+double System::top_surface() const { return top_ref_surface_ + plate_z_; }
+
+bool System::need_rebuild() const {
+  const double lim = 0.25 * p_.skin * p_.skin;  // (skin/2)²
+  const std::size_t n = P_.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    const double dx = P_.x[i] - xb_[i], dz = P_.z[i] - zb_[i];
+    if (dx * dx + dz * dz > lim) return true;
+  }
+  return false;
+}
+
+void System::build_neighbours() {
+  const std::size_t n = P_.size();
+  const double L = p_.Lx;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!std::isfinite(P_.x[i]) || !std::isfinite(P_.z[i])) blow_up("non-finite position", static_cast<int>(i));
+    P_.x[i] -= L * std::floor(P_.x[i] / L);
+    if (P_.x[i] >= L) P_.x[i] -= L;
+  }
+  const double cut = 2 * r_small_max_ + p_.skin;
+  const int ncx = static_cast<int>(std::floor(L / cut));
+  if (ncx < 3)
+    throw std::invalid_argument("dem: cell width Lx = " + std::to_string(L) + " m is below 3 neighbour cells of " +
+                                std::to_string(cut) + " m");
+  const double cx = L / ncx;
+  double zmin = std::numeric_limits<double>::max(), zmax = std::numeric_limits<double>::lowest();
+  for (std::size_t i = 0; i < n; ++i) {
+    zmin = std::min(zmin, P_.z[i]);
+    zmax = std::max(zmax, P_.z[i]);
+  }
+  const int ncz = static_cast<int>(std::floor((zmax - zmin) / cut)) + 1;
+  std::vector<int> head(static_cast<std::size_t>(ncx) * ncz, -1), next(n, -1), cell(n, -1);
+  std::vector<int> large;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (P_.kind[i] == Kind::intruder && P_.r[i] > r_small_max_) {
+      large.push_back(static_cast<int>(i));
+      continue;
+    }
+    const int ix = std::min(ncx - 1, static_cast<int>(P_.x[i] / cx));
+    const int iz = std::min(ncz - 1, static_cast<int>((P_.z[i] - zmin) / cut));
+    const int c = iz * ncx + ix;
+    cell[i] = c;
+    // insert so that each cell's chain is in increasing index order (deterministic rows)
+    next[i] = head[c];
+    head[c] = static_cast<int>(i);
+  }
+  std::vector<int> nfirst(n + 1, 0), nnbr;
+  std::vector<double> nshift;
+  nnbr.reserve(nbr_.size() + 16);
+  nshift.reserve(nbr_.size() + 16);
+  auto consider = [&](std::size_t i, int j) {
+    if (is_wall(P_.kind[i]) && is_wall(P_.kind[j])) return;
+    double dx = P_.x[j] - P_.x[i];
+    double s = 0;
+    if (dx > 0.5 * L) s = -L;
+    else if (dx < -0.5 * L) s = L;
+    dx += s;
+    const double dz = P_.z[j] - P_.z[i];
+    const double rc = P_.r[i] + P_.r[j] + p_.skin;
+    if (dx * dx + dz * dz < rc * rc) {
+      nnbr.push_back(j);
+      nshift.push_back(s);
+    }
+  };
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t row0 = nnbr.size();
+    if (cell[i] < 0) {  // a large disk: against all later disks
+      for (std::size_t j = i + 1; j < n; ++j) consider(i, static_cast<int>(j));
+    } else {
+      const int ix = cell[i] % ncx, iz = cell[i] / ncx;
+      for (int oz = -1; oz <= 1; ++oz) {
+        const int jz = iz + oz;
+        if (jz < 0 || jz >= ncz) continue;
+        for (int ox = -1; ox <= 1; ++ox) {
+          const int jx = (ix + ox + ncx) % ncx;
+          for (int j = head[jz * ncx + jx]; j >= 0; j = next[j])
+            if (j > static_cast<int>(i)) consider(i, j);
+        }
+      }
+      for (int l : large)
+        if (l > static_cast<int>(i)) consider(i, l);
+    }
+    // sort the row by j (rows are short): fixed order, and a merge key for the springs
+    for (std::size_t a = row0 + 1; a < nnbr.size(); ++a) {
+      const int jv = nnbr[a];
+      const double sv = nshift[a];
+      std::size_t b = a;
+      while (b > row0 && nnbr[b - 1] > jv) {
+        nnbr[b] = nnbr[b - 1];
+        nshift[b] = nshift[b - 1];
+        --b;
+      }
+      nnbr[b] = jv;
+      nshift[b] = sv;
+    }
+    nfirst[i + 1] = static_cast<int>(nnbr.size());
+  }
+  // carry the tangential springs over, keyed by the pair (i, j)
+  std::vector<double> nspring(nnbr.size(), 0.0);
+  if (!first_.empty()) {
+    for (std::size_t i = 0; i < n; ++i) {
+      int a = first_[i], ae = first_[i + 1];
+      for (int b = nfirst[i]; b < nfirst[i + 1] && a < ae; ++b) {
+        while (a < ae && nbr_[a] < nnbr[b]) ++a;
+        if (a < ae && nbr_[a] == nnbr[b]) nspring[b] = spring_[a];
+      }
+    }
+  }
+  first_ = std::move(nfirst);
+  nbr_ = std::move(nnbr);
+  shift_ = std::move(nshift);
+  spring_ = std::move(nspring);
+  xb_ = P_.x;
+  zb_ = P_.z;
+  ++rebuilds_;
+}
+
+void System::compute_forces(bool advance) {
+  const int n = static_cast<int>(P_.size());
+  const double* x = P_.x.data();
+  const double* z = P_.z.data();
+  const double* vx = P_.vx.data();
+  const double* vz = P_.vz.data();
+  const double* w = P_.w.data();
+  const double* r = P_.r.data();
+  const int* first = first_.data();
+  const int* nbr = nbr_.data();
+  const double* shift = shift_.data();
+  double* spring = spring_.data();
+  const ContactParams cp = p_.contact;
+  const double dt = p_.dt;
+  std::vector<double> worst(threads_, 0.0);
+  std::vector<int> wi(threads_, -1), wj(threads_, -1);
+#pragma omp parallel num_threads(threads_)
+  {
+    const int tid = omp_get_thread_num();
+    double* fx = tfx_[tid].data();
+    double* fz = tfz_[tid].data();
+    double* tq = ttq_[tid].data();
+    std::fill_n(fx, n, 0.0);
+    std::fill_n(fz, n, 0.0);
+    std::fill_n(tq, n, 0.0);
+    double wmax = 0;
+    int bi = -1, bj = -1;
+#pragma omp for schedule(static)
+    for (int i = 0; i < n; ++i) {
+      const double xi = x[i], zi = z[i], ri = r[i], vxi = vx[i], vzi = vz[i], wri = r[i] * w[i];
+      double fxi = 0, fzi = 0, tqi = 0;
+      for (int k = first[i]; k < first[i + 1]; ++k) {
+        const int j = nbr[k];
+        const double dx = xi - (x[j] + shift[k]);
+        const double dz = zi - z[j];
+        const double rs = ri + r[j];
+        const double rsq = dx * dx + dz * dz;
+        if (rsq >= rs * rs) {
+          if (advance) spring[k] = 0.0;
+          continue;
+        }
+        const double dist = std::sqrt(rsq);
+        const double inv = 1.0 / dist;
+        const double nx = dx * inv, nz = dz * inv;
+        const double delta = rs - dist;
+        const double dvx = vxi - vx[j], dvz = vzi - vz[j];
+        const double vn = dvx * nx + dvz * nz;
+        const double vt = -dvx * nz + dvz * nx - (wri + r[j] * w[j]);
+        double s = spring[k];
+        const ContactForce f = hooke_history(cp, delta, vn, vt, dt, s);
+        if (advance) spring[k] = s;
+        const double Fx = f.fn * nx - f.ft * nz;
+        const double Fz = f.fn * nz + f.ft * nx;
+        fxi += Fx;
+        fzi += Fz;
+        tqi -= ri * f.ft;
+        fx[j] -= Fx;
+        fz[j] -= Fz;
+        tq[j] -= r[j] * f.ft;
+        const double ratio = delta / (2.0 * std::min(ri, r[j]));
+        if (ratio > wmax) {
+          wmax = ratio;
+          bi = i;
+          bj = j;
+        }
+      }
+      fx[i] += fxi;
+      fz[i] += fzi;
+      tq[i] += tqi;
+    }
+    worst[tid] = wmax;
+    wi[tid] = bi;
+    wj[tid] = bj;
+#pragma omp barrier
+#pragma omp for schedule(static)
+    for (int i = 0; i < n; ++i) {
+      double a = 0, b = 0, c = 0;
+      for (int t = 0; t < threads_; ++t) {
+        a += tfx_[t][i];
+        b += tfz_[t][i];
+        c += ttq_[t][i];
+      }
+      P_.fx[i] = a;
+      P_.fz[i] = b;
+      P_.tq[i] = c;
+    }
+  }
+  worst_ratio_ = 0;
+  for (int t = 0; t < threads_; ++t)
+    if (worst[t] > worst_ratio_) {
+      worst_ratio_ = worst[t];
+      worst_pair_i_ = wi[t];
+      worst_pair_j_ = wj[t];
+    }
+  max_overlap_seen_ = std::max(max_overlap_seen_, worst_ratio_);
+  top_fx_ = top_fz_ = bottom_fx_ = bottom_fz_ = 0;
+  for (int i = 0; i < n; ++i) {
+    const Kind k = P_.kind[i];
+    if (k == Kind::top) {
+      top_fx_ += P_.fx[i];
+      top_fz_ += P_.fz[i];
+    } else if (k == Kind::bottom) {
+      bottom_fx_ += P_.fx[i];
+      bottom_fz_ += P_.fz[i];
+    } else {
+      if (k == Kind::intruder) {
+        intruder_fx_ = P_.fx[i];
+        intruder_fz_ = P_.fz[i];
+        if (p_.intruder_mode == IntruderMode::trap) P_.fz[i] += -p_.trap_k * (P_.z[i] - p_.trap_z0);
+        else if (p_.intruder_mode == IntruderMode::force) P_.fz[i] += p_.pull_fz;
+      }
+      P_.fx[i] += P_.m[i] * p_.gx;
+      P_.fz[i] += P_.m[i] * p_.gz;
+    }
+  }
+  if (p_.max_overlap > 0 && worst_ratio_ > p_.max_overlap) {
+    std::ostringstream os;
+    os << "overlap/d = " << worst_ratio_ << " above the threshold " << p_.max_overlap << " between disks "
+       << worst_pair_i_ << " and " << worst_pair_j_;
+    blow_up(os.str(), worst_pair_i_);
+  }
+}
+
+void System::refresh_forces() { compute_forces(false); }
+
+void System::blow_up(const std::string& what, int i) const {
+  std::ostringstream os;
+  os << "blow-up: " << what;
+  if (i >= 0 && static_cast<std::size_t>(i) < P_.size())
+    os << " (disk " << i << " at x = " << P_.x[i] << " m, z = " << P_.z[i] << " m, v = (" << P_.vx[i] << ", "
+       << P_.vz[i] << ") m/s)";
+  os << " at step " << step_ << ", t = " << time_ << " s, strain " << strain_;
+  throw BlowUp(os.str());
+}
+
+void System::check_state() const {
+  const std::size_t n = P_.size();
+  const double lo = bottom_surface_ - 4 * r_small_max_;
+  const double hi = top_surface() + 4 * r_small_max_;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!std::isfinite(P_.x[i]) || !std::isfinite(P_.z[i]) || !std::isfinite(P_.vx[i]) ||
+        !std::isfinite(P_.vz[i]) || !std::isfinite(P_.w[i]))
+      blow_up("non-finite position or velocity", static_cast<int>(i));
+    if (P_.kind[i] == Kind::bulk || P_.kind[i] == Kind::intruder) {
+      if (!top_idx_.empty() && (P_.z[i] < lo || P_.z[i] > hi))
+        blow_up("disk left the cell between the walls", static_cast<int>(i));
+    }
+  }
+  if (!std::isfinite(plate_z_) || !std::isfinite(plate_vz_)) blow_up("non-finite top plate position", -1);
+}
+
+void System::step() {
+  const double dt = p_.dt, half = 0.5 * dt;
+  const std::size_t n = P_.size();
+  Particles& P = P_;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!is_free(P.kind[i])) continue;
+    const double im = 1.0 / P.m[i];
+    P.vx[i] += P.fx[i] * im * half;
+    P.vz[i] += P.fz[i] * im * half;
+    P.w[i] += P.tq[i] / P.inertia[i] * half;
+    P.x[i] += P.vx[i] * dt;
+    P.z[i] += P.vz[i] * dt;
+  }
+  if (!top_idx_.empty()) {
+    plate_vz_ += (top_fz_ - p_.P0 * p_.Lx) / plate_mass_ * half;
+    plate_z_ += plate_vz_ * dt;
+    for (std::size_t k = 0; k < top_idx_.size(); ++k) {
+      const int i = top_idx_[k];
+      P.x[i] += p_.V * dt;
+      P.z[i] = top_zref_[k] + plate_z_;
+      P.vx[i] = p_.V;
+      P.vz[i] = plate_vz_;
+      P.w[i] = 0;
+    }
+  }
+  time_ += dt;
+  const double h = gap();
+  if (h > 0 && !top_idx_.empty()) strain_ += p_.V / h * dt;
+  check_state();
+  if (need_rebuild()) build_neighbours();
+  compute_forces(true);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!is_free(P.kind[i])) continue;
+    const double im = 1.0 / P.m[i];
+    P.vx[i] += P.fx[i] * im * half;
+    P.vz[i] += P.fz[i] * im * half;
+    P.w[i] += P.tq[i] / P.inertia[i] * half;
+  }
+  if (!top_idx_.empty()) {
+    plate_vz_ += (top_fz_ - p_.P0 * p_.Lx) / plate_mass_ * half;
+    for (int i : top_idx_) P.vz[i] = plate_vz_;
+  }
+  ++step_;
+}
+
+void System::run(long nsteps) {
+  for (long s = 0; s < nsteps; ++s) step();
+}
+
+std::vector<ContactRecord> System::contacts() const {
+  std::vector<ContactRecord> out;
+  const std::size_t n = P_.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    for (int k = first_[i]; k < first_[i + 1]; ++k) {
+      const int j = nbr_[k];
+      const double xj = P_.x[j] + shift_[k];
+      const double dx = P_.x[i] - xj, dz = P_.z[i] - P_.z[j];
+      const double rs = P_.r[i] + P_.r[j];
+      const double rsq = dx * dx + dz * dz;
+      if (rsq >= rs * rs) continue;
+      const double dist = std::sqrt(rsq);
+      const double nx = dx / dist, nz = dz / dist;
+      const double dvx = P_.vx[i] - P_.vx[j], dvz = P_.vz[i] - P_.vz[j];
+      const double vn = dvx * nx + dvz * nz;
+      const double vt = -dvx * nz + dvz * nx - (P_.r[i] * P_.w[i] + P_.r[j] * P_.w[j]);
+      double s = spring_[k];
+      s -= vt * p_.dt;  // the stored spring already includes this step's increment
+      const ContactForce f = hooke_history(p_.contact, rs - dist, vn, vt, p_.dt, s);
+      out.push_back({static_cast<int>(i), j, f.fn * nx - f.ft * nz, f.fn * nz + f.ft * nx, xj - P_.x[i],
+                     P_.z[j] - P_.z[i]});
+    }
+  }
+  return out;
+}
+
+double System::kinetic_energy() const {
+  double e = 0;
+  for (std::size_t i = 0; i < P_.size(); ++i)
+    if (is_free(P_.kind[i]))
+      e += 0.5 * P_.m[i] * (P_.vx[i] * P_.vx[i] + P_.vz[i] * P_.vz[i]) + 0.5 * P_.inertia[i] * P_.w[i] * P_.w[i];
+  return e;
+}
+
+// --- checkpoint state: raw binary, versioned ------------------------------
+namespace {
+constexpr char kMagic[8] = {'S', 'F', 'D', 'E', 'M', 'S', 'T', '1'};
+template <class T>
+void put(std::ostream& o, const T& v) {
+  o.write(reinterpret_cast<const char*>(&v), sizeof(T));
+}
+template <class T>
+void put(std::ostream& o, const std::vector<T>& v) {
+  const std::uint64_t n = v.size();
+  put(o, n);
+  if (n) o.write(reinterpret_cast<const char*>(v.data()), static_cast<std::streamsize>(n * sizeof(T)));
+}
+template <class T>
+void get(std::istream& in, T& v) {
+  in.read(reinterpret_cast<char*>(&v), sizeof(T));
+  if (!in) throw std::runtime_error("dem checkpoint: truncated state");
+}
+template <class T>
+void get(std::istream& in, std::vector<T>& v) {
+  std::uint64_t n = 0;
+  get(in, n);
+  if (n > (1ull << 34)) throw std::runtime_error("dem checkpoint: corrupt array length " + std::to_string(n));
+  v.resize(n);
+  if (n) in.read(reinterpret_cast<char*>(v.data()), static_cast<std::streamsize>(n * sizeof(T)));
+  if (!in) throw std::runtime_error("dem checkpoint: truncated state");
+}
+}  // namespace
+
+void System::save(std::ostream& o) const {
+  o.write(kMagic, sizeof kMagic);
+  put(o, p_);
+  put(o, P_.x); put(o, P_.z); put(o, P_.vx); put(o, P_.vz); put(o, P_.w);
+  put(o, P_.r); put(o, P_.m); put(o, P_.inertia); put(o, P_.fx); put(o, P_.fz); put(o, P_.tq);
+  put(o, P_.kind);
+  put(o, step_); put(o, time_); put(o, strain_);
+  put(o, top_idx_); put(o, top_zref_);
+  put(o, plate_z_); put(o, plate_vz_); put(o, plate_mass_); put(o, bottom_surface_); put(o, top_ref_surface_);
+  put(o, intruder_);
+  put(o, first_); put(o, nbr_); put(o, shift_); put(o, spring_); put(o, xb_); put(o, zb_);
+  put(o, rebuilds_); put(o, r_small_max_);
+  put(o, top_fx_); put(o, top_fz_); put(o, bottom_fx_); put(o, bottom_fz_);
+  put(o, intruder_fx_); put(o, intruder_fz_); put(o, max_overlap_seen_);
+  if (!o) throw std::runtime_error("dem checkpoint: write failed");
+}
+
+void System::load(std::istream& in) {
+  char magic[8];
+  in.read(magic, sizeof magic);
+  if (!in || std::memcmp(magic, kMagic, sizeof kMagic) != 0)
+    throw std::runtime_error("dem checkpoint: not a segflux DEM state (bad magic)");
+  get(in, p_);
+  get(in, P_.x); get(in, P_.z); get(in, P_.vx); get(in, P_.vz); get(in, P_.w);
+  get(in, P_.r); get(in, P_.m); get(in, P_.inertia); get(in, P_.fx); get(in, P_.fz); get(in, P_.tq);
+  get(in, P_.kind);
+  get(in, step_); get(in, time_); get(in, strain_);
+  get(in, top_idx_); get(in, top_zref_);
+  get(in, plate_z_); get(in, plate_vz_); get(in, plate_mass_); get(in, bottom_surface_); get(in, top_ref_surface_);
+  get(in, intruder_);
+  get(in, first_); get(in, nbr_); get(in, shift_); get(in, spring_); get(in, xb_); get(in, zb_);
+  get(in, rebuilds_); get(in, r_small_max_);
+  get(in, top_fx_); get(in, top_fz_); get(in, bottom_fx_); get(in, bottom_fz_);
+  get(in, intruder_fx_); get(in, intruder_fz_); get(in, max_overlap_seen_);
+  set_threads(threads_);
+}
+
+}  // namespace segflux::dem

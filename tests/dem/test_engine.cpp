@@ -1,0 +1,229 @@
+// Unit tests of the DEM engine against analytic physics: a binary collision of
+// the linear spring–dashpot (restitution and duration), the tangential spring
+// with its Coulomb cap and history, periodic wrapping, momentum conservation,
+// and the harmonic trap.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <random>
+
+#include "segflux/dem/build.hpp"
+#include "segflux/dem/contact.hpp"
+#include "segflux/dem/system.hpp"
+
+using namespace segflux::dem;
+
+namespace {
+constexpr double kRho = 2500, kD = 1.5e-3;
+
+SystemParams free_params(double Lx, double dt) {
+  SystemParams p;
+  p.Lx = Lx;
+  p.dt = dt;
+  p.skin = 0.3 * kD;
+  return p;
+}
+
+// Head-on collision of two disks along x; returns (restitution, contact duration).
+std::pair<double, double> collide(double r1, double r2, double v, double dt_fraction, const ContactParams& c) {
+  Particles P;
+  P.add(0.02, 0.0, r1, kRho, Kind::bulk);
+  P.add(0.02 + r1 + r2 + 1e-5, 0.0, r2, kRho, Kind::bulk);
+  P.vx = {v / 2, -v / 2};
+  const double meff = P.m[0] * P.m[1] / (P.m[0] + P.m[1]);
+  SystemParams p = free_params(0.1, dt_fraction * collision_time(c, meff));
+  p.contact = c;
+  System s(p, P, 1);
+  bool in = false, done = false;
+  double t_in = 0, t_out = 0;
+  for (int k = 0; k < 200000 && !done; ++k) {
+    s.step();
+    const auto& q = s.particles();
+    const double gap = (q.x[1] - q.x[0]) - (r1 + r2);
+    if (!in && gap < 0) {
+      in = true;
+      // linear interpolation of the crossing within the step
+      t_in = s.time() - s.params().dt * (-gap) / (std::abs(q.vx[1] - q.vx[0]) * s.params().dt + 1e-300);
+    } else if (in && gap >= 0) {
+      t_out = s.time() - s.params().dt * gap / (std::abs(q.vx[1] - q.vx[0]) * s.params().dt + 1e-300);
+      done = true;
+    }
+  }
+  EXPECT_TRUE(done);
+  const auto& q = s.particles();
+  const double e = (q.vx[1] - q.vx[0]) / v;
+  return {e, t_out - t_in};
+}
+}  // namespace
+
+TEST(Contact, BinaryCollisionMatchesAnalyticRestitutionAndDuration) {
+  ContactParams c;  // the paper's k_n, gamma_n (absolute, kg/s)
+  for (double ratio : {1.0, 1.3}) {
+    const double r1 = 0.5 * kD * 0.8, r2 = r1 * ratio;
+    const double m1 = kRho * std::numbers::pi * r1 * r1, m2 = kRho * std::numbers::pi * r2 * r2;
+    const double meff = m1 * m2 / (m1 + m2);
+    const auto [e, tc] = collide(r1, r2, 0.5, 1.0 / 200, c);
+    EXPECT_NEAR(e, restitution(c, meff), 0.01 * restitution(c, meff)) << "size ratio " << ratio;
+    EXPECT_NEAR(tc, collision_time(c, meff), 0.01 * collision_time(c, meff)) << "size ratio " << ratio;
+  }
+  // the analytic references themselves: β = γ/(2 √(k m_eff)); e = exp(−πβ/√(1−β²))
+  const double meff = 1e-3, beta = 12 / (2 * std::sqrt(8.1e5 * meff));
+  EXPECT_NEAR(restitution(c, meff), std::exp(-std::numbers::pi * beta / std::sqrt(1 - beta * beta)), 1e-12);
+  EXPECT_THROW(collision_time(ContactParams{1.0, 1.0, 12, 12, 0.5}, 1e-3), std::invalid_argument);
+}
+
+TEST(Contact, TangentialSpringHistoryAndCoulombCap) {
+  ContactParams c;
+  c.gamma_t = 0;  // isolate the spring
+  const double dt = 1e-6, vt = 0.1, delta = 1e-5;
+  const double fn = c.kn * delta;  // vn = 0
+  double s = 0;
+  // elastic loading: F_t = −k_t s with s = n vt dt
+  for (int k = 1; k <= 5; ++k) {
+    const ContactForce f = hooke_history(c, delta, 0.0, vt, dt, s);
+    EXPECT_NEAR(f.fn, fn, 1e-12 * fn);
+    EXPECT_NEAR(f.ft, -c.kt * k * vt * dt, 1e-9 * c.kt * k * vt * dt);
+  }
+  // keep loading until the Coulomb cap: |F_t| = μ F_n, spring rescaled to the cap
+  ContactForce f{};
+  for (int k = 0; k < 1000; ++k) f = hooke_history(c, delta, 0.0, vt, dt, s);
+  EXPECT_NEAR(f.ft, -c.mu_g * fn, 1e-12 * fn);
+  EXPECT_NEAR(s, c.mu_g * fn / c.kt, 1e-15);
+  // reverse the sliding direction: the force unloads from the cap through the
+  // spring (history), it does not jump to the opposite cap
+  const ContactForce g = hooke_history(c, delta, 0.0, -vt, dt, s);
+  EXPECT_NEAR(g.ft, -c.mu_g * fn + c.kt * vt * dt, 1e-9 * fn);
+  EXPECT_LT(std::fabs(g.ft), c.mu_g * fn);
+  // with damping, the dashpot acts while sticking
+  ContactParams d;
+  double s2 = 0;
+  const ContactForce h = hooke_history(d, delta, 0.0, vt, dt, s2);
+  EXPECT_NEAR(h.ft, -d.kt * vt * dt - d.gamma_t * vt, 1e-9);
+}
+
+TEST(Engine, TangentialHistorySurvivesNeighbourRebuilds) {
+  // A disk pressed on a fixed wall disk and dragged slowly: the stuck contact
+  // keeps its spring while the list is rebuilt many times (small skin).
+  Particles P;
+  const double r = 0.5 * kD;
+  P.add(0.05, 0.0, r, kRho, Kind::bottom);
+  P.add(0.05, 2 * r - 1e-6, r, kRho, Kind::bulk);
+  SystemParams p = free_params(0.1, 1e-7);
+  p.skin = 1e-8;
+  p.contact.gamma_t = 0;
+  p.contact.gamma_n = 0;
+  System s(p, P, 1);
+  auto& q = s.mutable_particles();
+  q.vx[1] = 0.1;  // slide to the right (1e-8 m per step, skin/2 = 5e-9 m); no force along x other than friction
+  const long before = s.rebuilds();
+  s.run(20);
+  EXPECT_GT(s.rebuilds(), before + 5);
+  // the friction force has grown monotonically in magnitude: it points to −x
+  EXPECT_LT(s.particles().fx[1], 0.0);
+  const double ft1 = s.particles().fx[1];
+  s.run(20);
+  EXPECT_LT(s.particles().fx[1], ft1);  // still loading, not reset to zero by the rebuilds
+}
+
+TEST(Engine, PeriodicWrappingAndContactAcrossTheBoundary) {
+  const double L = 0.02, r = 0.5 * kD;
+  Particles P;
+  P.add(0.2 * r, 0.0, r, kRho, Kind::bulk);
+  P.add(L - 1.6 * r, 0.0, r, kRho, Kind::bulk);  // overlaps the first through x = 0 by 0.2 r
+  SystemParams p = free_params(L, 1e-7);
+  p.contact.gamma_n = 0;
+  System s(p, P, 1);
+  // repulsion: disk 0 pushed to +x, disk 1 to −x, magnitude k_n δ
+  EXPECT_NEAR(s.particles().fx[0], p.contact.kn * 0.2 * r, 1e-9 * p.contact.kn * r);
+  EXPECT_NEAR(s.particles().fx[1], -p.contact.kn * 0.2 * r, 1e-9 * p.contact.kn * r);
+  // a lone disk crossing x = L reappears near 0
+  Particles Q;
+  Q.add(L - 0.1 * r, 0.0, r, kRho, Kind::bulk);
+  Q.vx[0] = 1.0;
+  System t(free_params(L, 1e-5), Q, 1);
+  t.run(400);  // travels 4 mm > skin/2: the list is rebuilt and x wrapped
+  const double expect = std::fmod(L - 0.1 * r + 400 * 1e-5, L);
+  EXPECT_NEAR(t.particles().x[0], expect, 1e-12);
+  EXPECT_GE(t.particles().x[0], 0.0);
+  EXPECT_LT(t.particles().x[0], L);
+}
+
+TEST(Engine, MomentumConservedWithoutWalls) {
+  for (int threads : {1, 2}) {
+    std::mt19937_64 rng(7);
+    std::uniform_real_distribution<double> U(-1, 1);
+    const double L = 30 * kD;
+    Particles P;
+    for (int a = 0; a < 20; ++a)
+      for (int b = 0; b < 20; ++b) {
+        P.add((a + 0.5) * 1.5 * kD, b * 1.5 * kD, 0.5 * kD * (1 + 0.2 * U(rng)), kRho, Kind::bulk);
+        P.vx.back() = U(rng);
+        P.vz.back() = U(rng);
+        P.w.back() = 100 * U(rng);
+      }
+    ContactParams c;
+    SystemParams p = free_params(L, collision_time(c, 1e-3) / 50);
+    System s(p, P, threads);
+    auto momentum = [&] {
+      double px = 0, pz = 0;
+      for (std::size_t i = 0; i < s.particles().size(); ++i) {
+        px += s.particles().m[i] * s.particles().vx[i];
+        pz += s.particles().m[i] * s.particles().vz[i];
+      }
+      return std::pair{px, pz};
+    };
+    const auto [px0, pz0] = momentum();
+    const double scale = 400 * 4.4e-3 * 1.0;
+    s.run(2000);
+    const auto [px1, pz1] = momentum();
+    EXPECT_NEAR(px1, px0, 1e-12 * scale) << threads << " threads";
+    EXPECT_NEAR(pz1, pz0, 1e-12 * scale) << threads << " threads";
+    EXPECT_GT(s.rebuilds(), 1);
+  }
+}
+
+TEST(Engine, TrapAloneGivesAnalyticPeriod) {
+  Particles P;
+  const double rc = 2 * kD;
+  P.add(0.01, 0.001, rc, kRho, Kind::intruder);
+  SystemParams p = free_params(0.1, 1e-5);
+  p.intruder_mode = IntruderMode::trap;
+  p.trap_k = 70;
+  p.trap_z0 = 0.0;
+  System s(p, P, 1);
+  const double T = 2 * std::numbers::pi * std::sqrt(P.m[0] / p.trap_k);
+  // time of the downward zero crossings
+  std::vector<double> cross;
+  double zprev = s.particles().z[0];
+  while (cross.size() < 4 && s.time() < 10 * T) {
+    s.step();
+    const double z = s.particles().z[0];
+    if (zprev > 0 && z <= 0) cross.push_back(s.time() - p.dt * z / (z - zprev));
+    zprev = z;
+  }
+  ASSERT_EQ(cross.size(), 4u);
+  EXPECT_NEAR((cross[3] - cross[0]) / 3, T, 1e-3 * T);
+}
+
+TEST(Engine, ForcesDeterministicAndIndependentOfThreadCountWithinRoundoff) {
+  CellSpec spec;
+  spec.width_d = 12;
+  spec.particles = 150;
+  std::mt19937_64 rng(3);
+  Particles P = build_cell(spec, rng);
+  SystemParams p;
+  p.Lx = spec.width_d * spec.d;
+  p.dt = collision_time(p.contact, lightest_pair_meff(spec)) / 50;
+  p.skin = 0.3 * spec.d;
+  p.P0 = 1600;
+  p.V = 0;
+  System a(p, P, 1), b(p, P, 2), c(p, P, 2);
+  a.run(3000);
+  b.run(3000);
+  c.run(3000);
+  for (std::size_t i = 0; i < P.size(); ++i) {
+    EXPECT_EQ(b.particles().x[i], c.particles().x[i]) << i;  // bit-for-bit at equal thread count
+    EXPECT_NEAR(a.particles().z[i], b.particles().z[i], 1e-9) << i;
+  }
+}
