@@ -1,0 +1,155 @@
+// build_scene: a scene's mechanical fields (mechanics.cpp, profile.cpp) turned
+// into the segregation fields by flux::evaluate_local at every cell centre and
+// interior face, and the solvers::Problem from the faces.
+#include <cmath>
+#include <stdexcept>
+
+#include "mechanics.hpp"
+#include "segflux/flux/scene.hpp"
+
+namespace segflux::flux {
+
+std::string scene_kind(const SceneParams& p) {
+  struct V {
+    std::string operator()(const PlaneShear&) const { return "plane_shear"; }
+    std::string operator()(const Chute&) const { return "chute"; }
+    std::string operator()(const VerticalChute&) const { return "vertical_chute"; }
+    std::string operator()(const UserProfile&) const { return "profile"; }
+  };
+  return std::visit(V{}, p);
+}
+
+double SceneResult::diagnostic(const std::string& key) const {
+  for (const auto& [k, v] : diagnostics)
+    if (k == key) return v;
+  throw std::out_of_range("scene " + kind + " has no diagnostic '" + key + "'");
+}
+
+namespace {
+
+double sign(double x) { return x > 0.0 ? 1.0 : (x < 0.0 ? -1.0 : 0.0); }
+
+LocalState local_state(const detail::Mechanics& m, std::size_t k) {
+  LocalState s;
+  s.P = m.P[k];
+  s.mu = std::abs(m.tau[k]) / m.P[k];
+  s.dPdz = m.dPdz[k];
+  s.dabstau_dz = sign(m.tau[k]) * m.dtaudz[k];
+  s.gammadot = std::abs(m.gammadot[k]);
+  s.gz = m.gz;
+  return s;
+}
+
+void push(Fields& f, const detail::Mechanics& m, std::size_t k, const LocalState& s, const LocalFlux& l) {
+  f.z.push_back(m.z[k]);
+  f.P.push_back(m.P[k]);
+  f.tau.push_back(m.tau[k]);
+  f.mu.push_back(s.mu);
+  f.I.push_back(l.I);
+  f.gammadot.push_back(m.gammadot[k]);
+  f.phi.push_back(m.phi[k]);
+  f.dPdz.push_back(s.dPdz);
+  f.dabstau_dz.push_back(s.dabstau_dz);
+  f.F_pressure.push_back(l.F_pressure);
+  f.F_shear.push_back(l.F_shear);
+  f.F_seg.push_back(l.F_seg);
+  f.w.push_back(l.w);
+  f.D.push_back(l.D);
+  f.u.push_back(m.u[k]);
+}
+
+// Name the tables the scene needs before evaluating anything, so that a missing
+// one is reported with the reason it is needed.
+std::vector<std::string> require_tables(const std::string& kind, const detail::Mechanics& m,
+                                        const laws::LawSet& laws) {
+  bool flowing = false, pressure = false, shear = false;
+  for (std::size_t k = 1; k + 1 < m.z.size(); ++k) {
+    const LocalState s = local_state(m, k);
+    if (s.gammadot == 0.0) continue;
+    flowing = true;
+    pressure = pressure || s.dPdz != 0.0;
+    shear = shear || s.dabstau_dz != 0.0;
+  }
+  if (!flowing)
+    throw std::invalid_argument(kind + ": no point of the grid flows (gammadot = 0 everywhere): nothing segregates");
+  std::vector<std::pair<std::string, std::string>> need;
+  if (pressure) need.emplace_back("F", "it has a pressure gradient dP/dz != 0");
+  if (shear) need.emplace_back("G", "it has a shear-stress gradient d|tau|/dz != 0");
+  need.emplace_back("drag", "the segregation velocity needs the drag coefficient C_d(I, R)");
+  need.emplace_back("diffusivity", "the diffusivity D = a(I) gammadot d^2 needs a(I)");
+  std::vector<std::string> names;
+  for (const auto& [name, why] : need) {
+    try {
+      (void)laws.require(name);
+    } catch (const std::runtime_error& e) {
+      throw std::runtime_error("scene '" + kind + "' needs the " + name + " table (" + why + "), but " + e.what());
+    }
+    names.push_back(name);
+  }
+  return names;
+}
+
+LocalFlux evaluate_at(const std::string& kind, const laws::LawSet& laws, const Grain& g, const LocalState& s,
+                      laws::OutOfRange policy, const char* where, std::size_t index, double z) {
+  auto ctx = [&] {
+    return kind + ": at z = " + detail::num(z) + " m (" + where + " " + std::to_string(index) +
+           ", mu = " + detail::num(s.mu) + ", P = " + detail::num(s.P) + " Pa): ";
+  };
+  try {
+    return evaluate_local(laws, g, s, policy);
+  } catch (const laws::OutOfRangeError& e) {
+    throw laws::OutOfRangeError(ctx() + e.what());
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(ctx() + e.what());
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error(ctx() + e.what());
+  }
+}
+
+}  // namespace
+
+SceneResult build_scene(const SceneSpec& spec, const laws::LawSet& laws) {
+  if (spec.cells < 2 || spec.cells > 1'000'000)
+    throw std::invalid_argument("grid.cells = " + std::to_string(spec.cells) + ": must be in [2, 1000000]");
+  laws.rheology.validate();
+  const std::string kind = scene_kind(spec.params);
+  struct Build {
+    const SceneSpec& sp;
+    const laws::Rheology& rh;
+    detail::Mechanics operator()(const PlaneShear& p) const { return detail::plane_shear(p, sp.grain, rh, sp.cells); }
+    detail::Mechanics operator()(const Chute& p) const { return detail::chute(p, sp.grain, rh, sp.cells); }
+    detail::Mechanics operator()(const VerticalChute& p) const {
+      return detail::vertical_chute(p, sp.grain, rh, sp.cells);
+    }
+    detail::Mechanics operator()(const UserProfile& p) const { return detail::profile(p, sp.grain, rh, sp.cells); }
+  };
+  const detail::Mechanics m = std::visit(Build{spec, laws.rheology}, spec.params);
+
+  SceneResult r;
+  r.kind = kind;
+  r.gz = m.gz;
+  r.tables_used = require_tables(kind, m, laws);
+  r.diagnostics = m.diagnostics;
+  const std::size_t n = static_cast<std::size_t>(spec.cells);
+  int plug = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t k = 2 * i + 1;
+    const LocalState s = local_state(m, k);
+    push(r.cells, m, k, s, evaluate_at(kind, laws, spec.grain, s, spec.policy, "cell", i, m.z[k]));
+    plug += s.gammadot == 0.0;
+  }
+  r.problem.faces.resize(n + 1);
+  for (std::size_t j = 0; j <= n; ++j) r.problem.faces[j] = m.z[2 * j];
+  for (std::size_t j = 1; j < n; ++j) {
+    const std::size_t k = 2 * j;
+    const LocalState s = local_state(m, k);
+    push(r.faces, m, k, s, evaluate_at(kind, laws, spec.grain, s, spec.policy, "face", j, m.z[k]));
+  }
+  r.problem.w = r.faces.w;
+  r.problem.D = r.faces.D;
+  r.problem.validate();
+  r.diagnostics.emplace_back("plug_cells", static_cast<double>(plug));
+  return r;
+}
+
+}  // namespace segflux::flux
