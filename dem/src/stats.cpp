@@ -124,7 +124,13 @@ MeanError block_average(std::span<const double> x) {
   double acc = 0;
   for (long k = L - 1; k >= 0; --k) {
     const auto ku = static_cast<std::size_t>(k);
-    if (s2[ku] > 0) acc += static_cast<double>(nk[ku]) * (g[ku] / s2[ku]) * (g[ku] / s2[ku]);
+    // gamma_k + (n_k - 1) s_k^2 / n_k^2 removes the O(1/n_k) bias of the lag-1 autocovariance
+    // of uncorrelated data (Jonsson 2018, definition of M_j).
+    if (s2[ku] > 0) {
+      const double nd = static_cast<double>(nk[ku]);
+      const double c = (g[ku] + (nd - 1.0) * s2[ku] / (nd * nd)) / s2[ku];
+      acc += nd * c * c;
+    }
     M[ku] = acc;
   }
   long j = L - 1;
@@ -137,7 +143,10 @@ MeanError block_average(std::span<const double> x) {
   r.stderr_ = std::sqrt(s2[ju] / static_cast<double>(nk[ju] - 1));
   r.blocks = nk[ju];
   r.block_size = 1L << j;
-  r.reliable = r.blocks >= 16;
+  // Jonsson's test has little power with few blocks: on series much shorter than needed it
+  // accepts the level with ~16 blocks whatever the correlation (checked on AR(1), rho = 0.999,
+  // n = 512). Only a plateau with >= 32 blocks is called reliable.
+  r.reliable = r.blocks >= 32;
   // 2 tau_int = (true variance of the mean) / (naive variance of the mean).
   r.tau_int = 0.5 * (r.stderr_ * r.stderr_) / (r.naive_stderr * r.naive_stderr);
   r.n_eff = static_cast<double>(n) / (2.0 * r.tau_int);
@@ -191,7 +200,9 @@ MeanError autocorrelation_mean(std::span<const double> x, double c) {
   if (tau <= 0) tau = kNaN;  // anticorrelation beyond what a variance can express
   r.tau_int = tau;
   r.block_size = M;
-  r.reliable = found;
+  // Sokal: the window estimate needs n >> tau_int (he advises n >~ 1000 tau); below 100 tau the
+  // estimate of tau_int itself is biased low (measured on AR(1)), so it is flagged.
+  r.reliable = found && static_cast<double>(n) >= 100.0 * tau;
   r.stderr_ = std::sqrt(2.0 * tau * var0 / static_cast<double>(n));
   r.n_eff = static_cast<double>(n) / (2.0 * tau);
   r.tau_int_err = tau * std::sqrt(2.0 * (2.0 * static_cast<double>(M) + 1.0) / static_cast<double>(n));

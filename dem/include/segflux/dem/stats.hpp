@@ -29,6 +29,12 @@
 //    window: the smallest M with M >= c tau_int(M) (c = 6 by default);
 //    stderr^2 = 2 tau_int C(0) / n;  var(tau_int) ~ 2 (2M+1) tau_int^2 / n.
 //
+// Accuracy measured on AR(1) (tests/dem/test_stats.cpp and the module note): with
+// n = 2^17, rho = 0.9 (tau_int = 9.5) both are within 6 % of the exact error. On short
+// series both err low: blocking by 10-25 % at n = 4096 (~430 tau_int), because the plateau
+// test cannot see the residual correlation of few blocks; Sokal's window is unbiased there
+// but noisier (±20 %). Aim for n >~ 1000 tau_int and compare the two.
+//
 // For an AR(1) process x_{t+1} = rho x_t + eps, tau_int = (1+rho)/(2(1-rho)).
 // tau_int is "in samples": n_eff = n / (2 tau_int) independent samples.
 #include <cstddef>
@@ -50,8 +56,9 @@ struct MeanError {
   long block_size = 1;           // block_average: samples per block at the chosen level;
                                  // autocorrelation_mean: the window M
   long blocks = 0;               // block_average: number of blocks at the chosen level
-  bool reliable = true;          // false when the series is too short for the estimator
-                                 // (fewer than 16 blocks at the plateau / no window found)
+  bool reliable = true;          // false when the series is too short for the estimator:
+                                 // block_average: fewer than 32 blocks at the chosen level;
+                                 // autocorrelation_mean: no window found or n < 100 tau_int
 };
 
 // Flyvbjerg–Petersen blocking with the plateau chosen by Jonsson's (2018) test.
