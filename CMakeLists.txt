@@ -39,6 +39,9 @@ add_subdirectory(drag)
 add_subdirectory(solvers)
 add_subdirectory(flux)
 add_subdirectory(dem)
+if(EXISTS ${PROJECT_SOURCE_DIR}/dem/calibrate/CMakeLists.txt)
+  add_subdirectory(dem/calibrate)
+endif()
 add_subdirectory(cli)
 
 # The executable at build/segflux (the README promises this path).
