@@ -14,3 +14,6 @@ target_link_libraries(segflux PRIVATE
   segflux::common CLI11::CLI11 tomlplusplus::tomlplusplus HDF5::HDF5 OpenMP::OpenMP_CXX segflux_warnings)
 target_compile_definitions(segflux PRIVATE SEGFLUX_VERSION="${PROJECT_VERSION}")
 install(TARGETS segflux)
+if(TARGET segflux_calibrate)
+  target_link_libraries(segflux PRIVATE segflux::calibrate)
+endif()
