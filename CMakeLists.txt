@@ -58,6 +58,10 @@ if(SEGFLUX_BUILD_BENCH)
 endif()
 
 # --- install: headers, libraries, CMake package, pkg-config ------------------
+# `cmake --install build --prefix P` installs the headers, the static and shared
+# libraries (each module's install(TARGETS) above), the CMake package
+# (find_package(segflux) → segflux::laws, segflux::flux, segflux::capi, ...; see
+# cmake/segfluxConfig.cmake.in) with its version file, and segflux.pc (C ABI).
 include(CMakePackageConfigHelpers)
 install(EXPORT segfluxTargets NAMESPACE segflux:: FILE segfluxTargets.cmake
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/segflux)
@@ -69,3 +73,8 @@ write_basic_package_version_file(${PROJECT_BINARY_DIR}/segfluxConfigVersion.cmak
 install(FILES ${PROJECT_BINARY_DIR}/segfluxConfig.cmake
               ${PROJECT_BINARY_DIR}/segfluxConfigVersion.cmake
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/segflux)
+# pkg-config: `pkg-config --cflags --libs segflux` links the shared C ABI;
+# `--static` adds what the static archives need (HDF5 C++ and C, libstdc++).
+list(JOIN HDF5_LIBRARIES " " SEGFLUX_PC_PRIVATE_LIBS)
+configure_file(cmake/segflux.pc.in ${PROJECT_BINARY_DIR}/segflux.pc @ONLY)
+install(FILES ${PROJECT_BINARY_DIR}/segflux.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)

@@ -1,14 +1,23 @@
 # segflux::laws — eq. (3.3), F/G tables, rheology, the law file.
-add_library(segflux_laws
+# Static (segflux::laws, used inside the project) and a shared twin from the same
+# sources (segflux::laws_shared, libsegflux_laws.so) for consumers who want one.
+set(_segflux_laws_sources
   src/rheology.cpp
   src/table.cpp
   src/law_set.cpp
   src/law_file.cpp)
+add_library(segflux_laws STATIC ${_segflux_laws_sources})
 add_library(segflux::laws ALIAS segflux_laws)
+add_library(segflux_laws_shared SHARED ${_segflux_laws_sources})
+add_library(segflux::laws_shared ALIAS segflux_laws_shared)
 set_target_properties(segflux_laws PROPERTIES EXPORT_NAME laws OUTPUT_NAME segflux_laws)
-target_include_directories(segflux_laws PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(segflux_laws PRIVATE HDF5::HDF5 segflux_warnings)
-install(TARGETS segflux_laws EXPORT segfluxTargets)
+set_target_properties(segflux_laws_shared PROPERTIES EXPORT_NAME laws_shared OUTPUT_NAME segflux_laws
+  VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
+foreach(t segflux_laws segflux_laws_shared)
+  target_include_directories(${t} PUBLIC
+    $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  target_link_libraries(${t} PRIVATE HDF5::HDF5 segflux_warnings)
+  target_compile_definitions(${t} PRIVATE SEGFLUX_VERSION="${PROJECT_VERSION}")
+endforeach()
+install(TARGETS segflux_laws segflux_laws_shared EXPORT segfluxTargets)
 install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-target_compile_definitions(segflux_laws PRIVATE SEGFLUX_VERSION="${PROJECT_VERSION}")

@@ -3,8 +3,9 @@
 //   F_d = −ξ v,  ξ = C_d(R, I) · η_eff,  η_eff = μ P / γ̇   (2D: η_eff in kg/s, C_d dimensionless)
 //   D   = a(I) γ̇ d²
 // C_d and a come from the LawSet's `drag` and `diffusivity` tables. Provisional
-// defaults (until the DEM calibrates them; see default_law_set()): documented
-// in drag.cpp with their source.
+// defaults (until the DEM calibrates them; see default_law_set()): C_d = 3π and
+// a = 0.04, documented with their sources in laws/law_set.hpp
+// (kProvisionalDragCd, kProvisionalDiffusivityA).
 #include "segflux/laws/table.hpp"
 
 namespace segflux::drag {

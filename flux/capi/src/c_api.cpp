@@ -1,0 +1,314 @@
+// C ABI over segflux::laws and segflux::flux::evaluate_local (segflux.h).
+//
+// Every entry point catches everything: no exception crosses the ABI. A handle
+// owns one immutable LawSet, so concurrent evaluations on it need no lock; the
+// error message is thread_local.
+//
+// The batch path is the hot loop an embedding code calls once per sweep. It
+// resolves the size ratio of every table once (Table::at_ratio), then per point
+// does only arithmetic and inline PCHIP lookups (uniform-grid index by one
+// multiplication): no virtual call, no allocation, no string, no exception, no
+// locale. Validity (inputs, required tables, calibrated range) is folded into
+// one flag per point; the first failing point is re-evaluated by the one-point
+// path, which produces the exact error of evaluate_local. The arithmetic is
+// written in the same order as evaluate_local and segregation_force so that the
+// batch and the one-point results agree to the last bit (tested to 1e-15).
+#include "segflux.h"
+
+#include <cmath>
+#include <limits>
+#include <new>
+#include <numbers>
+#include <sstream>
+#include <string>
+
+#include "segflux/flux/local.hpp"
+#include "segflux/laws/law_set.hpp"
+
+#ifndef SEGFLUX_VERSION
+#define SEGFLUX_VERSION "unknown"
+#endif
+
+struct segflux_laws {
+  segflux::laws::LawSet laws;
+};
+
+namespace {
+
+using segflux::laws::OutOfRange;
+using segflux::laws::Table;
+using segflux::laws::TableRow;
+
+thread_local std::string t_last_error;
+
+segflux_status fail(segflux_status s, const std::string& msg) {
+  try {
+    t_last_error = msg;
+  } catch (...) {  // out of memory while storing the message: keep the code
+  }
+  return s;
+}
+
+// Runs f, translating exceptions into status codes and the thread's message.
+template <class Fn>
+segflux_status guarded(const char* fn, segflux_status file_status, Fn&& f) noexcept {
+  try {
+    return f();
+  } catch (const segflux::laws::OutOfRangeError& e) {
+    return fail(SEGFLUX_ERR_OUT_OF_RANGE, std::string(fn) + ": " + e.what());
+  } catch (const std::invalid_argument& e) {
+    return fail(SEGFLUX_ERR_INVALID_ARGUMENT, std::string(fn) + ": " + e.what());
+  } catch (const std::bad_alloc&) {
+    return fail(SEGFLUX_ERR_INTERNAL, std::string(fn) + ": out of memory");
+  } catch (const std::exception& e) {
+    return fail(file_status, std::string(fn) + ": " + e.what());
+  } catch (...) {
+    return fail(SEGFLUX_ERR_INTERNAL, std::string(fn) + ": unknown C++ exception");
+  }
+}
+
+OutOfRange to_policy(int policy) {
+  if (policy == SEGFLUX_POLICY_ERROR) return OutOfRange::error;
+  if (policy == SEGFLUX_POLICY_CLAMP) return OutOfRange::clamp;
+  throw std::invalid_argument("policy = " + std::to_string(policy) + " (expected SEGFLUX_POLICY_ERROR = 0 or "
+                              "SEGFLUX_POLICY_CLAMP = 1)");
+}
+
+segflux::flux::Grain to_grain(const segflux_grain& g) {
+  auto check = [](const char* k, double v) {
+    if (!(v > 0.0) || !std::isfinite(v)) {
+      std::ostringstream os;
+      os.precision(17);
+      os << "grain." << k << " = " << v << " must be finite and > 0";
+      throw std::invalid_argument(os.str());
+    }
+  };
+  check("d", g.d);
+  check("dc", g.dc);
+  check("rho", g.rho);
+  return {g.d, g.dc, g.rho};
+}
+
+// Which tables evaluate_local needs at this state, checked before calling it so
+// that a missing table gets its own status code (the message is require()'s).
+void require_tables(const segflux::laws::LawSet& L, const segflux_state& s, segflux_status& st, std::string& msg) {
+  if (!(s.gammadot > 0.0)) return;
+  auto need = [&](const char* name, const std::optional<Table>& t) {
+    if (st == SEGFLUX_OK && !t) {
+      st = SEGFLUX_ERR_MISSING_TABLE;
+      msg = "law set " + L.provenance.source + " has no " + name + " table";
+    }
+  };
+  if (s.dPdz != 0.0) need("F", L.F);
+  if (s.dabstau_dz != 0.0) need("G", L.G);
+  need("drag", L.drag);
+  need("diffusivity", L.diffusivity);
+}
+
+segflux_status evaluate_one(const segflux_laws* laws, const segflux_grain* grain, const segflux_state* state,
+                            int policy, segflux_result* out, const std::string& where) {
+  if (!laws || !grain || !state || !out)
+    return fail(SEGFLUX_ERR_INVALID_ARGUMENT, where + ": NULL argument (laws, grain, state and out are required)");
+  return guarded(where.c_str(), SEGFLUX_ERR_INTERNAL, [&] {
+    const OutOfRange p = to_policy(policy);
+    const segflux::flux::Grain g = to_grain(*grain);
+    segflux_status st = SEGFLUX_OK;
+    std::string msg;
+    require_tables(laws->laws, *state, st, msg);
+    if (st != SEGFLUX_OK) return fail(st, where + ": " + msg);
+    const segflux::flux::LocalState s{state->mu, state->P, state->dPdz, state->dabstau_dz, state->gammadot,
+                                      state->gz};
+    const segflux::flux::LocalFlux r = segflux::flux::evaluate_local(laws->laws, g, s, p);
+    *out = {r.I, r.F, r.G, r.F_pressure, r.F_shear, r.F_seg, r.F_net, r.w, r.D};
+    return SEGFLUX_OK;
+  });
+}
+
+// ---- batch kernel -----------------------------------------------------------
+
+const Table& zero_table() {
+  // Stand-in row for a table that is absent or uncalibrated at this R: keeps the
+  // kernel branch-free; the validity flag makes sure its value is never used.
+  static const Table z("absent", "x", {0.0, 1.0}, {1.0}, {0.0, 0.0}, {0.0, 0.0}, {0, 0},
+                       segflux::laws::RatioInterpolation::none, true);
+  return z;
+}
+
+struct Rows {
+  TableRow F, G, Cd, a;
+  bool hasF, hasG, hasCd, hasA;  // present and resolvable at this R
+};
+
+TableRow resolve(const std::optional<Table>& t, double R, OutOfRange p, bool& ok) {
+  ok = false;
+  if (t) {
+    try {
+      TableRow r = t->at_ratio(R, p);
+      ok = true;
+      return r;
+    } catch (const segflux::laws::OutOfRangeError&) {  // reported by the slow path if a point needs it
+    }
+  }
+  return zero_table().at_ratio(1.0);
+}
+
+struct BatchIn {
+  const double *mu, *P, *dPdz, *dabstau_dz, *gammadot, *gz;
+  double *F_seg, *w, *D, *I, *F_net;
+};
+
+template <bool kClamp, bool kDP, bool kDT, bool kGZ>
+std::size_t kernel(const Rows& r, const segflux::flux::Grain& g, std::size_t n, const BatchIn& b) noexcept {
+  constexpr double inf = std::numeric_limits<double>::infinity();
+  constexpr double nan = std::numeric_limits<double>::quiet_NaN();
+  const double d = g.d, rho = g.rho;
+  const double area = std::numbers::pi * g.dc * g.dc / 4.0;           // as in segregation_force
+  const double mass = rho * std::numbers::pi * g.dc * g.dc / 4.0;     // as in intruder_weight_z
+  for (std::size_t i = 0; i < n; ++i) {
+    const double mu = b.mu[i], P = b.P[i], gd = b.gammadot[i];
+    const double dp = kDP ? b.dPdz[i] : 0.0;
+    const double dt = kDT ? b.dabstau_dz[i] : 0.0;
+    const double gz = kGZ ? b.gz[i] : 0.0;
+    const bool flowing = gd > 0.0;
+    const double I = gd * d / std::sqrt(P / rho);
+    const bool needF = flowing & (dp != 0.0), needG = flowing & (dt != 0.0);
+    bool ok = (P > 0.0) & (P < inf) & (gd >= 0.0) & (gd < inf) & (mu >= 0.0) & (mu < inf) &
+              (std::abs(dp) < inf) & (std::abs(dt) < inf) & (std::abs(gz) < inf) & !(flowing & (mu == 0.0));
+    ok &= !(needF & !r.hasF) & !(needG & !r.hasG) & !(flowing & !(r.hasCd & r.hasA));
+    if constexpr (!kClamp)
+      ok &= !(needF & !r.F.contains(mu)) & !(needG & !r.G.contains(mu)) &
+            !(flowing & !(r.Cd.contains(I) & r.a.contains(I)));
+    if (!ok) [[unlikely]]
+      return i;
+    const double Fe = dp != 0.0 ? r.F.eval_clamped(mu) : 0.0;
+    const double Ge = dt != 0.0 ? r.G.eval_clamped(mu) : 0.0;
+    const double fp = -area * Fe * dp;
+    const double fs = -area * Ge * dt;
+    const double fseg = fp + fs;
+    const double fnet = fseg + mass * gz;
+    const double Cd = r.Cd.eval_clamped(I), a = r.a.eval_clamped(I);
+    if (b.F_seg) b.F_seg[i] = flowing ? fseg : nan;
+    if (b.F_net) b.F_net[i] = flowing ? fnet : nan;
+    if (b.w) b.w[i] = flowing ? fnet * gd / (Cd * mu * P) : 0.0;
+    if (b.D) b.D[i] = flowing ? a * gd * d * d : 0.0;
+    if (b.I) b.I[i] = I;
+  }
+  return n;
+}
+
+using KernelFn = std::size_t (*)(const Rows&, const segflux::flux::Grain&, std::size_t, const BatchIn&) noexcept;
+
+template <bool C, bool DP, bool DT>
+KernelFn pick_gz(bool gz) { return gz ? &kernel<C, DP, DT, true> : &kernel<C, DP, DT, false>; }
+template <bool C, bool DP>
+KernelFn pick_dt(bool dt, bool gz) { return dt ? pick_gz<C, DP, true>(gz) : pick_gz<C, DP, false>(gz); }
+template <bool C>
+KernelFn pick_dp(bool dp, bool dt, bool gz) { return dp ? pick_dt<C, true>(dt, gz) : pick_dt<C, false>(dt, gz); }
+
+}  // namespace
+
+extern "C" {
+
+const char* segflux_version(void) { return SEGFLUX_VERSION; }
+
+const char* segflux_last_error(void) { return t_last_error.c_str(); }
+
+segflux_status segflux_laws_load_default(segflux_laws** out) {
+  if (!out) return fail(SEGFLUX_ERR_INVALID_ARGUMENT, "segflux_laws_load_default: out is NULL");
+  *out = nullptr;
+  return guarded("segflux_laws_load_default", SEGFLUX_ERR_INTERNAL, [&] {
+    *out = new segflux_laws{segflux::laws::default_law_set()};
+    return SEGFLUX_OK;
+  });
+}
+
+segflux_status segflux_laws_load_file(const char* path, segflux_laws** out) {
+  if (!out) return fail(SEGFLUX_ERR_INVALID_ARGUMENT, "segflux_laws_load_file: out is NULL");
+  *out = nullptr;
+  if (!path) return fail(SEGFLUX_ERR_INVALID_ARGUMENT, "segflux_laws_load_file: path is NULL");
+  return guarded("segflux_laws_load_file", SEGFLUX_ERR_FILE, [&] {
+    segflux::laws::LawSet L = segflux::laws::read_law_file(path);
+    *out = new segflux_laws{std::move(L)};
+    return SEGFLUX_OK;
+  });
+}
+
+void segflux_laws_free(segflux_laws* laws) { delete laws; }
+
+segflux_status segflux_laws_provisional(const segflux_laws* laws, int* provisional) {
+  if (!laws || !provisional) return fail(SEGFLUX_ERR_INVALID_ARGUMENT, "segflux_laws_provisional: NULL argument");
+  *provisional = laws->laws.provisional ? 1 : 0;
+  return SEGFLUX_OK;
+}
+
+segflux_status segflux_laws_has_table(const segflux_laws* laws, const char* name, int* has) {
+  if (!laws || !name || !has) return fail(SEGFLUX_ERR_INVALID_ARGUMENT, "segflux_laws_has_table: NULL argument");
+  return guarded("segflux_laws_has_table", SEGFLUX_ERR_INTERNAL, [&] {
+    const std::string n = name;
+    try {
+      laws->laws.require(n);
+      *has = 1;
+    } catch (const std::runtime_error&) {
+      *has = 0;
+    }
+    return SEGFLUX_OK;
+  });
+}
+
+segflux_status segflux_rheology(const segflux_laws* laws, double mu, double* I, double* phi) {
+  if (!laws) return fail(SEGFLUX_ERR_INVALID_ARGUMENT, "segflux_rheology: laws is NULL");
+  return guarded("segflux_rheology", SEGFLUX_ERR_INTERNAL, [&] {
+    if (!(mu >= 0.0) || !std::isfinite(mu))
+      throw std::invalid_argument("mu = " + std::to_string(mu) + " must be finite and >= 0");
+    const double i = laws->laws.rheology.I_of_mu(mu);
+    if (I) *I = i;
+    if (phi) *phi = laws->laws.rheology.phi(i);
+    return SEGFLUX_OK;
+  });
+}
+
+segflux_status segflux_evaluate(const segflux_laws* laws, const segflux_grain* grain, const segflux_state* state,
+                                int policy, segflux_result* out) {
+  return evaluate_one(laws, grain, state, policy, out, "segflux_evaluate");
+}
+
+segflux_status segflux_evaluate_batch(const segflux_laws* laws, const segflux_grain* grain, size_t n,
+                                      const double* mu, const double* P, const double* dPdz,
+                                      const double* dabstau_dz, const double* gammadot, const double* gz,
+                                      int policy, double* F_seg, double* w, double* D, double* I, double* F_net,
+                                      size_t* bad_index) {
+  if (bad_index) *bad_index = 0;
+  if (!laws || !grain)
+    return fail(SEGFLUX_ERR_INVALID_ARGUMENT, "segflux_evaluate_batch: NULL argument (laws and grain are required)");
+  if (n > 0 && (!mu || !P || !gammadot))
+    return fail(SEGFLUX_ERR_INVALID_ARGUMENT, "segflux_evaluate_batch: NULL input array (mu, P and gammadot are "
+                                              "required; dPdz, dabstau_dz, gz may be NULL)");
+  return guarded("segflux_evaluate_batch", SEGFLUX_ERR_INTERNAL, [&] {
+    const OutOfRange p = to_policy(policy);
+    const segflux::flux::Grain g = to_grain(*grain);
+    const segflux::laws::LawSet& L = laws->laws;
+    const double R = g.ratio();
+    Rows rows;
+    rows.F = resolve(L.F, R, p, rows.hasF);
+    rows.G = resolve(L.G, R, p, rows.hasG);
+    rows.Cd = resolve(L.drag, R, p, rows.hasCd);
+    rows.a = resolve(L.diffusivity, R, p, rows.hasA);
+    const BatchIn in{mu, P, dPdz, dabstau_dz, gammadot, gz, F_seg, w, D, I, F_net};
+    const KernelFn k = p == OutOfRange::clamp ? pick_dp<true>(dPdz, dabstau_dz, gz)
+                                              : pick_dp<false>(dPdz, dabstau_dz, gz);
+    const std::size_t done = k(rows, g, n, in);
+    if (done == n) return SEGFLUX_OK;
+    // Slow path on the failing point: the one-point evaluation gives the exact error.
+    if (bad_index) *bad_index = done;
+    const segflux_state s{mu[done], P[done], dPdz ? dPdz[done] : 0.0, dabstau_dz ? dabstau_dz[done] : 0.0,
+                          gammadot[done], gz ? gz[done] : 0.0};
+    segflux_result r;
+    const segflux_status st =
+        evaluate_one(laws, grain, &s, policy, &r, "segflux_evaluate_batch: point " + std::to_string(done));
+    if (st != SEGFLUX_OK) return st;
+    return fail(SEGFLUX_ERR_INTERNAL, "segflux_evaluate_batch: point " + std::to_string(done) +
+                                          " rejected by the batch check but accepted by segflux_evaluate");
+  });
+}
+
+}  // extern "C"

@@ -1,0 +1,256 @@
+// The C ABI: agreement with evaluate_local (one point and batch), error codes
+// and messages, thread-local last error, concurrent evaluation on one handle.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <random>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "segflux.h"
+#include "segflux/flux/local.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Handle {
+  segflux_laws* h = nullptr;
+  Handle() { EXPECT_EQ(segflux_laws_load_default(&h), SEGFLUX_OK) << segflux_last_error(); }
+  explicit Handle(const std::string& path) { st = segflux_laws_load_file(path.c_str(), &h); }
+  ~Handle() { segflux_laws_free(h); }
+  segflux_status st = SEGFLUX_OK;
+};
+
+// Random dense-flow states at R = 4, with some plug points (γ̇ = 0) and some
+// zero gradients mixed in.
+struct Points {
+  std::vector<double> mu, P, dPdz, dtau, gd, gz;
+  explicit Points(std::size_t n, unsigned seed = 7) {
+    std::mt19937_64 rng(seed);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    for (std::size_t i = 0; i < n; ++i) {
+      const double m = 0.285 + 0.26 * u(rng), p = 500.0 + 9000.0 * u(rng);
+      const double I = (m - 0.28) / 1.1;  // provisional rheology
+      mu.push_back(m);
+      P.push_back(p);
+      dPdz.push_back(i % 7 == 3 ? 0.0 : -2e4 * u(rng));
+      dtau.push_back(i % 5 == 1 ? 0.0 : 1e4 * (u(rng) - 0.5));
+      gd.push_back(i % 11 == 4 ? 0.0 : I * std::sqrt(p / 2500.0) / 1.5e-3);
+      gz.push_back(-9.81 * u(rng));
+    }
+  }
+};
+
+const segflux_grain kGrain{1.5e-3, 6e-3, 2500.0};
+
+bool same(double a, double b) {
+  if (std::isnan(a) || std::isnan(b)) return std::isnan(a) && std::isnan(b);
+  return std::abs(a - b) <= 1e-15 * std::max(std::abs(a), std::abs(b));
+}
+
+}  // namespace
+
+TEST(CApi, OnePointMatchesEvaluateLocal) {
+  Handle L;
+  const Points pts(200);
+  for (std::size_t i = 0; i < pts.mu.size(); ++i) {
+    const segflux_state s{pts.mu[i], pts.P[i], pts.dPdz[i], pts.dtau[i], pts.gd[i], pts.gz[i]};
+    segflux_result r;
+    ASSERT_EQ(segflux_evaluate(L.h, &kGrain, &s, SEGFLUX_POLICY_ERROR, &r), SEGFLUX_OK) << segflux_last_error();
+    const auto ref = segflux::flux::evaluate_local(segflux::laws::default_law_set(), {1.5e-3, 6e-3, 2500.0},
+                                                   {s.mu, s.P, s.dPdz, s.dabstau_dz, s.gammadot, s.gz});
+    EXPECT_TRUE(same(r.F_seg, ref.F_seg)) << i << ": " << r.F_seg << " vs " << ref.F_seg;
+    EXPECT_TRUE(same(r.F_net, ref.F_net)) << i;
+    EXPECT_TRUE(same(r.w, ref.w)) << i;
+    EXPECT_TRUE(same(r.D, ref.D)) << i;
+    EXPECT_TRUE(same(r.I, ref.I)) << i;
+    EXPECT_TRUE(same(r.F, ref.F)) << i;
+    EXPECT_TRUE(same(r.G, ref.G)) << i;
+  }
+}
+
+TEST(CApi, BatchMatchesOnePoint) {
+  Handle L;
+  const Points pts(1000);
+  const std::size_t n = pts.mu.size();
+  std::vector<double> Fs(n), w(n), D(n), I(n), Fn(n);
+  size_t bad = 99;
+  ASSERT_EQ(segflux_evaluate_batch(L.h, &kGrain, n, pts.mu.data(), pts.P.data(), pts.dPdz.data(), pts.dtau.data(),
+                                   pts.gd.data(), pts.gz.data(), SEGFLUX_POLICY_ERROR, Fs.data(), w.data(), D.data(),
+                                   I.data(), Fn.data(), &bad),
+            SEGFLUX_OK)
+      << segflux_last_error();
+  EXPECT_EQ(bad, 0u);
+  int plugs = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const segflux_state s{pts.mu[i], pts.P[i], pts.dPdz[i], pts.dtau[i], pts.gd[i], pts.gz[i]};
+    segflux_result r;
+    ASSERT_EQ(segflux_evaluate(L.h, &kGrain, &s, SEGFLUX_POLICY_ERROR, &r), SEGFLUX_OK);
+    EXPECT_TRUE(same(Fs[i], r.F_seg)) << i << ": " << Fs[i] << " vs " << r.F_seg;
+    EXPECT_TRUE(same(w[i], r.w)) << i;
+    EXPECT_TRUE(same(D[i], r.D)) << i;
+    EXPECT_TRUE(same(I[i], r.I)) << i;
+    EXPECT_TRUE(same(Fn[i], r.F_net)) << i;
+    plugs += pts.gd[i] == 0.0;
+  }
+  EXPECT_GT(plugs, 50);  // the plug branch was exercised
+}
+
+TEST(CApi, BatchNullGradientsMeanZeroAndNeedNoTable) {
+  // A law file without G, evaluated with dabstau_dz = NULL: the G table is not needed.
+  const fs::path dir = fs::path(SEGFLUX_BINARY_DIR) / "tests" / "laws" / "tmp";
+  fs::create_directories(dir);
+  const std::string path = (dir / "capi_no_g.h5").string();
+  segflux::laws::LawSet noG = segflux::laws::default_law_set();
+  noG.G.reset();
+  noG.provenance.source = path;
+  segflux::laws::write_law_file(path, noG);
+  Handle L(path);
+  ASSERT_EQ(L.st, SEGFLUX_OK) << segflux_last_error();
+  int has = -1;
+  ASSERT_EQ(segflux_laws_has_table(L.h, "G", &has), SEGFLUX_OK);
+  EXPECT_EQ(has, 0);
+  const Points pts(100);
+  std::vector<double> w(100), w1(100), Fs(100), D(100);
+  ASSERT_EQ(segflux_evaluate_batch(L.h, &kGrain, 100, pts.mu.data(), pts.P.data(), pts.dPdz.data(), nullptr,
+                                   pts.gd.data(), nullptr, SEGFLUX_POLICY_ERROR, Fs.data(), w.data(), D.data(),
+                                   nullptr, nullptr, nullptr),
+            SEGFLUX_OK)
+      << segflux_last_error();
+  for (std::size_t i = 0; i < 100; ++i) {
+    const segflux_state s{pts.mu[i], pts.P[i], pts.dPdz[i], 0.0, pts.gd[i], 0.0};
+    segflux_result r;
+    ASSERT_EQ(segflux_evaluate(L.h, &kGrain, &s, SEGFLUX_POLICY_ERROR, &r), SEGFLUX_OK);
+    EXPECT_TRUE(same(w[i], r.w)) << i;
+    EXPECT_TRUE(same(Fs[i], r.F_seg)) << i;
+  }
+  // With a shear-stress gradient the missing G is reported, with its point.
+  size_t bad = 0;
+  EXPECT_EQ(segflux_evaluate_batch(L.h, &kGrain, 100, pts.mu.data(), pts.P.data(), pts.dPdz.data(), pts.dtau.data(),
+                                   pts.gd.data(), nullptr, SEGFLUX_POLICY_ERROR, Fs.data(), w.data(), D.data(),
+                                   nullptr, nullptr, &bad),
+            SEGFLUX_ERR_MISSING_TABLE);
+  EXPECT_EQ(bad, 0u);  // point 0 has dtau != 0 and γ̇ > 0
+  const std::string m = segflux_last_error();
+  EXPECT_NE(m.find("no G table"), std::string::npos) << m;
+  EXPECT_NE(m.find("point 0"), std::string::npos) << m;
+}
+
+TEST(CApi, ErrorsHaveCodesAndMessages) {
+  Handle L;
+  segflux_state s{0.39, 1000.0, -2e4, 3000.0, 50.0, -9.81};
+  segflux_result r;
+  const segflux_grain r2{1.5e-3, 3e-3, 2500.0};  // R = 2, not calibrated
+  EXPECT_EQ(segflux_evaluate(L.h, &r2, &s, SEGFLUX_POLICY_ERROR, &r), SEGFLUX_ERR_OUT_OF_RANGE);
+  EXPECT_NE(std::string(segflux_last_error()).find("1, 4"), std::string::npos) << segflux_last_error();
+  s.mu = 0.2;
+  EXPECT_EQ(segflux_evaluate(L.h, &kGrain, &s, SEGFLUX_POLICY_ERROR, &r), SEGFLUX_ERR_OUT_OF_RANGE);
+  EXPECT_NE(std::string(segflux_last_error()).find("mu = 0.2"), std::string::npos) << segflux_last_error();
+  EXPECT_EQ(segflux_evaluate(L.h, &kGrain, &s, SEGFLUX_POLICY_CLAMP, &r), SEGFLUX_OK);
+  s.mu = 0.39;
+  s.P = -5.0;
+  EXPECT_EQ(segflux_evaluate(L.h, &kGrain, &s, SEGFLUX_POLICY_ERROR, &r), SEGFLUX_ERR_INVALID_ARGUMENT);
+  EXPECT_NE(std::string(segflux_last_error()).find("P = -5"), std::string::npos) << segflux_last_error();
+  EXPECT_EQ(segflux_evaluate(L.h, &kGrain, &s, 7, &r), SEGFLUX_ERR_INVALID_ARGUMENT);
+  EXPECT_EQ(segflux_evaluate(nullptr, &kGrain, &s, 0, &r), SEGFLUX_ERR_INVALID_ARGUMENT);
+  const segflux_grain bad_grain{0.0, 6e-3, 2500.0};
+  s.P = 1000.0;
+  EXPECT_EQ(segflux_evaluate(L.h, &bad_grain, &s, 0, &r), SEGFLUX_ERR_INVALID_ARGUMENT);
+  EXPECT_NE(std::string(segflux_last_error()).find("grain.d = 0"), std::string::npos) << segflux_last_error();
+
+  segflux_laws* h = reinterpret_cast<segflux_laws*>(0x1);
+  EXPECT_EQ(segflux_laws_load_file("/nonexistent/laws.h5", &h), SEGFLUX_ERR_FILE);
+  EXPECT_EQ(h, nullptr);
+  EXPECT_NE(std::string(segflux_last_error()).find("/nonexistent/laws.h5"), std::string::npos);
+}
+
+TEST(CApi, BatchReportsFirstBadPoint) {
+  Handle L;
+  Points pts(50);
+  pts.mu[17] = 0.1;
+  pts.gd[17] = 10.0;
+  pts.P[31] = std::nan("");
+  std::vector<double> w(50), Fs(50), D(50);
+  size_t bad = 0;
+  EXPECT_EQ(segflux_evaluate_batch(L.h, &kGrain, 50, pts.mu.data(), pts.P.data(), pts.dPdz.data(), pts.dtau.data(),
+                                   pts.gd.data(), pts.gz.data(), SEGFLUX_POLICY_ERROR, Fs.data(), w.data(), D.data(),
+                                   nullptr, nullptr, &bad),
+            SEGFLUX_ERR_OUT_OF_RANGE);
+  EXPECT_EQ(bad, 17u);
+  EXPECT_NE(std::string(segflux_last_error()).find("point 17"), std::string::npos) << segflux_last_error();
+  pts.mu[17] = 0.4;
+  EXPECT_EQ(segflux_evaluate_batch(L.h, &kGrain, 50, pts.mu.data(), pts.P.data(), pts.dPdz.data(), pts.dtau.data(),
+                                   pts.gd.data(), pts.gz.data(), SEGFLUX_POLICY_CLAMP, Fs.data(), w.data(), D.data(),
+                                   nullptr, nullptr, &bad),
+            SEGFLUX_ERR_INVALID_ARGUMENT);  // NaN is never clamped
+  EXPECT_EQ(bad, 31u);
+  EXPECT_EQ(segflux_evaluate_batch(L.h, &kGrain, 50, nullptr, pts.P.data(), nullptr, nullptr, pts.gd.data(), nullptr,
+                                   0, Fs.data(), w.data(), D.data(), nullptr, nullptr, &bad),
+            SEGFLUX_ERR_INVALID_ARGUMENT);
+}
+
+TEST(CApi, LastErrorIsThreadLocal) {
+  Handle L;
+  segflux_state s{0.39, -1.0, 0.0, 0.0, 1.0, 0.0};
+  segflux_result r;
+  ASSERT_EQ(segflux_evaluate(L.h, &kGrain, &s, 0, &r), SEGFLUX_ERR_INVALID_ARGUMENT);
+  std::string other = "unset";
+  std::thread t([&] { other = segflux_last_error(); });
+  t.join();
+  EXPECT_EQ(other, "");
+  EXPECT_NE(std::string(segflux_last_error()), "");
+}
+
+TEST(CApi, ConcurrentBatchesOnOneHandle) {
+  Handle L;
+  const std::size_t n = 20000;
+  const Points pts(n, 11);
+  std::vector<double> ref(n), Fs(n), D(n);
+  ASSERT_EQ(segflux_evaluate_batch(L.h, &kGrain, n, pts.mu.data(), pts.P.data(), pts.dPdz.data(), pts.dtau.data(),
+                                   pts.gd.data(), pts.gz.data(), 0, Fs.data(), ref.data(), D.data(), nullptr, nullptr,
+                                   nullptr),
+            SEGFLUX_OK);
+  constexpr int kThreads = 4;
+  std::vector<std::vector<double>> w(kThreads, std::vector<double>(n));
+  std::vector<int> status(kThreads, -1), mismatches(kThreads, 0);
+  std::vector<std::thread> th;
+  for (int k = 0; k < kThreads; ++k)
+    th.emplace_back([&, k] {
+      std::vector<double> f(n), d(n);
+      for (int rep = 0; rep < 20 && status[k] <= 0; ++rep) {
+        status[k] = segflux_evaluate_batch(L.h, &kGrain, n, pts.mu.data(), pts.P.data(), pts.dPdz.data(),
+                                           pts.dtau.data(), pts.gd.data(), pts.gz.data(), 0, f.data(), w[k].data(),
+                                           d.data(), nullptr, nullptr, nullptr);
+        // and the one-point path concurrently
+        for (std::size_t i = rep; i < n; i += 997) {
+          const segflux_state s{pts.mu[i], pts.P[i], pts.dPdz[i], pts.dtau[i], pts.gd[i], pts.gz[i]};
+          segflux_result r;
+          if (segflux_evaluate(L.h, &kGrain, &s, 0, &r) != SEGFLUX_OK || !same(r.w, ref[i])) ++mismatches[k];
+        }
+      }
+    });
+  for (auto& t : th) t.join();
+  for (int k = 0; k < kThreads; ++k) {
+    EXPECT_EQ(status[k], SEGFLUX_OK) << "thread " << k;
+    EXPECT_EQ(mismatches[k], 0) << "thread " << k;
+    for (std::size_t i = 0; i < n; ++i) ASSERT_TRUE(same(w[k][i], ref[i])) << "thread " << k << " point " << i;
+  }
+}
+
+TEST(CApi, RheologyAndMetadata) {
+  Handle L;
+  double I = -1, phi = -1;
+  ASSERT_EQ(segflux_rheology(L.h, 0.39, &I, &phi), SEGFLUX_OK);
+  EXPECT_NEAR(I, 0.11 / 1.1, 1e-15);
+  EXPECT_NEAR(phi, 0.82 - 0.31 * 0.1, 1e-15);
+  ASSERT_EQ(segflux_rheology(L.h, 0.2, &I, nullptr), SEGFLUX_OK);
+  EXPECT_EQ(I, 0.0);
+  EXPECT_EQ(segflux_rheology(L.h, std::nan(""), &I, &phi), SEGFLUX_ERR_INVALID_ARGUMENT);
+  int prov = -1;
+  ASSERT_EQ(segflux_laws_provisional(L.h, &prov), SEGFLUX_OK);
+  EXPECT_EQ(prov, 1);
+  EXPECT_FALSE(std::string(segflux_version()).empty());
+}
