@@ -1,5 +1,559 @@
-// placeholder: replaced by the module that owns `segflux predict`
+// `segflux predict [SCENE.toml] [-o DIR] [--transient T] [--method NAME] [--laws FILE] [--plot]`
+//
+// Reads a scene (TOML, schema in flux/README.md; without SCENE the built-in
+// default below: the paper's shear cell), builds its fields with
+// flux::build_scene, solves the steady state (always) and, with --transient T
+// or [solve] t_end, the transient from the initial profile, and writes
+// DIR/profile.csv, DIR/profile.h5, DIR/summary.toml (and DIR/profile.png with
+// --plot) through one common::OutputSet: either the whole set appears or none
+// of it. Every key of the scene is read through common::Section, so an unknown
+// key, a key of another scene type or a missing key is an error naming file:line.
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <sstream>
+#include <stdexcept>
+
+#include <H5Cpp.h>
+#include <toml++/toml.h>
+
 #include "commands.hpp"
+#include "segflux/common/config.hpp"
+#include "segflux/common/h5.hpp"
+#include "segflux/common/output.hpp"
+#include "segflux/flux/profile_csv.hpp"
+#include "segflux/flux/scene.hpp"
+#include "segflux/laws/law_set.hpp"
+#include "segflux/solvers/steady.hpp"
+#include "segflux/solvers/transient.hpp"
+
 namespace segflux::cli {
-void register_predict(CLI::App& app) { app.add_subcommand("predict", "(not yet built)"); }
+namespace {
+
+namespace fs = std::filesystem;
+using common::Section;
+
+/// The transient back end when neither --method nor [solve] method names one.
+/// One constant: the lead sets it from the solver benchmark.
+constexpr const char* kDefaultTransientMethod = "implicit";
+
+/// The built-in default scene: the paper's shear cell (GFP 2016 §2, fig. 2e,f):
+/// vertical gravity 7.5 m/s², P₀ = 1600 Pa, V = 2.5 m/s, h = 40 d, d = 1.5 mm,
+/// d_c = 4d. It has no shear-stress gradient, so it needs only F (no G).
+constexpr const char* kDefaultScene = R"(# segflux built-in default scene: the shear cell of GFP 2016, fig. 2(e,f)
+scene = "plane_shear"
+name = "default: paper cell, plane shear, vertical gravity, R = 4"
+
+[grain]
+d = 1.5e-3
+ratio = 4.0
+rho = 2500.0
+
+[grid]
+cells = 200
+
+[plane_shear]
+h = 0.06
+P0 = 1600.0
+V = 2.5
+g = [0.0, -7.5]
+)";
+
+struct Initial {
+  std::string kind = "uniform";
+  double c = 1.0;
+  double z_min = 0.0, z_max = 0.0;  // layer only
+};
+
+struct SceneFile {
+  flux::SceneSpec spec;
+  std::string file;        // the scene file ("<built-in default scene>" without one)
+  std::string laws_file;   // empty: built-in law set
+  Initial initial;
+  std::string method = kDefaultTransientMethod;
+  double t_end = 0.0;      // 0: no transient
+  double rtol = 1e-6, atol = 1e-12;
+  toml::table used;        // the scene actually used, defaults filled in
+};
+
+fs::path resolve(const fs::path& base, const std::string& p) {
+  const fs::path q(p);
+  return q.is_absolute() ? q : base / q;
+}
+
+SceneFile read_scene(const common::Document& doc, const fs::path& base_dir, const std::string& default_name) {
+  SceneFile s;
+  s.file = doc.file();
+  const Section root = doc.root();
+  const std::string kind = root.choice("scene", {"plane_shear", "chute", "vertical_chute", "profile"});
+  s.spec.name = root.string("name", default_name);
+
+  const Section grain = root.table("grain");
+  s.spec.grain.d = grain.positive("d");
+  if (grain.has("ratio") == grain.has("dc"))
+    grain.fail(grain.has("ratio") ? "dc" : "ratio", "give exactly one of [grain] ratio = d_c/d or dc = d_c [m]");
+  s.spec.grain.dc = grain.has("ratio") ? grain.positive("ratio") * s.spec.grain.d : grain.positive("dc");
+  s.spec.grain.rho = grain.positive("rho", 2500.0);
+
+  std::string policy = "error";
+  if (auto laws = root.optional_table("laws")) {
+    if (laws->has("file")) s.laws_file = resolve(base_dir, laws->string("file")).string();
+    policy = laws->choice("out_of_range", {"error", "clamp"}, "error");
+  }
+  s.spec.policy = laws::out_of_range_from_string(policy);
+
+  if (auto grid = root.optional_table("grid")) {
+    const long cells = grid->integer("cells", 200);
+    if (cells < 2 || cells > 1'000'000) grid->fail("cells", "must be in [2, 1000000]");
+    s.spec.cells = static_cast<int>(cells);
+  }
+
+  toml::table scene_used;
+  const Section t = root.table(kind);
+  if (kind == "plane_shear") {
+    flux::PlaneShear p;
+    p.h = t.positive("h");
+    p.P0 = t.positive("P0");
+    p.V = t.positive("V");
+    const auto g = t.numbers("g", 2);
+    p.gx = g[0];
+    p.gz = g[1];
+    s.spec.params = p;
+    scene_used.insert("h", p.h);
+    scene_used.insert("P0", p.P0);
+    scene_used.insert("V", p.V);
+    scene_used.insert("g", toml::array{p.gx, p.gz});
+  } else if (kind == "chute") {
+    flux::Chute p;
+    p.h = t.positive("h");
+    p.theta_deg = t.positive("theta_deg");
+    if (!(p.theta_deg < 90.0)) t.fail("theta_deg", "must be below 90");
+    p.g = t.positive("g", 9.81);
+    s.spec.params = p;
+    scene_used.insert("h", p.h);
+    scene_used.insert("theta_deg", p.theta_deg);
+    scene_used.insert("g", p.g);
+  } else if (kind == "vertical_chute") {
+    flux::VerticalChute p;
+    p.W = t.positive("W");
+    p.P_wall = t.positive("P_wall");
+    p.g = t.number("g", 9.81);
+    if (p.g == 0.0) t.fail("g", "must be non-zero (gravity along x drives the flow)");
+    s.spec.params = p;
+    scene_used.insert("W", p.W);
+    scene_used.insert("P_wall", p.P_wall);
+    scene_used.insert("g", p.g);
+  } else {
+    const std::string csv = resolve(base_dir, t.string("file")).string();
+    flux::UserProfile p = flux::read_profile_csv(csv);
+    p.gz = t.number("gz");
+    s.spec.params = p;
+    scene_used.insert("file", csv);
+    scene_used.insert("gz", p.gz);
+  }
+
+  if (auto init = root.optional_table("initial")) {
+    s.initial.kind = init->choice("kind", {"uniform", "layer"}, "uniform");
+    s.initial.c = init->positive("c", 1.0);
+    if (s.initial.kind == "layer") {
+      s.initial.z_min = init->number("z_min");
+      s.initial.z_max = init->number("z_max");
+      if (!(s.initial.z_max > s.initial.z_min)) init->fail("z_max", "must exceed z_min");
+    }
+  }
+  if (auto solve = root.optional_table("solve")) {
+    s.method = solve->choice("method", solvers::transient_methods(), kDefaultTransientMethod);
+    s.t_end = solve->positive("t_end", 0.0);
+    s.rtol = solve->positive("rtol", s.rtol);
+    s.atol = solve->positive("atol", s.atol);
+  }
+  doc.finish();
+
+  toml::table& u = s.used;
+  u.insert("scene", kind);
+  u.insert("name", s.spec.name);
+  u.insert("grain", toml::table{{"d", s.spec.grain.d}, {"dc", s.spec.grain.dc},
+                                {"ratio", s.spec.grain.ratio()}, {"rho", s.spec.grain.rho}});
+  u.insert("grid", toml::table{{"cells", s.spec.cells}});
+  u.insert(kind, std::move(scene_used));
+  return s;
+}
+
+// Fill in what the command line overrides and what the run used.
+void finish_used(SceneFile& s) {
+  s.used.insert_or_assign("laws", toml::table{{"file", s.laws_file.empty() ? std::string("built-in") : s.laws_file},
+                                              {"out_of_range", laws::to_string(s.spec.policy)}});
+  toml::table init{{"kind", s.initial.kind}, {"c", s.initial.c}};
+  if (s.initial.kind == "layer") {
+    init.insert("z_min", s.initial.z_min);
+    init.insert("z_max", s.initial.z_max);
+  }
+  s.used.insert_or_assign("initial", std::move(init));
+  toml::table solve{{"steady", true}};
+  if (s.t_end > 0.0) {
+    solve.insert("method", s.method);
+    solve.insert("t_end", s.t_end);
+    solve.insert("rtol", s.rtol);
+    solve.insert("atol", s.atol);
+  }
+  s.used.insert_or_assign("solve", std::move(solve));
+}
+
+std::vector<double> initial_profile(const SceneFile& s, const std::vector<double>& z) {
+  std::vector<double> c(z.size(), s.initial.c);
+  if (s.initial.kind == "layer") {
+    int inside = 0;
+    for (std::size_t i = 0; i < z.size(); ++i) {
+      const bool in = z[i] >= s.initial.z_min && z[i] <= s.initial.z_max;
+      c[i] = in ? s.initial.c : 0.0;
+      inside += in;
+    }
+    if (!inside)
+      throw std::invalid_argument(s.file + ": [initial] layer z_min = " + std::to_string(s.initial.z_min) +
+                                  ", z_max = " + std::to_string(s.initial.z_max) + " contains no cell centre");
+  }
+  return c;
+}
+
+// Largest SG face flux of the steady profile relative to the largest advective
+// flux |w| max(c_i, c_{i+1}): the steady solver's accuracy statement (0 is exact).
+double steady_flux_residual(const solvers::Problem& p, const std::vector<double>& c) {
+  const auto zc = p.centres();
+  double jmax = 0.0, amax = 0.0;
+  for (std::size_t j = 0; j + 1 < c.size(); ++j) {
+    const double J = solvers::sg_flux(p.w[j], p.D[j], zc[j + 1] - zc[j], c[j], c[j + 1]);
+    jmax = std::max(jmax, std::abs(J));
+    amax = std::max(amax, std::abs(p.w[j]) * std::max(c[j], c[j + 1]));
+  }
+  return amax > 0.0 ? jmax / amax : 0.0;
+}
+
+std::string fmt(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.6g", v);
+  return buf;
+}
+
+std::string csv_num(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+
+// The plotting script: $SEGFLUX_PLOT_SCRIPT, then share/segflux next to an
+// installed executable, then the source tree this file was compiled from.
+fs::path find_plot_script() {
+  if (const char* env = std::getenv("SEGFLUX_PLOT_SCRIPT")) return env;
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  std::vector<fs::path> candidates;
+  if (!ec) candidates.push_back(exe.parent_path().parent_path() / "share" / "segflux" / "plot_profile.py");
+  candidates.push_back(fs::path(__FILE__).parent_path() / "plot_profile.py");
+  for (const auto& c : candidates)
+    if (fs::exists(c, ec)) return c;
+  std::string list;
+  for (const auto& c : candidates) list += " " + c.string();
+  throw std::runtime_error("--plot: cannot find plot_profile.py (looked at:" + list +
+                           "; set SEGFLUX_PLOT_SCRIPT to its path)");
+}
+
+void run_plot(const fs::path& h5, const fs::path& png, const std::string& title) {
+  const char* python = "/usr/bin/python3";
+  if (::access(python, X_OK) != 0)
+    throw std::runtime_error(std::string("--plot needs ") + python +
+                             " with matplotlib and h5py (Debian: apt-get install python3-matplotlib python3-h5py)");
+  const std::string script = find_plot_script().string();
+  const std::string a1 = h5.string(), a2 = png.string();
+  std::vector<char*> argv = {const_cast<char*>(python), const_cast<char*>(script.c_str()),
+                             const_cast<char*>(a1.c_str()), const_cast<char*>(a2.c_str()),
+                             const_cast<char*>(title.c_str()), nullptr};
+  std::fflush(nullptr);
+  const pid_t pid = ::fork();
+  if (pid < 0) throw std::runtime_error("--plot: fork failed");
+  if (pid == 0) {
+    ::execv(python, argv.data());
+    std::_Exit(127);
+  }
+  int status = 0;
+  if (::waitpid(pid, &status, 0) < 0) throw std::runtime_error("--plot: waitpid failed");
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0)
+    throw std::runtime_error("--plot: " + std::string(python) + " " + script + " failed (exit status " +
+                             std::to_string(WIFEXITED(status) ? WEXITSTATUS(status) : -1) +
+                             "); is python3-matplotlib/python3-h5py installed?");
+}
+
+struct Run {
+  flux::SceneResult scene;
+  std::vector<double> c0, c_steady;
+  solvers::SteadyResult steady;
+  std::optional<solvers::TransientResult> transient;
+  double steady_mass_drift = 0, steady_residual = 0, distance_l1 = 0, distance_max = 0;
+  double wall_s = 0;
+};
+
+void write_csv(const fs::path& path, const flux::Fields& f, const std::vector<double>& c) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  if (!out) throw std::runtime_error("cannot write '" + path.string() + "'");
+  out << "z,c,P,tau,mu,I,gammadot,phi,F_seg,w,D\n";
+  for (std::size_t i = 0; i < f.size(); ++i)
+    out << csv_num(f.z[i]) << ',' << csv_num(c[i]) << ',' << csv_num(f.P[i]) << ',' << csv_num(f.tau[i]) << ','
+        << csv_num(f.mu[i]) << ',' << csv_num(f.I[i]) << ',' << csv_num(f.gammadot[i]) << ',' << csv_num(f.phi[i])
+        << ',' << csv_num(f.F_seg[i]) << ',' << csv_num(f.w[i]) << ',' << csv_num(f.D[i]) << '\n';
+  out.flush();
+  if (!out) throw std::runtime_error("error writing '" + path.string() + "'");
+}
+
+void write_h5(const fs::path& path, const SceneFile& s, const laws::LawSet& laws, const Run& r,
+              const std::vector<double>& c) {
+  try {
+    H5::Exception::dontPrint();
+    H5::H5File f(path.string(), H5F_ACC_TRUNC);
+    namespace h5 = common::h5;
+    const flux::Fields& x = r.scene.cells;
+    h5::dataset(f, "z", x.z, "m");
+    h5::dataset(f, "c", c, "1 (relative)");
+    h5::dataset(f, "c_steady", r.c_steady, "1 (relative)");
+    if (r.transient) h5::dataset(f, "c_transient", r.transient->c, "1 (relative)");
+    h5::dataset(f, "c_initial", r.c0, "1 (relative)");
+    h5::dataset(f, "P", x.P, "Pa");
+    h5::dataset(f, "tau", x.tau, "Pa");
+    h5::dataset(f, "mu", x.mu, "1");
+    h5::dataset(f, "I", x.I, "1");
+    h5::dataset(f, "gammadot", x.gammadot, "1/s");
+    h5::dataset(f, "phi", x.phi, "1");
+    h5::dataset(f, "dPdz", x.dPdz, "Pa/m");
+    h5::dataset(f, "dabstau_dz", x.dabstau_dz, "Pa/m");
+    h5::dataset(f, "F_pressure", x.F_pressure, "N");
+    h5::dataset(f, "F_shear", x.F_shear, "N");
+    h5::dataset(f, "F_seg", x.F_seg, "N");
+    h5::dataset(f, "w", x.w, "m/s");
+    h5::dataset(f, "D", x.D, "m^2/s");
+    h5::dataset(f, "u", x.u, "m/s");
+    h5::dataset(f, "faces", r.scene.problem.faces, "m");
+    h5::dataset(f, "w_faces", r.scene.problem.w, "m/s");
+    h5::dataset(f, "D_faces", r.scene.problem.D, "m^2/s");
+    h5::toml_attributes(f, s.used, "scene");
+    h5::attr(f, "laws.source", laws.provenance.source);
+    h5::attr(f, "laws.command", laws.provenance.command);
+    h5::attr(f, "laws.version", laws.provenance.version);
+    h5::attr(f, "laws.date", laws.provenance.date);
+    h5::attr(f, "laws.provisional", laws.provisional);
+    h5::attr(f, "laws.provisional_parts", laws.provisional_parts);
+    std::string used;
+    for (const auto& t : r.scene.tables_used) used += (used.empty() ? "" : ",") + t;
+    h5::attr(f, "laws.tables_used", used);
+    h5::attr(f, "provisional", laws.provisional);
+    h5::attr(f, "segflux.version", std::string(SEGFLUX_VERSION));
+    h5::attr(f, "created", common::utc_now_iso8601());
+    h5::attr(f, "c.meaning", std::string(r.transient ? "transient at t_end" : "steady state"));
+    for (const auto& [k, v] : r.scene.diagnostics) h5::attr(f, "diagnostics." + k, v);
+    f.close();
+  } catch (const H5::Exception& e) {
+    throw std::runtime_error(path.string() + ": HDF5 error in " + e.getFuncName() + ": " + e.getDetailMsg());
+  }
+}
+
+toml::table summary_table(const SceneFile& s, const laws::LawSet& laws, const Run& r, const std::vector<double>& c) {
+  toml::table t;
+  t.insert("scene", r.scene.kind);
+  t.insert("name", s.spec.name);
+  t.insert("method", r.transient ? r.transient->method : std::string("steady"));
+  t.insert("wall_time_s", r.wall_s);
+  t.insert("mass_drift", r.transient ? r.transient->mass_drift : r.steady_mass_drift);
+  t.insert("c_bottom", c.front());
+  t.insert("c_top", c.back());
+  t.insert("cells", static_cast<int64_t>(c.size()));
+  t.insert("provisional", laws.provisional);
+  if (laws.provisional) t.insert("provisional_parts", laws.provisional_parts);
+  t.insert("laws", laws.provenance.source);
+  toml::array tables;
+  for (const auto& n : r.scene.tables_used) tables.push_back(n);
+  t.insert("tables_used", std::move(tables));
+  toml::table st;
+  st.insert("wall_time_s", r.steady.wall_s);
+  st.insert("mass_drift", r.steady_mass_drift);
+  st.insert("c_bottom", r.c_steady.front());
+  st.insert("c_top", r.c_steady.back());
+  st.insert("regions", r.steady.regions);
+  st.insert("flux_residual", r.steady_residual);
+  st.insert("accuracy", "largest face flux of the steady profile relative to the largest advective flux |w| c: " +
+                            fmt(r.steady_residual));
+  if (!r.steady.note.empty()) st.insert("note", r.steady.note);
+  t.insert("steady", std::move(st));
+  if (r.transient) {
+    const auto& tr = *r.transient;
+    toml::table tt;
+    tt.insert("method", tr.method);
+    tt.insert("t_end", s.t_end);
+    tt.insert("wall_time_s", tr.wall_s);
+    tt.insert("mass_drift", tr.mass_drift);
+    tt.insert("min_c", tr.min_c);
+    tt.insert("steps", static_cast<int64_t>(tr.counters.steps));
+    tt.insert("rhs_evals", static_cast<int64_t>(tr.counters.rhs_evals));
+    tt.insert("jac_evals", static_cast<int64_t>(tr.counters.jac_evals));
+    tt.insert("linear_solves", static_cast<int64_t>(tr.counters.linear_solves));
+    tt.insert("failed_steps", static_cast<int64_t>(tr.counters.failed_steps));
+    tt.insert("distance_to_steady_l1", r.distance_l1);
+    tt.insert("distance_to_steady_max", r.distance_max);
+    tt.insert("accuracy", "rtol = " + fmt(s.rtol) + ", atol = " + fmt(s.atol) +
+                              "; distance to the steady state: L1 " + fmt(r.distance_l1) + " of the mass, max " +
+                              fmt(r.distance_max) + " of max c_steady");
+    t.insert("transient", std::move(tt));
+  }
+  toml::table diag;
+  for (const auto& [k, v] : r.scene.diagnostics) diag.insert(k, v);
+  t.insert("diagnostics", std::move(diag));
+  return t;
+}
+
+struct PredictOptions {
+  std::string scene;
+  std::string out = "segflux-out";
+  double transient = 0.0;
+  bool has_transient = false;
+  std::string method;
+  std::string laws;
+  bool plot = false;
+};
+
+void predict(const PredictOptions& o) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const common::Document doc = o.scene.empty() ? common::Document::parse(kDefaultScene, "<built-in default scene>")
+                                               : common::Document::load(o.scene);
+  const fs::path base = o.scene.empty() ? fs::current_path() : fs::absolute(o.scene).parent_path();
+  const std::string default_name = o.scene.empty() ? "default" : fs::path(o.scene).stem().string();
+  SceneFile s = read_scene(doc, base, default_name);
+  if (!o.laws.empty()) s.laws_file = o.laws;
+  if (!o.method.empty()) {
+    const auto& m = solvers::transient_methods();
+    if (std::find(m.begin(), m.end(), o.method) == m.end()) {
+      std::string list;
+      for (const auto& x : m) list += (list.empty() ? "" : ", ") + x;
+      throw std::invalid_argument("--method " + o.method + ": unknown transient method (known: " + list + ")");
+    }
+    s.method = o.method;
+  }
+  if (o.has_transient) s.t_end = o.transient;
+  finish_used(s);
+
+  const laws::LawSet laws = s.laws_file.empty() ? laws::default_law_set() : laws::read_law_file(s.laws_file);
+  Run r;
+  try {
+    r.scene = flux::build_scene(s.spec, laws);
+  } catch (const laws::OutOfRangeError& e) {
+    throw laws::OutOfRangeError(s.file + ": " + e.what() +
+                                (s.spec.policy == laws::OutOfRange::error
+                                     ? " (set [laws] out_of_range = \"clamp\" to evaluate at the nearest edge)"
+                                     : ""));
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(s.file + ": " + e.what());
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error(s.file + ": " + e.what());
+  }
+  const solvers::Problem& p = r.scene.problem;
+  const auto zc = p.centres();
+  r.c0 = initial_profile(s, zc);
+  r.steady = solvers::solve_steady(p, r.c0);
+  r.c_steady = r.steady.c;
+  const double m0 = solvers::mass(p, r.c0);
+  r.steady_mass_drift = std::abs(solvers::mass(p, r.c_steady) - m0) / m0;
+  r.steady_residual = steady_flux_residual(p, r.c_steady);
+
+  if (s.t_end > 0.0) {
+    solvers::TransientOptions opt;
+    opt.t_end = s.t_end;
+    opt.rtol = s.rtol;
+    opt.atol = s.atol;
+    const auto start = std::chrono::steady_clock::now();
+    auto last = start;
+    bool shown = false;
+    opt.progress = [&](double t, double t_end) {
+      const auto now = std::chrono::steady_clock::now();
+      const double el = std::chrono::duration<double>(now - start).count();
+      if (el < 1.0 || (std::chrono::duration<double>(now - last).count() < 0.5 && t < t_end)) return;
+      last = now;
+      shown = true;
+      const double frac = t_end > 0 ? std::clamp(t / t_end, 0.0, 1.0) : 1.0;
+      const double eta = frac > 0 ? el * (1.0 - frac) / frac : 0.0;
+      std::fprintf(stderr, "\rsegflux predict: transient t = %.4g / %.4g s (%3.0f%%), elapsed %.1f s, ETA %.1f s ",
+                   t, t_end, 100.0 * frac, el, eta);
+      std::fflush(stderr);
+    };
+    r.transient = solvers::integrate(p, r.c0, s.method, opt);
+    if (shown) std::fprintf(stderr, "\n");
+    const auto w = p.widths();
+    double l1 = 0, cmax = 0, dmax = 0, ms = 0;
+    for (std::size_t i = 0; i < w.size(); ++i) {
+      const double d = std::abs(r.transient->c[i] - r.c_steady[i]);
+      l1 += d * w[i];
+      ms += r.c_steady[i] * w[i];
+      dmax = std::max(dmax, d);
+      cmax = std::max(cmax, r.c_steady[i]);
+    }
+    r.distance_l1 = ms > 0 ? l1 / ms : 0.0;
+    r.distance_max = cmax > 0 ? dmax / cmax : 0.0;
+  }
+  const std::vector<double>& c = r.transient ? r.transient->c : r.c_steady;
+  r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+  common::OutputSet out(o.out);
+  write_csv(out.temp_path("profile.csv"), r.scene.cells, c);
+  const fs::path h5 = out.temp_path("profile.h5");
+  write_h5(h5, s, laws, r, c);
+  {
+    std::ostringstream os;
+    os << "# segflux predict summary (" << common::utc_now_iso8601() << ")\n" << summary_table(s, laws, r, c) << "\n";
+    std::ofstream f(out.temp_path("summary.toml"), std::ios::binary | std::ios::trunc);
+    f << os.str();
+    f.flush();
+    if (!f) throw std::runtime_error("cannot write summary.toml in '" + out.dir().string() + "'");
+  }
+  if (o.plot) run_plot(h5, out.temp_path("profile.png"), s.spec.name);
+  out.commit();
+
+  std::printf("segflux predict: scene '%s' (%s), %zu cells, laws: %s%s\n", s.spec.name.c_str(), r.scene.kind.c_str(),
+              c.size(), laws.provenance.source.c_str(), laws.provisional ? " [PROVISIONAL]" : "");
+  std::printf("  steady: c_bottom = %s, c_top = %s, regions = %d, mass drift = %s, flux residual = %s\n",
+              fmt(r.c_steady.front()).c_str(), fmt(r.c_steady.back()).c_str(), r.steady.regions,
+              fmt(r.steady_mass_drift).c_str(), fmt(r.steady_residual).c_str());
+  if (!r.steady.note.empty()) std::printf("  steady note: %s\n", r.steady.note.c_str());
+  if (r.transient) {
+    const auto& tr = *r.transient;
+    std::printf("  transient (%s, t = %s s): c_bottom = %s, c_top = %s, steps = %ld, mass drift = %s, "
+                "distance to steady (L1) = %s, wall %s s\n",
+                tr.method.c_str(), fmt(s.t_end).c_str(), fmt(tr.c.front()).c_str(), fmt(tr.c.back()).c_str(),
+                tr.counters.steps, fmt(tr.mass_drift).c_str(), fmt(r.distance_l1).c_str(), fmt(tr.wall_s).c_str());
+  }
+  std::printf("  wrote %s/{profile.csv, profile.h5, summary.toml%s} in %.3f s\n", out.dir().string().c_str(),
+              o.plot ? ", profile.png" : "", r.wall_s);
+}
+
+}  // namespace
+
+void register_predict(CLI::App& app) {
+  auto o = std::make_shared<PredictOptions>();
+  CLI::App* sub = app.add_subcommand(
+      "predict", "Predict the steady (and transient) concentration profile of dilute large grains in a scene");
+  sub->add_option("scene", o->scene, "Scene file (TOML; see flux/README.md). Default: the built-in paper cell");
+  sub->add_option("-o,--output", o->out, "Output directory")->capture_default_str();
+  sub->add_option("--transient", o->transient, "Also integrate the transient from the initial profile to T [s]");
+  sub->add_option("--method", o->method,
+                  std::string("Transient back end (default ") + kDefaultTransientMethod + " or [solve] method)");
+  sub->add_option("--laws", o->laws, "Law file (HDF5); overrides [laws] file");
+  sub->add_flag("--plot", o->plot, "Also draw DIR/profile.png (cli/plot_profile.py, /usr/bin/python3)");
+  sub->callback([o, sub] {
+    o->has_transient = sub->count("--transient") > 0;
+    if (o->has_transient && !(std::isfinite(o->transient) && o->transient > 0.0))
+      throw std::invalid_argument("--transient " + fmt(o->transient) + ": must be a finite time > 0 [s]");
+    predict(*o);
+  });
+}
+
 }  // namespace segflux::cli
