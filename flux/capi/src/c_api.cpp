@@ -158,40 +158,55 @@ struct BatchIn {
 };
 
 template <bool kClamp, bool kDP, bool kDT, bool kGZ>
-std::size_t kernel(const Rows& r, const segflux::flux::Grain& g, std::size_t n, const BatchIn& b) noexcept {
+std::size_t kernel(const Rows& rows, const segflux::flux::Grain& g, std::size_t n, const BatchIn& b) noexcept {
   constexpr double inf = std::numeric_limits<double>::infinity();
   constexpr double nan = std::numeric_limits<double>::quiet_NaN();
+  // Local copies: the compiler may keep them in registers, since stores to the
+  // double* outputs can no longer alias the rows' double members.
+  const TableRow tF = rows.F, tG = rows.G, tCd = rows.Cd, ta = rows.a;
+  const bool hasF = rows.hasF, hasG = rows.hasG, hasDrag = rows.hasCd & rows.hasA;
+  const double* __restrict mu_ = b.mu;
+  const double* __restrict P_ = b.P;
+  const double* __restrict gd_ = b.gammadot;
+  const double* __restrict dp_ = b.dPdz;
+  const double* __restrict dt_ = b.dabstau_dz;
+  const double* __restrict gz_ = b.gz;
+  double* __restrict Fseg_ = b.F_seg;
+  double* __restrict Fnet_ = b.F_net;
+  double* __restrict w_ = b.w;
+  double* __restrict D_ = b.D;
+  double* __restrict I_ = b.I;
   const double d = g.d, rho = g.rho;
-  const double area = std::numbers::pi * g.dc * g.dc / 4.0;           // as in segregation_force
-  const double mass = rho * std::numbers::pi * g.dc * g.dc / 4.0;     // as in intruder_weight_z
+  const double area = std::numbers::pi * g.dc * g.dc / 4.0;        // as in segregation_force
+  const double mass = rho * std::numbers::pi * g.dc * g.dc / 4.0;  // as in intruder_weight_z
   for (std::size_t i = 0; i < n; ++i) {
-    const double mu = b.mu[i], P = b.P[i], gd = b.gammadot[i];
-    const double dp = kDP ? b.dPdz[i] : 0.0;
-    const double dt = kDT ? b.dabstau_dz[i] : 0.0;
-    const double gz = kGZ ? b.gz[i] : 0.0;
+    const double mu = mu_[i], P = P_[i], gd = gd_[i];
+    const double dp = kDP ? dp_[i] : 0.0;
+    const double dt = kDT ? dt_[i] : 0.0;
+    const double gz = kGZ ? gz_[i] : 0.0;
     const bool flowing = gd > 0.0;
-    const double I = gd * d / std::sqrt(P / rho);
+    const double I = gd * d / std::sqrt(P / rho);  // as in evaluate_local
     const bool needF = flowing & (dp != 0.0), needG = flowing & (dt != 0.0);
     bool ok = (P > 0.0) & (P < inf) & (gd >= 0.0) & (gd < inf) & (mu >= 0.0) & (mu < inf) &
               (std::abs(dp) < inf) & (std::abs(dt) < inf) & (std::abs(gz) < inf) & !(flowing & (mu == 0.0));
-    ok &= !(needF & !r.hasF) & !(needG & !r.hasG) & !(flowing & !(r.hasCd & r.hasA));
+    ok &= !(needF & !hasF) & !(needG & !hasG) & !(flowing & !hasDrag);
     if constexpr (!kClamp)
-      ok &= !(needF & !r.F.contains(mu)) & !(needG & !r.G.contains(mu)) &
-            !(flowing & !(r.Cd.contains(I) & r.a.contains(I)));
+      ok &= !(needF & !tF.contains(mu)) & !(needG & !tG.contains(mu)) &
+            !(flowing & !(tCd.contains(I) & ta.contains(I)));
     if (!ok) [[unlikely]]
       return i;
-    const double Fe = dp != 0.0 ? r.F.eval_clamped(mu) : 0.0;
-    const double Ge = dt != 0.0 ? r.G.eval_clamped(mu) : 0.0;
+    const double Fe = dp != 0.0 ? tF.eval_clamped(mu) : 0.0;
+    const double Ge = dt != 0.0 ? tG.eval_clamped(mu) : 0.0;
     const double fp = -area * Fe * dp;
     const double fs = -area * Ge * dt;
     const double fseg = fp + fs;
     const double fnet = fseg + mass * gz;
-    const double Cd = r.Cd.eval_clamped(I), a = r.a.eval_clamped(I);
-    if (b.F_seg) b.F_seg[i] = flowing ? fseg : nan;
-    if (b.F_net) b.F_net[i] = flowing ? fnet : nan;
-    if (b.w) b.w[i] = flowing ? fnet * gd / (Cd * mu * P) : 0.0;
-    if (b.D) b.D[i] = flowing ? a * gd * d * d : 0.0;
-    if (b.I) b.I[i] = I;
+    const double Cd = tCd.eval_clamped(I), a = ta.eval_clamped(I);
+    if (Fseg_) Fseg_[i] = flowing ? fseg : nan;
+    if (Fnet_) Fnet_[i] = flowing ? fnet : nan;
+    if (w_) w_[i] = flowing ? fnet * gd / (Cd * mu * P) : 0.0;
+    if (D_) D_[i] = flowing ? a * gd * d * d : 0.0;
+    if (I_) I_[i] = I;
   }
   return n;
 }
