@@ -1,5 +1,63 @@
-// placeholder: replaced by the module that owns `segflux dem`
+// `segflux dem EXPERIMENT.toml [-o DIR] [--threads N] [--checkpoint-every STRAIN] [--resume]`
+// Runs one DEM experiment (rheology, segregation, drag, diffusion; see
+// dem/README.md) and writes DIR/run.h5 and DIR/summary.toml. Progress goes to
+// stderr; the summary's main numbers to stdout.
+#include <cstdio>
+#include <fstream>
+#include <memory>
+#include <sstream>
+
 #include "commands.hpp"
+#include "segflux/dem/experiment.hpp"
+
 namespace segflux::cli {
-void register_dem(CLI::App& app) { app.add_subcommand("dem", "(not yet built)"); }
+
+void register_dem(CLI::App& app) {
+  struct Opts {
+    std::string file, out = "dem-out";
+    int threads = 1;
+    double checkpoint_every = 0;
+    bool resume = false, quiet = false;
+  };
+  auto o = std::make_shared<Opts>();
+  CLI::App* sub = app.add_subcommand("dem", "Run a DEM experiment (rheology | segregation | drag | diffusion)");
+  sub->add_option("experiment", o->file, "Experiment file (TOML)")->required()->check(CLI::ExistingFile);
+  sub->add_option("-o,--output", o->out, "Output directory (run.h5, summary.toml, checkpoint.bin)");
+  sub->add_option("--threads", o->threads, "OpenMP threads for the force loop")->check(CLI::Range(1, 256));
+  sub->add_option("--checkpoint-every", o->checkpoint_every, "Write DIR/checkpoint.bin every this much strain")
+      ->check(CLI::NonNegativeNumber);
+  sub->add_flag("--resume", o->resume, "Continue from DIR/checkpoint.bin (same experiment file)");
+  sub->add_flag("-q,--quiet", o->quiet, "No progress lines");
+  sub->callback([o] {
+    std::ifstream f(o->file);
+    std::stringstream ss;
+    ss << f.rdbuf();
+    const dem::ExperimentConfig cfg = dem::load_experiment(o->file);
+    dem::RunOptions opt;
+    opt.out_dir = o->out;
+    opt.threads = o->threads;
+    opt.checkpoint_every = o->checkpoint_every;
+    opt.resume = o->resume;
+    opt.progress = !o->quiet;
+    const dem::RunResult r = dem::run_experiment(cfg, ss.str(), opt);
+    auto val = [&](const char* k) {
+      auto it = r.values.find(k);
+      return it == r.values.end() ? std::nan("") : it->second;
+    };
+    std::printf("%s: %ld particles, %ld steps, %.1f s, %.3g particle-steps/s, strain %.2f (steady: %s)\n",
+                cfg.kind_name.c_str(), static_cast<long>(val("particles")), static_cast<long>(val("steps")),
+                val("wall_s"), val("particle_steps_per_s"), val("strain"), r.flags.at("steady") ? "yes" : "no");
+    std::printf("  I = %.4g ± %.2g, mu = %.4g ± %.2g, phi = %.4g ± %.2g\n", val("I"), val("I_err"), val("mu"),
+                val("mu_err"), val("phi"), val("phi_err"));
+    if (cfg.kind == dem::ExperimentKind::segregation)
+      std::printf("  F_seg_spring = %.4g ± %.2g N, F_seg_contact = %.4g ± %.2g N, weight = %.4g N, "
+                  "dP/dz = %.4g, d|tau|/dz = %.4g Pa/m\n",
+                  val("F_seg_spring"), val("F_seg_spring_err"), val("F_seg_contact"), val("F_seg_contact_err"),
+                  val("weight"), val("dPdz"), val("dtaudz"));
+    if (cfg.kind == dem::ExperimentKind::drag) std::printf("  C_d = %.4g ± %.2g\n", val("C_d"), val("C_d_err"));
+    if (cfg.kind == dem::ExperimentKind::diffusion) std::printf("  a = %.4g ± %.2g\n", val("a"), val("a_err"));
+    std::printf("  outputs: %s/run.h5, %s/summary.toml\n", o->out.c_str(), o->out.c_str());
+  });
+}
+
 }  // namespace segflux::cli

@@ -362,6 +362,7 @@ void System::step() {
   }
   if (!top_idx_.empty()) {
     plate_vz_ += (top_fz_ - p_.P0 * p_.Lx) / plate_mass_ * half;
+    if (p_.plate_vmax > 0) plate_vz_ = std::clamp(plate_vz_, -p_.plate_vmax, p_.plate_vmax);
     plate_z_ += plate_vz_ * dt;
     for (std::size_t k = 0; k < top_idx_.size(); ++k) {
       const int i = top_idx_[k];
@@ -387,6 +388,7 @@ void System::step() {
   }
   if (!top_idx_.empty()) {
     plate_vz_ += (top_fz_ - p_.P0 * p_.Lx) / plate_mass_ * half;
+    if (p_.plate_vmax > 0) plate_vz_ = std::clamp(plate_vz_, -p_.plate_vmax, p_.plate_vmax);
     for (int i : top_idx_) P.vz[i] = plate_vz_;
   }
   ++step_;

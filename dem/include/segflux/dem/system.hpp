@@ -55,6 +55,7 @@ struct SystemParams {
   double trap_k = 70;          ///< trap stiffness [N/m]
   double trap_z0 = 0;          ///< trap centre [m]
   double pull_fz = 0;          ///< constant force along z on the intruder (mode force) [N]
+  double plate_vmax = 0;       ///< preparation only: cap on |dZ/dt| of the top plate [m/s] (0: none)
 };
 
 /// Thrown when the run blows up; what() says what, where and when.
@@ -108,7 +109,8 @@ class System {
   /// Contacts of the current configuration (recomputes forces without touching
   /// the tangential springs: s is advanced on a copy).
   std::vector<ContactRecord> contacts() const;
-  double max_overlap_ratio() const { return max_overlap_seen_; }
+  double max_overlap_ratio() const { return max_overlap_seen_; }  ///< largest δ/d_min since the last reset
+  void reset_max_overlap() { max_overlap_seen_ = 0; }
   long rebuilds() const { return rebuilds_; }
   double kinetic_energy() const;
 

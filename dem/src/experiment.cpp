@@ -1,0 +1,802 @@
+// Experiment driver: TOML → configuration → phases (compaction, shear to
+// steady state, measurement) → run.h5 + summary.toml. See experiment.hpp.
+#include "segflux/dem/experiment.hpp"
+
+#include <omp.h>
+
+#include <H5Cpp.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <numbers>
+#include <sstream>
+
+#include "segflux/common/config.hpp"
+#include "segflux/common/h5.hpp"
+#include "segflux/common/output.hpp"
+#include "segflux/dem/profiles.hpp"
+#include "segflux/dem/stats.hpp"
+#include "segflux/laws/segregation.hpp"
+
+namespace segflux::dem {
+
+// ---------------------------------------------------------------- config ---
+namespace {
+ExperimentConfig from_document(const common::Document& doc) {
+  ExperimentConfig c;
+  const common::Section root = doc.root();
+  c.kind_name = root.choice("experiment", {"rheology", "segregation", "drag", "diffusion"});
+  c.kind = c.kind_name == "rheology"      ? ExperimentKind::rheology
+           : c.kind_name == "segregation" ? ExperimentKind::segregation
+           : c.kind_name == "drag"        ? ExperimentKind::drag
+                                          : ExperimentKind::diffusion;
+  c.seed = static_cast<unsigned long long>(root.integer("seed", 1));
+  if (root.integer("seed", 1) < 0) root.fail("seed", "must be >= 0");
+  if (auto m = root.optional_table("material")) {
+    c.cell.d = m->positive("d", c.cell.d);
+    c.cell.polydispersity = m->non_negative("polydispersity", c.cell.polydispersity);
+    if (c.cell.polydispersity >= 0.5) m->fail("polydispersity", "must be < 0.5");
+    c.cell.rho = m->positive("rho", c.cell.rho);
+  }
+  if (auto k = root.optional_table("contact")) {
+    c.contact.kn = k->positive("kn", c.contact.kn);
+    c.contact.kt = k->non_negative("kt", c.contact.kt);
+    c.contact.gamma_n = k->non_negative("gamma_n", c.contact.gamma_n);
+    c.contact.gamma_t = k->non_negative("gamma_t", c.contact.gamma_t);
+    c.contact.mu_g = k->non_negative("mu_g", c.contact.mu_g);
+  }
+  if (auto s = root.optional_table("cell")) {
+    c.cell.width_d = s->positive("width_d", c.cell.width_d);
+    if (c.cell.width_d < 6) s->fail("width_d", "must be >= 6 (three neighbour cells)");
+    c.cell.particles = s->integer("particles", c.cell.particles);
+    if (c.cell.particles < 10) s->fail("particles", "must be >= 10");
+    c.cell.roughness = s->non_negative("roughness", c.cell.roughness);
+    if (c.cell.roughness > 2) s->fail("roughness", "must be <= 2 (in units of d)");
+    c.P0 = s->positive("P0", c.P0);
+    c.V = s->non_negative("V", c.V);
+    const auto g = s->numbers("gravity", 2, {0.0, 0.0});
+    c.gx = g[0];
+    c.gz = g[1];
+  }
+  if (auto n = root.optional_table("numerics")) {
+    c.dt_fraction = n->positive("dt_fraction", c.dt_fraction);
+    if (c.dt_fraction > 0.2) n->fail("dt_fraction", "must be <= 0.2 of the collision time");
+    c.skin_d = n->positive("skin_d", c.skin_d);
+    c.max_overlap = n->positive("max_overlap", c.max_overlap);
+    c.compact_max_steps = n->integer("compact_max_steps", c.compact_max_steps);
+    c.compact_plate_vmax = n->positive("compact_plate_vmax", c.compact_plate_vmax);
+    if (c.compact_max_steps < 1) n->fail("compact_max_steps", "must be >= 1");
+  }
+  // intruder: required for segregation and drag, optional for rheology/diffusion
+  const bool needs = c.kind == ExperimentKind::segregation || c.kind == ExperimentKind::drag;
+  auto in = root.optional_table("intruder");
+  if (needs || in) {
+    c.cell.dc_d = 4.0;
+    if (in) {
+      c.cell.dc_d = in->positive("diameter_d", 4.0);
+      if (c.cell.dc_d >= c.cell.width_d / 2) in->fail("diameter_d", "must be below half the cell width");
+      c.z0_frac = in->positive("z0", c.z0_frac);
+      if (c.z0_frac >= 1) in->fail("z0", "must be in (0, 1): a fraction of the gap");
+    }
+    if (c.kind == ExperimentKind::drag) {
+      c.intruder_mode = IntruderMode::force;
+      if (!in) root.fail("intruder", "the drag experiment needs [intruder] with force = ... (N)");
+      c.pull_force = in->number("force");
+      if (c.pull_force == 0) in->fail("force", "must be non-zero");
+      c.drag_stop_frac = in->positive("stop", c.pull_force > 0 ? 0.8 : 0.2);
+      if (c.drag_stop_frac >= 1) in->fail("stop", "must be in (0, 1)");
+      c.trap_k = in->positive("k", c.trap_k);  // holds it at z0 until the measurement starts
+    } else {
+      const std::string mode = in ? in->choice("mode", {"trap", "free"}, "trap") : "trap";
+      c.intruder_mode = mode == "trap" ? IntruderMode::trap : IntruderMode::free;
+      if (in && c.intruder_mode == IntruderMode::trap) c.trap_k = in->positive("k", c.trap_k);
+    }
+  }
+  if (auto r = root.optional_table("run")) {
+    c.steady_window = r->positive("steady_window", c.steady_window);
+    c.steady_min = r->non_negative("steady_min", c.steady_min);
+    c.steady_max = r->positive("steady_max", c.steady_max);
+    if (c.steady_max < c.steady_min) r->fail("steady_max", "must be >= steady_min");
+    c.steady_tol_gap_d = r->positive("steady_tol_gap_d", c.steady_tol_gap_d);
+    c.steady_tol_tau = r->positive("steady_tol_tau", c.steady_tol_tau);
+    c.measure_strain = r->positive("measure_strain", c.measure_strain);
+    c.sample_strain = r->positive("sample_strain", c.sample_strain);
+    if (c.sample_strain * 4 > c.measure_strain) r->fail("sample_strain", "must be below measure_strain / 4");
+  }
+  if (auto m = root.optional_table("measure")) {
+    c.bin_width_d = m->positive("bin_width_d", c.bin_width_d);
+    c.fit_half_width_d = m->positive("fit_half_width_d", c.fit_half_width_d);
+    c.wall_skip_d = m->non_negative("wall_skip_d", c.wall_skip_d);
+    c.exclusion_margin_d = m->non_negative("exclusion_margin_d", c.exclusion_margin_d);
+    c.msd_lag1 = m->positive("msd_lag1", c.msd_lag1);
+    c.msd_lag2 = m->positive("msd_lag2", c.msd_lag2);
+    if (c.msd_lag2 <= c.msd_lag1) m->fail("msd_lag2", "must be > msd_lag1");
+  }
+  if (c.V == 0 && c.kind != ExperimentKind::rheology) root.fail("cell", "V = 0: the experiment needs a shear flow");
+  if (c.V == 0) root.fail("cell", "V = 0: no shear, the run would never reach its strain");
+  if (c.kind == ExperimentKind::diffusion && c.msd_lag2 * 2 > c.measure_strain)
+    root.fail("run", "measure_strain must be at least twice measure.msd_lag2");
+  doc.finish();
+  return c;
+}
+
+toml::table config_table(const ExperimentConfig& c, int threads) {
+  toml::table t;
+  t.insert("experiment", c.kind_name);
+  t.insert("seed", static_cast<int64_t>(c.seed));
+  t.insert("threads", static_cast<int64_t>(threads));
+  t.insert("material", toml::table{{"d", c.cell.d}, {"polydispersity", c.cell.polydispersity}, {"rho", c.cell.rho}});
+  t.insert("contact", toml::table{{"kn", c.contact.kn}, {"kt", c.contact.kt}, {"gamma_n", c.contact.gamma_n},
+                                  {"gamma_t", c.contact.gamma_t}, {"mu_g", c.contact.mu_g}});
+  t.insert("cell", toml::table{{"width_d", c.cell.width_d}, {"particles", static_cast<int64_t>(c.cell.particles)},
+                               {"roughness", c.cell.roughness}, {"P0", c.P0}, {"V", c.V},
+                               {"gravity", toml::array{c.gx, c.gz}}});
+  t.insert("numerics", toml::table{{"dt_fraction", c.dt_fraction}, {"skin_d", c.skin_d},
+                                   {"max_overlap", c.max_overlap},
+                                   {"compact_max_steps", static_cast<int64_t>(c.compact_max_steps)},
+                                   {"compact_plate_vmax", c.compact_plate_vmax}});
+  if (c.cell.dc_d > 0) {
+    const char* mode = c.intruder_mode == IntruderMode::trap    ? "trap"
+                       : c.intruder_mode == IntruderMode::force ? "force"
+                                                                : "free";
+    t.insert("intruder", toml::table{{"diameter_d", c.cell.dc_d}, {"mode", mode}, {"k", c.trap_k},
+                                     {"z0", c.z0_frac}, {"force", c.pull_force}, {"stop", c.drag_stop_frac}});
+  }
+  t.insert("run", toml::table{{"steady_window", c.steady_window}, {"steady_min", c.steady_min},
+                              {"steady_max", c.steady_max}, {"steady_tol_gap_d", c.steady_tol_gap_d},
+                              {"steady_tol_tau", c.steady_tol_tau}, {"measure_strain", c.measure_strain},
+                              {"sample_strain", c.sample_strain}});
+  t.insert("measure", toml::table{{"bin_width_d", c.bin_width_d}, {"fit_half_width_d", c.fit_half_width_d},
+                                  {"wall_skip_d", c.wall_skip_d}, {"exclusion_margin_d", c.exclusion_margin_d},
+                                  {"msd_lag1", c.msd_lag1}, {"msd_lag2", c.msd_lag2}});
+  return t;
+}
+}  // namespace
+
+ExperimentConfig load_experiment(const std::string& path) { return from_document(common::Document::load(path)); }
+ExperimentConfig parse_experiment(const std::string& text, const std::string& name) {
+  return from_document(common::Document::parse(text, name));
+}
+
+std::string state_checksum(const System& s) {
+  std::uint64_t h = 1469598103934665603ull;
+  auto mix = [&](const std::vector<double>& v) {
+    for (double x : v) {
+      std::uint64_t b;
+      std::memcpy(&b, &x, sizeof b);
+      for (int k = 0; k < 8; ++k) {
+        h ^= (b >> (8 * k)) & 0xffu;
+        h *= 1099511628211ull;
+      }
+    }
+  };
+  const Particles& P = s.particles();
+  mix(P.x), mix(P.z), mix(P.vx), mix(P.vz), mix(P.w);
+  mix({s.plate_z(), s.plate_vz(), s.time()});
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+  return buf;
+}
+
+// ---------------------------------------------------------------- driver ---
+namespace {
+enum Phase : int { kCompact = 0, kSteady = 1, kMeasure = 2, kDone = 3 };
+
+template <class T>
+void wr(std::ostream& o, const T& v) { o.write(reinterpret_cast<const char*>(&v), sizeof(T)); }
+template <class T>
+void wr(std::ostream& o, const std::vector<T>& v) {
+  wr(o, static_cast<std::uint64_t>(v.size()));
+  if (!v.empty()) o.write(reinterpret_cast<const char*>(v.data()), static_cast<std::streamsize>(v.size() * sizeof(T)));
+}
+void wr(std::ostream& o, const std::string& s) {
+  wr(o, static_cast<std::uint64_t>(s.size()));
+  o.write(s.data(), static_cast<std::streamsize>(s.size()));
+}
+template <class T>
+void rd(std::istream& in, T& v) {
+  in.read(reinterpret_cast<char*>(&v), sizeof(T));
+  if (!in) throw std::runtime_error("dem checkpoint: truncated");
+}
+template <class T>
+void rd(std::istream& in, std::vector<T>& v) {
+  std::uint64_t n;
+  rd(in, n);
+  if (n > (1ull << 34)) throw std::runtime_error("dem checkpoint: corrupt length");
+  v.resize(n);
+  if (n) in.read(reinterpret_cast<char*>(v.data()), static_cast<std::streamsize>(n * sizeof(T)));
+  if (!in) throw std::runtime_error("dem checkpoint: truncated");
+}
+void rd(std::istream& in, std::string& s) {
+  std::uint64_t n;
+  rd(in, n);
+  if (n > (1ull << 30)) throw std::runtime_error("dem checkpoint: corrupt length");
+  s.resize(n);
+  in.read(s.data(), static_cast<std::streamsize>(n));
+  if (!in) throw std::runtime_error("dem checkpoint: truncated");
+}
+
+struct Accum {  // per-step sums over one sampling interval
+  long n = 0;
+  double gap = 0, tau_top = 0, P_top = 0, tau_bot = 0, P_bot = 0, iz = 0, ifz = 0, ifx = 0, ivz = 0, bulk_vz = 0;
+};
+
+struct Driver {
+  ExperimentConfig c;
+  std::string source;
+  RunOptions opt;
+  System sys;
+  std::mt19937_64 rng;
+  double d = 0, Lx = 0, m_c = 0, rc = 0;
+  int phase = kCompact;
+  // compaction
+  long compact_steps = 0;
+  double compact_last_gap = 0;
+  // steady
+  double win_start = 0;
+  Accum win;
+  std::vector<double> win_gap, win_tau, win_end;
+  double steady_strain = -1;
+  bool steady = false;
+  double z0 = 0;
+  // measurement
+  double meas_start = 0, meas_start_time = 0;
+  long meas_start_step = 0;
+  long samples = 0;
+  Accum acc;
+  std::vector<double> s_t, s_strain, s_gap, s_tau_top, s_P_top, s_tau_bot, s_P_bot, s_iz, s_ifz, s_ifx, s_ivz, s_bvz;
+  std::vector<int> bulk_idx;
+  std::vector<double> zsnap;  // samples × bulk_idx.size()
+  double prof_lo = 0, prof_hi = 0;
+  long prof_resumed_at = 0;
+  double next_ckpt = 0;
+  double wall_s = 0;           // accumulated over resumed sessions
+  long steps_this_session = 0;
+  std::unique_ptr<SlabAverager> prof;
+
+  void save(const std::filesystem::path& path) const;
+  void load(const std::filesystem::path& path);
+  void setup();
+  void loop();
+  void one_step();
+  RunResult finish();
+  void write_outputs(const RunResult& r);
+};
+
+void Driver::setup() {
+  d = c.cell.d;
+  Lx = c.cell.width_d * d;
+  rng.seed(c.seed);
+  Particles P = build_cell(c.cell, rng);
+  SystemParams p;
+  p.contact = c.contact;
+  p.Lx = Lx;
+  p.gx = c.gx;
+  p.gz = c.gz;
+  p.V = 0;  // compaction first
+  p.P0 = c.P0;
+  p.dt = c.dt_fraction * collision_time(c.contact, lightest_pair_meff(c.cell));
+  p.skin = c.skin_d * d;
+  p.max_overlap = c.max_overlap;
+  p.intruder_mode = c.cell.dc_d > 0 ? IntruderMode::free : IntruderMode::none;
+  p.trap_k = c.trap_k;
+  // Compaction: the plate would otherwise fall freely onto the loose packing and
+  // hit it at metres per second (overlaps of ~10 % d); its speed is capped
+  // (numerics.compact_plate_vmax, 0.25 m/s by default) during compaction only.
+  p.plate_vmax = c.compact_plate_vmax;
+  sys = System(p, std::move(P), opt.threads);
+  rc = 0.5 * c.cell.dc_d * d;
+  m_c = c.cell.rho * std::numbers::pi * rc * rc;
+  compact_last_gap = sys.gap();
+  for (std::size_t i = 0; i < sys.particles().size(); ++i)
+    if (sys.particles().kind[i] == Kind::bulk) bulk_idx.push_back(static_cast<int>(i));
+}
+
+void Driver::save(const std::filesystem::path& path) const {
+  std::ostringstream o(std::ios::binary);
+  o.write("SFDEMCK1", 8);
+  wr(o, source);
+  wr(o, opt.threads);
+  std::ostringstream rs;
+  rs << rng;
+  wr(o, rs.str());
+  wr(o, phase); wr(o, compact_steps); wr(o, compact_last_gap);
+  wr(o, win_start); wr(o, win); wr(o, win_gap); wr(o, win_tau); wr(o, win_end);
+  wr(o, steady_strain); wr(o, steady); wr(o, z0);
+  wr(o, meas_start); wr(o, meas_start_time); wr(o, meas_start_step); wr(o, samples); wr(o, acc);
+  for (auto* v : {&s_t, &s_strain, &s_gap, &s_tau_top, &s_P_top, &s_tau_bot, &s_P_bot, &s_iz, &s_ifz, &s_ifx,
+                  &s_ivz, &s_bvz})
+    wr(o, *v);
+  wr(o, bulk_idx); wr(o, zsnap); wr(o, prof_lo); wr(o, prof_hi); wr(o, next_ckpt); wr(o, wall_s);
+  sys.save(o);
+  std::ofstream f;
+  const std::filesystem::path tmp = path.string() + ".tmp";
+  f.open(tmp, std::ios::binary);
+  const std::string s = o.str();
+  f.write(s.data(), static_cast<std::streamsize>(s.size()));
+  f.close();
+  if (!f) throw std::runtime_error("dem: cannot write checkpoint " + tmp.string());
+  std::filesystem::rename(tmp, path);
+}
+
+void Driver::load(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error("dem: --resume: no checkpoint at " + path.string());
+  char magic[8];
+  in.read(magic, 8);
+  if (!in || std::string(magic, 8) != "SFDEMCK1") throw std::runtime_error("dem: " + path.string() + " is not a segflux DEM checkpoint");
+  std::string src;
+  rd(in, src);
+  if (src != source)
+    throw std::runtime_error("dem: checkpoint " + path.string() +
+                             " was written for a different experiment file (its text differs); refusing to resume");
+  int threads;
+  rd(in, threads);
+  if (threads != opt.threads && opt.progress)
+    std::fprintf(stderr, "segflux dem: warning: checkpoint written with %d threads, resuming with %d: the trajectory "
+                 "will differ in round-off from an uninterrupted run\n", threads, opt.threads);
+  std::string rs;
+  rd(in, rs);
+  std::istringstream(rs) >> rng;
+  rd(in, phase); rd(in, compact_steps); rd(in, compact_last_gap);
+  rd(in, win_start); rd(in, win); rd(in, win_gap); rd(in, win_tau); rd(in, win_end);
+  rd(in, steady_strain); rd(in, steady); rd(in, z0);
+  rd(in, meas_start); rd(in, meas_start_time); rd(in, meas_start_step); rd(in, samples); rd(in, acc);
+  for (auto* v : {&s_t, &s_strain, &s_gap, &s_tau_top, &s_P_top, &s_tau_bot, &s_P_bot, &s_iz, &s_ifz, &s_ifx,
+                  &s_ivz, &s_bvz})
+    rd(in, *v);
+  rd(in, bulk_idx); rd(in, zsnap); rd(in, prof_lo); rd(in, prof_hi); rd(in, next_ckpt); rd(in, wall_s);
+  sys.load(in);
+  sys.set_threads(opt.threads);
+  d = c.cell.d;
+  Lx = c.cell.width_d * d;
+  rc = 0.5 * c.cell.dc_d * d;
+  m_c = c.cell.rho * std::numbers::pi * rc * rc;
+  if (phase == kMeasure) {
+    // The slab averager's snapshots are not in the checkpoint: profiles restart here.
+    prof = std::make_unique<SlabAverager>(prof_lo, prof_hi, c.bin_width_d * d, Lx, d, c.cell.rho);
+    prof_resumed_at = samples;
+  }
+}
+
+void accumulate(Accum& a, const System& s, double Lx, int bulk_count) {
+  ++a.n;
+  a.gap += s.gap();
+  a.tau_top += -s.top_fx() / Lx;
+  a.P_top += s.top_fz() / Lx;
+  a.tau_bot += s.bottom_fx() / Lx;
+  a.P_bot += -s.bottom_fz() / Lx;
+  if (s.intruder() >= 0) {
+    a.iz += s.particles().z[s.intruder()];
+    a.ifz += s.intruder_contact_fz();
+    a.ifx += s.intruder_contact_fx();
+    a.ivz += s.particles().vz[s.intruder()];
+  }
+  (void)bulk_count;
+}
+
+void Driver::one_step() {
+  sys.step();
+  ++steps_this_session;
+}
+
+void Driver::loop() {
+  using clock = std::chrono::steady_clock;
+  const auto t0 = clock::now();
+  auto last_print = t0;
+  const double wall0 = wall_s;
+  const long steps0 = sys.steps();
+  const std::filesystem::path ckpt = opt.out_dir / "checkpoint.bin";
+  const double total_strain = c.steady_max + c.measure_strain;
+  auto progress = [&](bool force) {
+    const auto now = clock::now();
+    if (!opt.progress || (!force && now - last_print < std::chrono::seconds(2))) return;
+    last_print = now;
+    const double el = std::chrono::duration<double>(now - t0).count();
+    const double ps = el > 0 ? static_cast<double>(sys.steps() - steps0) * static_cast<double>(sys.particles().size()) / el : 0;
+    const char* names[] = {"compaction", "shear to steady state", "measurement", "done"};
+    double planned = phase == kMeasure ? meas_start + c.measure_strain
+                     : steady            ? sys.strain() + c.measure_strain
+                                         : total_strain;
+    const double rate = el > 0 ? (sys.strain() - 0) / el : 0;
+    (void)rate;
+    const double strain_rate_wall = el > 0 && sys.steps() > steps0 ? (c.V / std::max(sys.gap(), 1e-12)) * sys.params().dt *
+                                                                         static_cast<double>(sys.steps() - steps0) / el
+                                                                   : 0;
+    const double eta = strain_rate_wall > 0 ? (planned - sys.strain()) / strain_rate_wall : 0;
+    std::fprintf(stderr, "segflux dem: %-22s step %ld  strain %.3f / %.3f  %.3g particle-steps/s  ETA %.0f s\n",
+                 names[phase], sys.steps(), sys.strain(), planned, ps, std::max(eta, 0.0));
+  };
+  auto maybe_checkpoint = [&]() -> bool {
+    if (opt.checkpoint_every > 0 && sys.strain() >= next_ckpt && phase != kCompact) {
+      next_ckpt = sys.strain() + opt.checkpoint_every;
+      wall_s = wall0 + std::chrono::duration<double>(clock::now() - t0).count();
+      save(ckpt);
+      if (opt.stop_after_steps > 0 && sys.steps() >= opt.stop_after_steps) return true;
+    }
+    return false;
+  };
+  try {
+    while (phase != kDone) {
+      if (phase == kCompact) {
+        // compaction under P0 with V = 0; done when the gap stops moving
+        const long chunk = 500;
+        for (long k = 0; k < chunk; ++k) one_step();
+        compact_steps += chunk;
+        const double g = sys.gap();
+        const bool settled = std::fabs(g - compact_last_gap) < 1e-3 * d && std::fabs(sys.plate_vz()) * 1e-3 < 1e-3 * d * 10;
+        compact_last_gap = g;
+        progress(false);
+        if (settled || compact_steps >= c.compact_max_steps) {
+          if (!settled && opt.progress)
+            std::fprintf(stderr, "segflux dem: warning: compaction not settled after %ld steps; shearing anyway\n",
+                         compact_steps);
+          SystemParams& p = sys.mutable_params();
+          p.V = c.V;
+          p.plate_vmax = 0;
+          z0 = sys.bottom_surface() + c.z0_frac * sys.gap();
+          if (c.cell.dc_d > 0) {
+            p.intruder_mode = c.intruder_mode == IntruderMode::force ? IntruderMode::trap : c.intruder_mode;
+            p.trap_z0 = z0;
+          }
+          sys.refresh_forces();
+          phase = kSteady;
+          win_start = sys.strain();
+          next_ckpt = sys.strain() + opt.checkpoint_every;
+        }
+        continue;
+      }
+      if (phase == kSteady) {
+        one_step();
+        accumulate(win, sys, Lx, 0);
+        if (sys.strain() - win_start >= c.steady_window) {
+          win_gap.push_back(win.gap / win.n);
+          win_tau.push_back(win.tau_top / win.n);
+          win_end.push_back(sys.strain());
+          win = Accum{};
+          win_start = sys.strain();
+          const std::size_t nw = win_gap.size();
+          if (sys.strain() >= c.steady_min && nw >= 4) {
+            std::vector<double> x(win_end.end() - 4, win_end.end()), yg(win_gap.end() - 4, win_gap.end()),
+                yt(win_tau.end() - 4, win_tau.end());
+            const LinearFit fg = weighted_linear_fit(x, yg, {});
+            const LinearFit ft = weighted_linear_fit(x, yt, {});
+            const double span = x.back() - x.front();
+            double tmean = 0;
+            for (double v : yt) tmean += v / 4;
+            const bool gap_ok = std::fabs(fg.slope * span) < c.steady_tol_gap_d * d ||
+                                std::fabs(fg.slope) < 2 * fg.slope_err;
+            const bool tau_ok = std::fabs(ft.slope * span) < c.steady_tol_tau * std::fabs(tmean) ||
+                                std::fabs(ft.slope) < 2 * ft.slope_err;
+            if (gap_ok && tau_ok) {
+              steady = true;
+              steady_strain = sys.strain();
+            }
+          }
+          if (steady || sys.strain() >= c.steady_max) {
+            if (!steady && opt.progress)
+              std::fprintf(stderr, "segflux dem: warning: not steady after strain %.2f (steady_max); measuring anyway\n",
+                           sys.strain());
+            phase = kMeasure;
+            meas_start = sys.strain();
+            meas_start_time = sys.time();
+            meas_start_step = sys.steps();
+            prof_lo = sys.bottom_surface();
+            const double bw = c.bin_width_d * d;
+            const double nb = std::floor(sys.gap() / bw);
+            prof_hi = prof_lo + nb * bw;
+            prof = std::make_unique<SlabAverager>(prof_lo, prof_hi, bw, Lx, d, c.cell.rho);
+            sys.reset_max_overlap();  // report the measurement's largest overlap
+            if (c.kind == ExperimentKind::drag) {
+              sys.mutable_params().intruder_mode = IntruderMode::force;
+              sys.mutable_params().pull_fz = c.pull_force;
+              sys.refresh_forces();
+            }
+          }
+        }
+        progress(false);
+        if (maybe_checkpoint()) return;
+        continue;
+      }
+      // measurement
+      one_step();
+      accumulate(acc, sys, Lx, 0);
+      const double into = sys.strain() - meas_start;
+      if (into >= static_cast<double>(samples + 1) * c.sample_strain) {
+        const double n = static_cast<double>(acc.n);
+        s_t.push_back(sys.time());
+        s_strain.push_back(sys.strain());
+        s_gap.push_back(acc.gap / n);
+        s_tau_top.push_back(acc.tau_top / n);
+        s_P_top.push_back(acc.P_top / n);
+        s_tau_bot.push_back(acc.tau_bot / n);
+        s_P_bot.push_back(acc.P_bot / n);
+        s_iz.push_back(acc.iz / n);
+        s_ifz.push_back(acc.ifz / n);
+        s_ifx.push_back(acc.ifx / n);
+        s_ivz.push_back(acc.ivz / n);
+        double bvz = 0;
+        for (int i : bulk_idx) bvz += sys.particles().vz[i];
+        s_bvz.push_back(bvz / static_cast<double>(bulk_idx.size()));
+        acc = Accum{};
+        ++samples;
+        // profile snapshot
+        const Particles& P = sys.particles();
+        const auto cs = sys.contacts();
+        std::vector<int> ci(cs.size()), cj(cs.size());
+        std::vector<double> cfx(cs.size()), cfz(cs.size()), cbx(cs.size()), cbz(cs.size());
+        for (std::size_t k = 0; k < cs.size(); ++k) {
+          ci[k] = cs[k].i, cj[k] = cs[k].j, cfx[k] = cs[k].fx, cfz[k] = cs[k].fz, cbx[k] = cs[k].bx, cbz[k] = cs[k].bz;
+        }
+        Exclusion ex;
+        if (sys.intruder() >= 0 && c.kind == ExperimentKind::segregation) {
+          ex.x = P.x[sys.intruder()];
+          ex.z = P.z[sys.intruder()];
+          ex.radius = rc + c.exclusion_margin_d * d;
+        }
+        prof->add(ParticleView{P.x, P.z, P.vx, P.vz, P.r, P.m}, ContactView{ci, cj, cfx, cfz, cbx, cbz}, ex);
+        if (c.kind == ExperimentKind::diffusion)
+          for (int i : bulk_idx) zsnap.push_back(P.z[i]);
+        bool stop = into >= c.measure_strain;
+        if (c.kind == ExperimentKind::drag) {
+          const double zi = P.z[sys.intruder()];
+          const double frac = (zi - sys.bottom_surface()) / sys.gap();
+          if ((c.pull_force > 0 && frac >= c.drag_stop_frac) || (c.pull_force < 0 && frac <= c.drag_stop_frac))
+            stop = true;
+        }
+        if (stop) phase = kDone;
+      }
+      progress(false);
+      if (phase != kDone && maybe_checkpoint()) return;
+    }
+  } catch (const BlowUp& e) {
+    const std::filesystem::path bp = opt.out_dir / "blowup_state.bin";
+    try {
+      save(bp);
+    } catch (...) {
+    }
+    throw std::runtime_error(std::string(e.what()) + "; state saved to " + bp.string());
+  }
+  wall_s = wall0 + std::chrono::duration<double>(clock::now() - t0).count();
+  progress(true);
+}
+
+struct Stat {
+  double mean, err;
+};
+Stat stat(const std::vector<double>& v) {
+  if (v.size() < 2) return {v.empty() ? NAN : v[0], NAN};
+  const MeanError m = block_average(v);
+  return {m.mean, m.stderr_};
+}
+
+RunResult Driver::finish() {
+  RunResult r;
+  auto& V = r.values;
+  r.text["experiment"] = c.kind_name;
+  r.text["state_checksum"] = state_checksum(sys);
+  V["particles"] = static_cast<double>(sys.particles().size());
+  V["steps"] = static_cast<double>(sys.steps());
+  V["wall_s"] = wall_s;
+  V["particle_steps_per_s"] = wall_s > 0 ? static_cast<double>(sys.steps()) * static_cast<double>(sys.particles().size()) / wall_s : 0;
+  V["dt"] = sys.params().dt;
+  V["strain"] = sys.strain();
+  V["measure_strain"] = sys.strain() - meas_start;
+  V["steady_strain"] = steady_strain;
+  r.flags["steady"] = steady;
+  V["samples"] = static_cast<double>(samples);
+  V["profile_snapshots"] = prof ? static_cast<double>(prof->snapshots()) : 0;
+  V["max_overlap"] = sys.max_overlap_ratio();
+  const Stat gap = stat(s_gap), Pt = stat(s_P_top), tt = stat(s_tau_top);
+  V["gap"] = gap.mean, V["gap_err"] = gap.err;
+  V["P_wall"] = Pt.mean, V["P_wall_err"] = Pt.err;
+  V["tau_wall"] = tt.mean, V["tau_wall_err"] = tt.err;
+  std::vector<double> mu_series(s_P_top.size());
+  for (std::size_t k = 0; k < mu_series.size(); ++k) mu_series[k] = std::fabs(s_tau_top[k]) / s_P_top[k];
+  const Stat mw = stat(mu_series);
+  V["mu_wall"] = mw.mean, V["mu_wall_err"] = mw.err;
+  // bulk region of the profile
+  const SlabProfile pr = prof->result();
+  const double zlo = prof_lo + c.wall_skip_d * d, zhi = prof_hi - c.wall_skip_d * d;
+  std::vector<double> bz, bvx, bvxe;
+  double phi = 0, phie = 0, mub = 0, mube = 0, Pb = 0, Pbe = 0;
+  int nbulk = 0;
+  for (std::size_t k = 0; k < pr.z.size(); ++k)
+    if (pr.z[k] > zlo && pr.z[k] < zhi) {
+      bz.push_back(pr.z[k]);
+      bvx.push_back(pr.vx[k]);
+      bvxe.push_back(pr.vx_err[k] > 0 ? pr.vx_err[k] : 1e-12);
+      phi += pr.phi[k], phie += pr.phi_err[k], mub += pr.mu[k], mube += pr.mu_err[k], Pb += pr.P[k], Pbe += pr.P_err[k];
+      ++nbulk;
+    }
+  double gdot = NAN, gdot_err = NAN;
+  if (nbulk >= 3) {
+    const LinearFit f = weighted_linear_fit(bz, bvx, bvxe);
+    gdot = std::fabs(f.slope);
+    gdot_err = f.slope_err;
+    // the velocity errors are per-bin block averages; scatter about the line also counts
+    const LinearFit fu = weighted_linear_fit(bz, bvx, {});
+    gdot_err = std::max(gdot_err, fu.slope_err);
+    phi /= nbulk, phie /= nbulk, mub /= nbulk, mube /= nbulk, Pb /= nbulk, Pbe /= nbulk;
+  }
+  V["gamma_dot"] = gdot, V["gamma_dot_err"] = gdot_err;
+  V["gamma_dot_global"] = c.V / gap.mean;
+  V["phi"] = phi, V["phi_err"] = phie;  // mean over bulk bins; error: mean bin error (bins fully correlated)
+  V["mu_bulk"] = mub, V["mu_bulk_err"] = mube;
+  V["P_bulk"] = Pb, V["P_bulk_err"] = Pbe;
+  const double Pref = c.kind == ExperimentKind::segregation ? NAN : Pt.mean;
+  // rheology/drag/diffusion: μ and P from the top wall (uniform stress at g = 0)
+  V["mu"] = mw.mean, V["mu_err"] = mw.err;
+  auto inertial = [&](double P, double Perr) {
+    const double I = gdot * d / std::sqrt(P / c.cell.rho);
+    const double rel = std::hypot(gdot_err / gdot, 0.5 * Perr / P);
+    return Stat{I, I * rel};
+  };
+  const Stat Iw = inertial(Pt.mean, Pt.err);
+  V["I"] = Iw.mean, V["I_err"] = Iw.err;
+  (void)Pref;
+
+  if (c.kind == ExperimentKind::segregation) {
+    const Stat zm = stat(s_iz), fc = stat(s_ifz);
+    const double gz = c.gz;
+    V["z0"] = z0;
+    V["z_mean"] = zm.mean, V["z_mean_err"] = zm.err;
+    V["z_mean_over_h"] = (zm.mean - sys.bottom_surface()) / gap.mean;
+    V["F_seg_spring"] = c.trap_k * (zm.mean - z0) - laws::intruder_weight_z(c.cell.rho, 2 * rc, gz);
+    V["F_seg_spring_err"] = c.trap_k * zm.err;
+    V["F_seg_contact"] = fc.mean, V["F_seg_contact_err"] = fc.err;
+    V["weight"] = -laws::intruder_weight_z(c.cell.rho, 2 * rc, gz);  // m_c g_z of the paper (> 0 for g downward)
+    V["m_c"] = m_c;
+    // stresses at z̄ measured away from the intruder
+    GradientWindow w;
+    w.fit_half_width = c.fit_half_width_d * d;
+    w.z_wall_lo = prof_lo, w.z_wall_hi = prof_hi, w.skip_near_walls = c.wall_skip_d * d;
+    std::vector<double> at(pr.tau.size());
+    for (std::size_t k = 0; k < at.size(); ++k) at[k] = std::fabs(pr.tau[k]);
+    const LocalGradient gP = local_gradient(pr.z, pr.P, pr.P_err, zm.mean, w);
+    const LocalGradient gT = local_gradient(pr.z, at, pr.tau_err, zm.mean, w);
+    V["P"] = gP.value, V["P_err"] = gP.value_err;
+    V["tau"] = gT.value, V["tau_err"] = gT.value_err;
+    V["dPdz"] = gP.slope, V["dPdz_err"] = gP.slope_err;
+    V["dtaudz"] = gT.slope, V["dtaudz_err"] = gT.slope_err;
+    const double mu = gT.value / gP.value;
+    V["mu"] = mu, V["mu_err"] = mu * std::hypot(gT.value_err / gT.value, gP.value_err / gP.value);
+    const Stat Il = inertial(gP.value, gP.value_err);
+    V["I"] = Il.mean, V["I_err"] = Il.err;
+  }
+  if (c.kind == ExperimentKind::drag) {
+    std::vector<double> rel(s_ivz.size());
+    for (std::size_t k = 0; k < rel.size(); ++k) rel[k] = s_ivz[k] - s_bvz[k];
+    const Stat v = stat(rel);
+    const double xi = c.pull_force / v.mean;
+    const double xi_err = std::fabs(xi) * v.err / std::fabs(v.mean);
+    V["v_rel"] = v.mean, V["v_rel_err"] = v.err;
+    V["xi"] = xi, V["xi_err"] = xi_err;
+    const double Cd = xi * gdot / (mw.mean * Pt.mean);
+    V["C_d"] = Cd;
+    V["C_d_err"] = std::fabs(Cd) * std::sqrt(std::pow(xi_err / xi, 2) + std::pow(gdot_err / gdot, 2) +
+                                             std::pow(mw.err / mw.mean, 2) + std::pow(Pt.err / Pt.mean, 2));
+    V["force"] = c.pull_force;
+  }
+  if (c.kind == ExperimentKind::diffusion) {
+    const std::size_t nb = bulk_idx.size(), ns = static_cast<std::size_t>(samples);
+    const long L1 = std::max(1L, std::lround(c.msd_lag1 / c.sample_strain));
+    const long L2 = std::max(L1 + 1, std::lround(c.msd_lag2 / c.sample_strain));
+    std::vector<double> Dk;
+    const double zmid = prof_lo + 0.5 * (prof_hi - prof_lo), half = 0.25 * (prof_hi - prof_lo);
+    for (std::size_t k = 0; k + static_cast<std::size_t>(L2) < ns; ++k) {
+      double m1 = 0, m2 = 0;
+      long cnt = 0;
+      for (std::size_t p = 0; p < nb; ++p) {
+        const double z_0 = zsnap[k * nb + p];
+        if (std::fabs(z_0 - zmid) > half) continue;
+        const double d1 = zsnap[(k + L1) * nb + p] - z_0, d2 = zsnap[(k + L2) * nb + p] - z_0;
+        m1 += d1 * d1, m2 += d2 * d2;
+        ++cnt;
+      }
+      if (!cnt) continue;
+      const double dt1 = s_t[k + L1] - s_t[k], dt2 = s_t[k + L2] - s_t[k];
+      Dk.push_back((m2 - m1) / static_cast<double>(cnt) / (2 * (dt2 - dt1)));
+    }
+    const Stat D = stat(Dk);
+    V["D"] = D.mean, V["D_err"] = D.err;
+    const double a = D.mean / (gdot * d * d);
+    V["a"] = a;
+    V["a_err"] = std::fabs(a) * std::hypot(D.err / D.mean, gdot_err / gdot);
+  }
+  return r;
+}
+
+void Driver::write_outputs(const RunResult& r) {
+  common::OutputSet out(opt.out_dir);
+  const toml::table cfg = config_table(c, opt.threads);
+  {
+    const auto path = out.temp_path("run.h5");
+    H5::H5File f(path.string(), H5F_ACC_TRUNC);
+    H5::Group root = f.openGroup("/");
+    common::h5::toml_attributes(root, cfg, "config");
+    common::h5::attr(root, "source", source);
+    common::h5::attr(root, "created", common::utc_now_iso8601());
+    H5::Group sg = f.createGroup("summary");
+    for (const auto& [k, v] : r.values) common::h5::attr(sg, k, v);
+    for (const auto& [k, v] : r.text) common::h5::attr(sg, k, v);
+    for (const auto& [k, v] : r.flags) common::h5::attr(sg, k, v);
+    H5::Group ts = f.createGroup("series");
+    common::h5::dataset(ts, "t", s_t, "s");
+    common::h5::dataset(ts, "strain", s_strain, "1");
+    common::h5::dataset(ts, "gap", s_gap, "m");
+    common::h5::dataset(ts, "tau_top", s_tau_top, "Pa");
+    common::h5::dataset(ts, "P_top", s_P_top, "Pa");
+    common::h5::dataset(ts, "tau_bottom", s_tau_bot, "Pa");
+    common::h5::dataset(ts, "P_bottom", s_P_bot, "Pa");
+    if (sys.intruder() >= 0) {
+      common::h5::dataset(ts, "intruder_z", s_iz, "m");
+      common::h5::dataset(ts, "intruder_contact_fz", s_ifz, "N");
+      common::h5::dataset(ts, "intruder_contact_fx", s_ifx, "N");
+      common::h5::dataset(ts, "intruder_vz", s_ivz, "m/s");
+    }
+    common::h5::dataset(ts, "steady_window_strain", win_end, "1");
+    common::h5::dataset(ts, "steady_window_gap", win_gap, "m");
+    common::h5::dataset(ts, "steady_window_tau", win_tau, "Pa");
+    H5::Group pg = f.createGroup("profiles");
+    const SlabProfile p = prof->result();
+    common::h5::attr(pg, "snapshots", static_cast<long>(prof->snapshots()));
+    common::h5::attr(pg, "first_sample", prof_resumed_at);
+    const std::pair<const char*, const std::vector<double>*> cols[] = {
+        {"z", &p.z},         {"phi", &p.phi},       {"vx", &p.vx},       {"vz", &p.vz},         {"sxx_c", &p.sxx_c},
+        {"sxz_c", &p.sxz_c}, {"szz_c", &p.szz_c},   {"sxx_k", &p.sxx_k}, {"sxz_k", &p.sxz_k},   {"szz_k", &p.szz_k},
+        {"P", &p.P},         {"tau", &p.tau},       {"mu", &p.mu},       {"I", &p.I},           {"P_err", &p.P_err},
+        {"tau_err", &p.tau_err}, {"mu_err", &p.mu_err}, {"phi_err", &p.phi_err}, {"vx_err", &p.vx_err}};
+    for (const auto& [name, v] : cols) common::h5::dataset(pg, name, *v);
+  }
+  {
+    toml::table s;
+    s.insert("experiment", c.kind_name);
+    for (const auto& [k, v] : r.text)
+      if (k != "experiment") s.insert(k, v);
+    for (const auto& [k, v] : r.flags) s.insert(k, v);
+    for (const auto& [k, v] : r.values) {
+      if (k == "particles" || k == "steps" || k == "samples" || k == "profile_snapshots")
+        s.insert(k, static_cast<int64_t>(v));
+      else
+        s.insert(k, v);
+    }
+    s.insert("config", cfg);
+    std::ostringstream os;
+    os << "# segflux dem summary (" << common::utc_now_iso8601() << ")\n" << s << "\n";
+    std::ofstream f(out.temp_path("summary.toml"));
+    f << os.str();
+    if (!f) throw std::runtime_error("dem: cannot write summary.toml in " + opt.out_dir.string());
+  }
+  out.commit();
+}
+}  // namespace
+
+RunResult run_experiment(const ExperimentConfig& cfg, const std::string& source_text, const RunOptions& opt) {
+  Driver drv;
+  drv.c = cfg;
+  drv.source = source_text;
+  drv.opt = opt;
+  std::filesystem::create_directories(opt.out_dir);
+  if (opt.resume) {
+    drv.load(opt.out_dir / "checkpoint.bin");
+  } else {
+    drv.setup();
+  }
+  drv.loop();
+  if (drv.phase != kDone) {
+    RunResult r;
+    r.stopped_early = true;
+    r.text["state_checksum"] = state_checksum(drv.sys);
+    r.values["steps"] = static_cast<double>(drv.sys.steps());
+    return r;
+  }
+  RunResult r = drv.finish();
+  drv.write_outputs(r);
+  return r;
+}
+
+}  // namespace segflux::dem
