@@ -1,0 +1,47 @@
+# Consumers of the INSTALLED library, each a separate small CMake project that
+# calls find_package(segflux): c (C ABI), cpp (C++ API), fortran (Fortran module).
+# ctest installs this build into a staging prefix (fixture embed_install), then
+# configures, builds and runs each consumer against it and checks its output.
+# All three compute the same plane-shear profile and check it against the
+# published formulas; each prints "N of N checks passed" only when all pass.
+set(SEGFLUX_EMBED_STAGE ${PROJECT_BINARY_DIR}/embed-stage)
+add_test(NAME embed_install
+  COMMAND ${CMAKE_COMMAND} --install ${PROJECT_BINARY_DIR} --prefix ${SEGFLUX_EMBED_STAGE})
+set_tests_properties(embed_install PROPERTIES FIXTURES_SETUP segflux_stage LABELS regression)
+
+function(segflux_embed_consumer name)
+  set(src ${CMAKE_CURRENT_SOURCE_DIR}/${name})
+  set(bin ${CMAKE_CURRENT_BINARY_DIR}/${name})
+  add_test(NAME embed_${name}
+    COMMAND ${CMAKE_CTEST_COMMAND} --build-and-test ${src} ${bin}
+      --build-generator ${CMAKE_GENERATOR}
+      --build-project segflux_embed_${name}
+      --build-options -DCMAKE_PREFIX_PATH=${SEGFLUX_EMBED_STAGE} -DCMAKE_BUILD_TYPE=Release
+        -DCMAKE_C_COMPILER=${CMAKE_C_COMPILER} -DCMAKE_CXX_COMPILER=${CMAKE_CXX_COMPILER}
+        ${ARGN}
+      --test-command ${bin}/segflux_embed_${name})
+  set_tests_properties(embed_${name} PROPERTIES
+    FIXTURES_REQUIRED segflux_stage LABELS regression
+    PASS_REGULAR_EXPRESSION "segflux-embed-${name}: ([0-9]+) of \\1 checks passed"
+    FAIL_REGULAR_EXPRESSION "FAILED")
+endfunction()
+
+segflux_embed_consumer(c)
+segflux_embed_consumer(cpp)
+if(SEGFLUX_HAVE_FORTRAN)
+  segflux_embed_consumer(fortran -DCMAKE_Fortran_COMPILER=${CMAKE_Fortran_COMPILER})
+endif()
+
+# pkg-config path: the C consumer compiled by hand with `pkg-config --cflags --libs segflux`.
+find_program(SEGFLUX_PKG_CONFIG pkg-config)
+if(SEGFLUX_PKG_CONFIG)
+  add_test(NAME embed_c_pkgconfig
+    COMMAND ${CMAKE_COMMAND} -DPKG_CONFIG=${SEGFLUX_PKG_CONFIG} -DCC=${CMAKE_C_COMPILER}
+      -DSTAGE=${SEGFLUX_EMBED_STAGE} -DLIBDIR=${CMAKE_INSTALL_LIBDIR}
+      -DSRC=${CMAKE_CURRENT_SOURCE_DIR}/c/main.c -DOUT=${CMAKE_CURRENT_BINARY_DIR}/c_pkgconfig
+      -P ${CMAKE_CURRENT_SOURCE_DIR}/pkgconfig_consumer.cmake)
+  set_tests_properties(embed_c_pkgconfig PROPERTIES
+    FIXTURES_REQUIRED segflux_stage LABELS regression
+    PASS_REGULAR_EXPRESSION "segflux-embed-c: ([0-9]+) of \\1 checks passed"
+    FAIL_REGULAR_EXPRESSION "FAILED")
+endif()
