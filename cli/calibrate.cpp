@@ -1,5 +1,130 @@
-// placeholder: replaced by the module that owns `segflux calibrate`
+// `segflux calibrate CAMPAIGN.toml -o LAWS.h5 [--runs-dir DIR] [--jobs N] [--threads T]
+//                     [--dry-run] [--keep-going]`
+// Runs a campaign of DEM experiments as child processes of this executable
+// (`segflux dem RUN.toml -o RUNDIR`), skipping finished runs, then fits the laws
+// (dem/calibrate) and writes LAWS.h5 with LAWS.runs.csv, LAWS.additivity.csv and
+// LAWS.fit.toml beside it. Campaign format and outputs: dem/calibrate/README.md.
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <sstream>
+
 #include "commands.hpp"
+#include "segflux/calibrate/calibrate.hpp"
+#include "segflux/calibrate/campaign.hpp"
+#include "segflux/calibrate/runner.hpp"
+#include "segflux/common/output.hpp"
+#include "segflux/dem/experiment.hpp"
+
 namespace segflux::cli {
-void register_calibrate(CLI::App& app) { app.add_subcommand("calibrate", "(not yet built)"); }
+
+namespace fs = std::filesystem;
+
+namespace {
+std::string command_line() {
+  std::ifstream f("/proc/self/cmdline", std::ios::binary);
+  std::string all((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>()), out;
+  for (char c : all) out += c == '\0' ? ' ' : c;
+  while (!out.empty() && out.back() == ' ') out.pop_back();
+  return out;
+}
+}  // namespace
+
+void register_calibrate(CLI::App& app) {
+  struct Opts {
+    std::string campaign, out, runs_dir;
+    int jobs = 0, threads = 0;
+    bool dry_run = false, keep_going = false;
+  };
+  auto o = std::make_shared<Opts>();
+  CLI::App* sub = app.add_subcommand("calibrate", "Run a campaign of DEM experiments and fit a law file from it");
+  sub->add_option("campaign", o->campaign, "Campaign file (TOML; dem/calibrate/README.md)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  sub->add_option("-o,--output", o->out, "Law file to write (HDF5); CSV and fit report go beside it")->required();
+  sub->add_option("--runs-dir", o->runs_dir, "Directory of the runs (default: LAWS stem + .runs beside the law file)");
+  sub->add_option("--jobs", o->jobs, "Runs at once (default: cores / threads)")->check(CLI::Range(1, 1024));
+  sub->add_option("--threads", o->threads, "OpenMP threads per run (default: [campaign] threads_per_run)")
+      ->check(CLI::Range(1, 256));
+  sub->add_flag("--dry-run", o->dry_run, "List and validate the runs, run nothing, write nothing but experiment files");
+  sub->add_flag("--keep-going", o->keep_going, "Fit from the runs that finished even if some failed");
+  sub->callback([o] {
+    calibrate::Campaign c = calibrate::load_campaign(o->campaign);
+    const fs::path laws_file = o->out;
+    const fs::path runs_dir =
+        o->runs_dir.empty() ? calibrate::sibling_path(laws_file, "runs") : fs::path(o->runs_dir);
+    const int cores = calibrate::available_cores();
+    const int threads = o->threads > 0 ? o->threads : c.threads_per_run;
+    const int jobs = o->jobs > 0 ? o->jobs : std::max(1, cores / threads);
+    if (jobs * threads > cores)
+      throw std::runtime_error("calibrate: --jobs " + std::to_string(jobs) + " x threads " + std::to_string(threads) +
+                               " = " + std::to_string(jobs * threads) + " exceeds the " + std::to_string(cores) +
+                               " cores of this machine");
+    // Validate every generated experiment with the DEM's own strict reader first, so that a bad
+    // key fails now, naming the run, not an hour into the campaign.
+    for (const auto& r : c.runs) {
+      const fs::path f = runs_dir / r.name / "experiment.toml";
+      try {
+        (void)dem::parse_experiment(r.text, f.string());
+      } catch (const std::exception& e) {
+        fs::create_directories(f.parent_path());
+        common::write_text_atomic(f, r.text);
+        throw std::runtime_error(o->campaign + ": sweep '" + r.sweep + "', run " + r.name +
+                                 " is not a valid experiment (written to " + f.string() + "): " + e.what());
+      }
+    }
+    if (o->dry_run) {
+      int done = 0;
+      for (const auto& r : c.runs) {
+        const bool fin = calibrate::run_finished(runs_dir, r);
+        done += fin;
+        std::printf("%-8s %-12s %s\n", fin ? "done" : "pending", r.experiment.c_str(), r.name.c_str());
+      }
+      std::printf("campaign %s: %zu runs (%d done, %zu pending) in %s; %d jobs x %d threads\n", c.name.c_str(),
+                  c.runs.size(), done, c.runs.size() - static_cast<std::size_t>(done), runs_dir.string().c_str(),
+                  jobs, threads);
+      return;
+    }
+    calibrate::RunnerOptions ro;
+    ro.runs_dir = runs_dir;
+    ro.jobs = jobs;
+    ro.threads = threads;
+    ro.checkpoint_every = c.checkpoint_every;
+    ro.progress = &std::cerr;
+    const calibrate::RunnerReport rep = calibrate::run_campaign(c.runs, ro);
+    if (rep.failed > 0 && !o->keep_going) {
+      std::string m = "calibrate: " + std::to_string(rep.failed) + " of " + std::to_string(rep.total) +
+                      " runs failed (rerun to retry them, or --keep-going to fit without them):";
+      for (const auto& f : rep.failures) m += "\n  " + f;
+      throw std::runtime_error(m);
+    }
+    std::vector<calibrate::RunRecord> recs;
+    for (const auto& r : c.runs)
+      if (calibrate::run_finished(runs_dir, r)) recs.push_back(calibrate::read_run(runs_dir / r.name, r.name, r.sweep));
+    calibrate::CalibrationResult res = calibrate::calibrate_runs(recs, c.fit);
+    std::ostringstream src;
+    src << "campaign " << fs::absolute(o->campaign).string() << " (sha256 " << calibrate::sha256_file(o->campaign)
+        << ", " << fs::file_size(o->campaign) << " bytes, " << recs.size() << " runs)";
+    res.laws.provenance = {src.str(), command_line(), SEGFLUX_VERSION, common::utc_now_iso8601()};
+    calibrate::write_outputs(laws_file, res, recs);
+    const laws::Rheology& R = res.laws.rheology;
+    std::printf("campaign %s: %zu runs used (%d run now, %d already done, %d failed), %.0f s\n", c.name.c_str(),
+                recs.size(), rep.ran, rep.already_done, rep.failed, rep.wall_s);
+    if (res.rheology)
+      std::printf("  rheology (%s, %d runs): mu_c = %.4f +- %.4f, phi_c = %.4f +- %.4f\n",
+                  laws::to_string(R.form).c_str(), res.rheology->points, R.mu_c, R.mu_c_err, R.phi_c, R.phi_c_err);
+    for (const auto& [name, t] : {std::pair{"F", &res.laws.F}, {"G", &res.laws.G}, {"drag", &res.laws.drag},
+                                  {"diffusivity", &res.laws.diffusivity}})
+      if (*t)
+        std::printf("  %s: %zu ratio row(s) x %zu nodes from %d runs\n", name, (*t)->ratios().size(),
+                    (*t)->x().size(), res.table_points[name]);
+    std::printf("  provisional: %s%s%s\n", res.laws.provisional ? "yes (" : "no",
+                res.laws.provisional_parts.c_str(), res.laws.provisional ? ")" : "");
+    for (const auto& n : res.notes) std::printf("  note: %s\n", n.c_str());
+    std::printf("  wrote %s (+ .runs.csv, .additivity.csv, .fit.toml)\n", laws_file.string().c_str());
+  });
+}
+
 }  // namespace segflux::cli

@@ -1,0 +1,71 @@
+#pragma once
+// A calibration campaign (TOML; documented in dem/calibrate/README.md): a base
+// experiment table passed to `segflux dem` as is, and sweeps, each the
+// cartesian product of the values listed under [sweep.vary] (dotted keys into
+// the experiment table, e.g. cell.P0, intruder.z0, seed), plus gravity given as
+// a magnitude and an angle: g = [...], theta_deg = [...] set
+//   cell.gravity = [g sin θ, −g cos θ]    (θ from −z towards +x, GFP 2016 fig. 5)
+//
+// Every run gets a stable name: the sweep name, the varied values, and an
+// FNV-1a hash of its complete experiment text, so that the same parameters
+// always map to the same directory and any change of the base gives a new one.
+#include <string>
+#include <vector>
+
+#include <toml++/toml.h>
+
+#include "segflux/laws/rheology.hpp"
+#include "segflux/laws/table.hpp"
+
+namespace segflux::calibrate {
+
+enum class Estimator { spring, contact, mean };  ///< which F_seg of the DEM summary the fits use
+
+struct FitOptions {
+  Estimator estimator = Estimator::spring;
+  laws::RheologyForm rheology_form = laws::RheologyForm::linear;
+  /// rheology runs used for μ(I), φ(I): the paper's dense regime 4e-3 < I < 0.25 (§2)
+  double I_min = 4e-3, I_max = 0.25;
+  /// bin edges: μ for F and G, I for C_d and a (geometric bin centres)
+  std::vector<double> mu_edges{0.28, 0.30, 0.32, 0.34, 0.36, 0.38, 0.40, 0.42, 0.44, 0.46, 0.48, 0.50, 0.55, 0.60};
+  std::vector<double> I_edges{0.001, 0.002, 0.005, 0.01, 0.02, 0.05, 0.1, 0.2, 0.5};
+  /// discard F/G runs whose intruder sits where μ < μ_c (as GFP 2016 do); μ_c
+  /// from the fitted rheology, or this value when the campaign has no rheology runs
+  double mu_c_fallback = 0.28;
+  /// a gravity component below this [m/s²] counts as zero when classifying runs
+  double g_zero = 1e-9;
+  /// across size ratios: none (only calibrated ratios) or log (linear in ln R)
+  laws::RatioInterpolation ratio_interpolation = laws::RatioInterpolation::none;
+};
+
+struct RunSpec {
+  std::string name;        ///< stable directory name
+  std::string sweep;       ///< sweep name
+  std::string experiment;  ///< rheology | segregation | drag | diffusion
+  toml::table table;       ///< the complete experiment table given to the DEM
+  std::string text;        ///< its TOML text (what is hashed and written)
+  std::vector<std::pair<std::string, std::string>> varied;  ///< dotted key → value, as in the name
+};
+
+struct Campaign {
+  std::string path;      ///< campaign file
+  std::string name;
+  int threads_per_run = 1;
+  double checkpoint_every = 0;  ///< strain; passed to `segflux dem --checkpoint-every` when > 0
+  FitOptions fit;
+  std::vector<RunSpec> runs;
+};
+
+/// Strict parse (segflux::common::Document): unknown keys, empty sweeps,
+/// duplicate runs and bad values are errors naming file, line, key and value.
+Campaign load_campaign(const std::string& path);
+Campaign parse_campaign(const std::string& text, const std::string& name);
+
+/// 64-bit FNV-1a of `s`, 16 hex digits.
+std::string fnv1a_hex(const std::string& s);
+
+/// SHA-256 of a file's bytes (hex), for the law file's provenance.
+std::string sha256_file(const std::string& path);
+std::string sha256_hex(const std::string& bytes);
+
+}  // namespace segflux::calibrate

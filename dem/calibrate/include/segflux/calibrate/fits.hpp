@@ -1,0 +1,89 @@
+#pragma once
+// Fits of the laws from DEM measurements: pure functions, no I/O.
+//
+// * Straight line y = a + b x by weighted least squares (weights 1/σ²). When x
+//   has errors too, σ² = σ_y² + b² σ_x² (effective variance, iterated). The
+//   parameter covariance is (XᵀWX)⁻¹; when the scatter exceeds the stated
+//   errors (χ²/dof > 1) it is multiplied by χ²/dof (the Birge ratio), so the
+//   errors reflect the scatter actually seen, never less than the stated one.
+// * Rheology, GFP 2016 §2 / da Cruz et al. 2005 (laws/rheology.hpp):
+//     linear: μ(I) = μ_c + b I,  φ(I) = φ_c − a_φ I        (two line fits)
+//     jop:    μ(I) = μ_c + (μ_2 − μ_c)/(1 + I_0/I)          (Levenberg–Marquardt,
+//             covariance (JᵀWJ)⁻¹ with the same Birge scaling), φ linear.
+// * Scaled segregation forces, GFP 2016 eqs (3.1)–(3.2):
+//     F = −F_seg / ((π d_c²/4) ∂P/∂z)    (vertical gravity)
+//     G = −F_seg / ((π d_c²/4) ∂|τ|/∂z)  (horizontal gravity)
+//   with first-order error propagation.
+// * Tables: points (x, R, value ± err) binned in x with fixed edges, one row
+//   per size ratio. A node's value is the weighted mean of its points, its
+//   standard error max(internal 1/√Σw, external scatter error) and its count
+//   the number of runs. Because a laws::Table has one x grid for all rows,
+//   nodes a row has no run for are filled (count = 0, stderr = NaN) by the
+//   reference row (the row with most measured nodes) times the ratio
+//   row/reference interpolated linearly in x between the row's measured nodes
+//   (constant beyond them): a separable F(μ,R) ≈ F(μ,R_ref)·s(R) assumption,
+//   the one fig. 6 of the paper (R swept at one μ) leaves us with.
+#include <string>
+#include <vector>
+
+#include "segflux/laws/rheology.hpp"
+#include "segflux/laws/table.hpp"
+
+namespace segflux::calibrate {
+
+struct LineFit {
+  double intercept = 0, slope = 0;
+  double intercept_err = 0, slope_err = 0, covariance = 0;  ///< after Birge scaling
+  double chi2 = 0;  ///< with the effective variances
+  int dof = 0;      ///< points − 2
+  double birge = 1;  ///< max(1, √(χ²/dof)), the factor applied to the errors
+};
+
+/// Needs ≥ 2 points with distinct x and finite σ_y > 0 (sx may be empty).
+/// Throws std::invalid_argument naming the offending index and value.
+LineFit fit_line(const std::vector<double>& x, const std::vector<double>& y, const std::vector<double>& sy,
+                 const std::vector<double>& sx = {});
+
+struct RheologyPoint {
+  double I, I_err, mu, mu_err, phi, phi_err;
+  std::string run;  ///< for error messages
+};
+
+struct RheologyFit {
+  laws::Rheology rheology;  ///< with the *_err fields set
+  LineFit mu_line, phi_line;  ///< mu_line only meaningful for the linear form
+  double mu_chi2 = 0;         ///< χ² of the μ(I) fit (either form)
+  int mu_dof = 0;
+  int points = 0;
+};
+
+RheologyFit fit_rheology(const std::vector<RheologyPoint>& pts, laws::RheologyForm form);
+
+struct ScaledForce {
+  double value, err;
+};
+/// −F_seg / ((π dc²/4) grad) and its first-order error. grad must be non-zero.
+ScaledForce scaled_force(double F_seg, double F_seg_err, double dc, double grad, double grad_err);
+
+struct TablePoint {
+  double x, ratio, value, err;
+  std::string run;
+};
+
+enum class BinCentre { arithmetic, geometric };
+
+struct BinnedTable {
+  laws::Table table;
+  std::vector<double> measured_mask;  ///< 1 where the node has runs, 0 where filled (row-major)
+  int used = 0;                       ///< points that went into a node
+};
+
+/// Bin `pts` into a Table. edges: strictly increasing (≥ 2); bins with no point
+/// in any row are dropped; the remaining nodes must be ≥ 2. Ratios closer than
+/// 1e-6 relative are one row. ratio_independent: one row, R ignored (a(I)).
+/// Throws std::invalid_argument naming the table and what is missing.
+BinnedTable bin_table(const std::string& name, const std::string& x_name, const std::vector<TablePoint>& pts,
+                      const std::vector<double>& edges, BinCentre centre, laws::RatioInterpolation r_interp,
+                      bool ratio_independent = false);
+
+}  // namespace segflux::calibrate

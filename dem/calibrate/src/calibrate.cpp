@@ -1,0 +1,374 @@
+#include "segflux/calibrate/calibrate.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <numbers>
+#include <sstream>
+#include <stdexcept>
+
+#include <toml++/toml.h>
+
+#include "segflux/common/output.hpp"
+#include "segflux/laws/segregation.hpp"
+
+namespace segflux::calibrate {
+
+namespace fs = std::filesystem;
+
+std::string to_string(GravityKind k) {
+  switch (k) {
+    case GravityKind::none: return "none";
+    case GravityKind::vertical: return "vertical";
+    case GravityKind::horizontal: return "horizontal";
+    case GravityKind::inclined: return "inclined";
+  }
+  return "?";
+}
+
+GravityKind classify_gravity(double gx, double gz, double g_zero) {
+  const bool x = std::fabs(gx) > g_zero, z = std::fabs(gz) > g_zero;
+  return x && z ? GravityKind::inclined : x ? GravityKind::horizontal : z ? GravityKind::vertical : GravityKind::none;
+}
+
+double RunRecord::get(const std::string& key) const {
+  auto it = values.find(key);
+  if (it == values.end())
+    throw std::runtime_error((dir / "summary.toml").string() + ": missing key '" + key + "' (needed for a " +
+                             experiment + " run)");
+  return it->second;
+}
+double RunRecord::opt(const std::string& key) const {
+  auto it = values.find(key);
+  return it == values.end() ? NAN : it->second;
+}
+
+namespace {
+std::optional<double> number(const toml::node* n) {
+  if (!n) return std::nullopt;
+  if (auto i = n->value_exact<int64_t>()) return static_cast<double>(*i);
+  if (auto d = n->value_exact<double>()) return *d;
+  return std::nullopt;
+}
+std::string num(double v) {
+  std::ostringstream os;
+  os.precision(8);
+  os << v;
+  return os.str();
+}
+}  // namespace
+
+RunRecord read_run(const fs::path& dir, const std::string& name, const std::string& sweep) {
+  const fs::path file = dir / "summary.toml";
+  toml::table t;
+  try {
+    t = toml::parse_file(file.string());
+  } catch (const toml::parse_error& e) {
+    throw std::runtime_error(file.string() + ":" + std::to_string(e.source().begin.line) + ": " +
+                             std::string(e.description()));
+  }
+  RunRecord r;
+  r.dir = dir;
+  r.name = name.empty() ? dir.filename().string() : name;
+  r.sweep = sweep;
+  const auto* ex = t.get_as<std::string>("experiment");
+  if (!ex) throw std::runtime_error(file.string() + ": missing key 'experiment' (a string)");
+  r.experiment = ex->get();
+  for (const auto& [k, v] : t)
+    if (auto x = number(&v)) r.values[std::string(k.str())] = *x;
+  if (const toml::table* cfg = t.get_as<toml::table>("config")) {
+    if (const toml::array* g = cfg->at_path("cell.gravity").as_array(); g && g->size() == 2) {
+      r.gx = number(g->get(0)).value_or(0.0);
+      r.gz = number(g->get(1)).value_or(0.0);
+    }
+    r.ratio = number(cfg->at_path("intruder.diameter_d").node()).value_or(0.0);
+    r.d = number(cfg->at_path("material.d").node()).value_or(r.d);
+    r.P0 = number(cfg->at_path("cell.P0").node()).value_or(NAN);
+    r.V = number(cfg->at_path("cell.V").node()).value_or(NAN);
+  } else {
+    throw std::runtime_error(file.string() + ": missing table [config] (the configuration the run used)");
+  }
+  std::vector<std::string> need{"particles", "steps", "wall_s", "strain", "I", "mu", "phi"};
+  if (r.experiment == "segregation")
+    need.insert(need.end(), {"F_seg_spring", "F_seg_spring_err", "F_seg_contact", "F_seg_contact_err", "weight",
+                             "dPdz", "dtaudz"});
+  else if (r.experiment == "drag")
+    need.insert(need.end(), {"C_d", "C_d_err"});
+  else if (r.experiment == "diffusion")
+    need.insert(need.end(), {"a", "a_err"});
+  else if (r.experiment != "rheology")
+    throw std::runtime_error(file.string() + ": key 'experiment' = \"" + r.experiment + "\": unknown experiment");
+  for (const auto& k : need) (void)r.get(k);
+  if ((r.experiment == "segregation" || r.experiment == "drag") && !(r.ratio > 0))
+    throw std::runtime_error(file.string() + ": key 'config.intruder.diameter_d' missing or <= 0 for a " +
+                             r.experiment + " run");
+  return r;
+}
+
+CalibrationResult calibrate_runs(const std::vector<RunRecord>& runs, const FitOptions& fit) {
+  CalibrationResult res;
+  res.uses.resize(runs.size());
+  laws::LawSet& L = res.laws;
+  L.rheology = laws::default_law_set().rheology;
+  std::vector<std::string> provisional;
+  // --- rheology
+  std::vector<RheologyPoint> rp;
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    const RunRecord& r = runs[i];
+    if (r.experiment != "rheology") continue;
+    RunUse& u = res.uses[i];
+    u.role = "rheology";
+    if (classify_gravity(r.gx, r.gz, fit.g_zero) != GravityKind::none) {
+      u.status = "gravity != 0: profiles only";
+      continue;
+    }
+    const double I = r.get("I");
+    if (!(I > fit.I_min && I < fit.I_max)) {
+      u.status = "I = " + num(I) + " outside I_range";
+      continue;
+    }
+    const double mu_err = r.opt("mu_err"), phi_err = r.opt("phi_err");
+    if (!(mu_err > 0) || !(phi_err > 0)) {
+      u.status = "no positive mu_err/phi_err";
+      res.notes.push_back("run " + r.name + ": rheology point without errors (mu_err = " + num(mu_err) +
+                          ", phi_err = " + num(phi_err) + "), not fitted");
+      continue;
+    }
+    u.status = "used";
+    rp.push_back({I, r.opt("I_err"), r.get("mu"), mu_err, r.get("phi"), phi_err, r.name});
+  }
+  double mu_c = fit.mu_c_fallback;
+  if (!rp.empty()) {
+    res.rheology = fit_rheology(rp, fit.rheology_form);
+    L.rheology = res.rheology->rheology;
+    mu_c = L.rheology.mu_c;
+  } else {
+    provisional.push_back("rheology (no g = 0 rheology runs in the campaign: the built-in provisional fit)");
+  }
+  // --- segregation
+  std::vector<TablePoint> Fp, Gp, Cp, Ap;
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    const RunRecord& r = runs[i];
+    RunUse& u = res.uses[i];
+    if (r.experiment == "segregation") {
+      const double e1 = r.get("F_seg_spring_err"), e2 = r.get("F_seg_contact_err");
+      switch (fit.estimator) {
+        case Estimator::spring: u.F_seg = r.get("F_seg_spring"), u.F_seg_err = e1; break;
+        case Estimator::contact: u.F_seg = r.get("F_seg_contact"), u.F_seg_err = e2; break;
+        case Estimator::mean:
+          // both come from the same trajectory: errors taken as fully correlated
+          u.F_seg = 0.5 * (r.get("F_seg_spring") + r.get("F_seg_contact")), u.F_seg_err = 0.5 * (e1 + e2);
+          break;
+      }
+      const GravityKind k = classify_gravity(r.gx, r.gz, fit.g_zero);
+      const double dc = r.ratio * r.d, mu = r.get("mu");
+      if (k == GravityKind::none) {
+        u.role = "zero-g", u.status = "check only (F_seg should vanish)";
+        continue;
+      }
+      if (k == GravityKind::inclined) {
+        u.role = "additivity", u.status = "check of eq. 3.3";
+        continue;
+      }
+      u.role = k == GravityKind::vertical ? "F" : "G";
+      const double grad = r.get(k == GravityKind::vertical ? "dPdz" : "dtaudz");
+      double grad_err = r.opt(k == GravityKind::vertical ? "dPdz_err" : "dtaudz_err");
+      if (!std::isfinite(grad_err)) grad_err = 0;
+      if (!(mu >= mu_c)) {
+        u.status = "mu = " + num(mu) + " < mu_c = " + num(mu_c) + ": discarded";
+        continue;
+      }
+      if (!(std::isfinite(u.F_seg) && std::isfinite(grad) && grad != 0 && u.F_seg_err > 0)) {
+        u.status = "non-finite F_seg/gradient or zero error: discarded";
+        res.notes.push_back("run " + r.name + ": F_seg = " + num(u.F_seg) + " +- " + num(u.F_seg_err) +
+                            ", gradient = " + num(grad) + ": not used");
+        continue;
+      }
+      const ScaledForce s = scaled_force(u.F_seg, u.F_seg_err, dc, grad, grad_err);
+      u.scaled = s.value, u.scaled_err = s.err, u.status = "used";
+      (k == GravityKind::vertical ? Fp : Gp).push_back({mu, r.ratio, s.value, s.err, r.name});
+    } else if (r.experiment == "drag") {
+      u.role = "drag";
+      const double v = r.get("C_d"), e = r.get("C_d_err"), I = r.get("I");
+      if (!(std::isfinite(v) && e > 0 && I > 0)) {
+        u.status = "non-finite C_d or zero error: discarded";
+        continue;
+      }
+      u.status = "used";
+      Cp.push_back({I, r.ratio, v, e, r.name});
+    } else if (r.experiment == "diffusion") {
+      u.role = "diffusion";
+      const double v = r.get("a"), e = r.get("a_err"), I = r.get("I");
+      if (!(std::isfinite(v) && e > 0 && I > 0)) {
+        u.status = "non-finite a or zero error: discarded";
+        continue;
+      }
+      u.status = "used";
+      Ap.push_back({I, 1.0, v, e, r.name});
+    } else if (u.role.empty()) {
+      u.role = "unused";
+    }
+  }
+  const auto interp = fit.ratio_interpolation;
+  auto build = [&](const char* name, const char* xname, const std::vector<TablePoint>& p,
+                   const std::vector<double>& edges, BinCentre c, bool indep) -> std::optional<laws::Table> {
+    res.table_points[name] = static_cast<int>(p.size());
+    if (p.empty()) return std::nullopt;
+    BinnedTable b = bin_table(name, xname, p, edges, c, interp, indep);
+    if (b.used < static_cast<int>(p.size()))
+      res.notes.push_back(std::string("table ") + name + ": " + std::to_string(p.size() - b.used) +
+                          " run(s) outside the bin edges, not used");
+    int filled = 0;
+    for (double m : b.measured_mask) filled += m == 0;
+    if (filled)
+      res.notes.push_back(std::string("table ") + name + ": " + std::to_string(filled) +
+                          " node(s) without runs filled from the reference row (count = 0, stderr = NaN)");
+    res.table_points[name] = b.used;
+    return b.table;
+  };
+  L.F = build("F", "mu", Fp, fit.mu_edges, BinCentre::arithmetic, false);
+  L.G = build("G", "mu", Gp, fit.mu_edges, BinCentre::arithmetic, false);
+  L.drag = build("drag", "I", Cp, fit.I_edges, BinCentre::geometric, false);
+  L.diffusivity = build("diffusivity", "I", Ap, fit.I_edges, BinCentre::geometric, true);
+  if (!L.F) provisional.push_back("F absent (no vertical-gravity segregation runs)");
+  if (!L.G) provisional.push_back("G absent (no horizontal-gravity segregation runs)");
+  if (!L.drag) provisional.push_back("drag absent (no drag runs)");
+  if (!L.diffusivity) provisional.push_back("diffusivity absent (no diffusion runs)");
+  L.provisional = !provisional.empty();
+  for (std::size_t i = 0; i < provisional.size(); ++i) L.provisional_parts += (i ? "; " : "") + provisional[i];
+  // --- additivity (fig. 5): every segregation run with gravity, against eq. (3.3)
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    const RunRecord& r = runs[i];
+    if (r.experiment != "segregation") continue;
+    const GravityKind k = classify_gravity(r.gx, r.gz, fit.g_zero);
+    if (k == GravityKind::none) continue;
+    AdditivityRow a{};
+    a.run = r.name, a.kind = to_string(k);
+    a.g = std::hypot(r.gx, r.gz);
+    a.theta_deg = std::atan2(r.gx, -r.gz) * 180.0 / std::numbers::pi;
+    a.mu = r.get("mu"), a.ratio = r.ratio;
+    a.F_seg = res.uses[i].F_seg, a.F_seg_err = res.uses[i].F_seg_err;
+    const double dPdz = r.get("dPdz"), dtdz = r.get("dtaudz");
+    const double sP = std::isfinite(r.opt("dPdz_err")) ? r.opt("dPdz_err") : 0.0;
+    const double sT = std::isfinite(r.opt("dtaudz_err")) ? r.opt("dtaudz_err") : 0.0;
+    const double dc = r.ratio * r.d, A = std::numbers::pi * dc * dc / 4;
+    a.status = "ok";
+    auto look = [&](const std::optional<laws::Table>& t, const char* nm, double& v, double& e) {
+      v = 0, e = 0;
+      if (!t) {
+        a.status = std::string(nm) + " absent: term set to 0";
+        return;
+      }
+      if (!t->covers_ratio(r.ratio)) {
+        a.status = std::string(nm) + " not calibrated at R = " + num(r.ratio);
+        v = e = NAN;
+        return;
+      }
+      if (a.mu < t->x_min() || a.mu > t->x_max()) a.status = std::string(nm) + " clamped to its mu range";
+      v = (*t)(a.mu, r.ratio, laws::OutOfRange::clamp);
+      e = t->stderr_at(a.mu, r.ratio, laws::OutOfRange::clamp);
+    };
+    double F = 0, Fe = 0, G = 0, Ge = 0;
+    look(L.F, "F", F, Fe);
+    const std::string st1 = a.status;
+    look(L.G, "G", G, Ge);
+    if (st1 != "ok" && a.status == "ok") a.status = st1;
+    const laws::SegregationForce f = laws::segregation_force(F, G, dc, dPdz, dtdz);
+    a.F_th = f.total, a.pressure_term = f.pressure_term, a.shear_term = f.shear_term;
+    a.F_th_err = A * std::sqrt(std::pow(Fe * dPdz, 2) + std::pow(F * sP, 2) + std::pow(Ge * dtdz, 2) +
+                               std::pow(G * sT, 2));
+    res.additivity.push_back(a);
+  }
+  return res;
+}
+
+fs::path sibling_path(const fs::path& laws_file, const std::string& suffix) {
+  fs::path p = laws_file;
+  p.replace_filename(laws_file.stem().string() + "." + suffix);
+  return p;
+}
+
+namespace {
+std::string csv(double v) {
+  if (!std::isfinite(v)) return std::isnan(v) ? "nan" : (v > 0 ? "inf" : "-inf");
+  std::ostringstream os;
+  os.precision(10);
+  os << v;
+  return os.str();
+}
+std::string quote(const std::string& s) {
+  if (s.find_first_of(",\"") == std::string::npos) return s;
+  std::string o = "\"";
+  for (char c : s) o += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return o + "\"";
+}
+}  // namespace
+
+void write_outputs(const fs::path& laws_file, const CalibrationResult& res, const std::vector<RunRecord>& runs) {
+  if (laws_file.has_parent_path()) fs::create_directories(laws_file.parent_path());
+  laws::write_law_file(laws_file.string(), res.laws);
+  {
+    std::ostringstream os;
+    os << "run,sweep,experiment,gravity,gx,gz,ratio,P0,V,I,I_err,mu,mu_err,phi,phi_err,F_seg,F_seg_err,dPdz,"
+          "dPdz_err,dtaudz,dtaudz_err,weight,scaled,scaled_err,C_d,C_d_err,a,a_err,wall_s,particles,role,status,dir\n";
+    for (std::size_t i = 0; i < runs.size(); ++i) {
+      const RunRecord& r = runs[i];
+      const RunUse& u = res.uses[i];
+      os << quote(r.name) << ',' << quote(r.sweep) << ',' << r.experiment << ','
+         << to_string(classify_gravity(r.gx, r.gz, 1e-9)) << ',' << csv(r.gx) << ',' << csv(r.gz) << ','
+         << csv(r.ratio) << ',' << csv(r.P0) << ',' << csv(r.V);
+      for (const char* k : {"I", "I_err", "mu", "mu_err", "phi", "phi_err"}) os << ',' << csv(r.opt(k));
+      os << ',' << csv(u.F_seg) << ',' << csv(u.F_seg_err);
+      for (const char* k : {"dPdz", "dPdz_err", "dtaudz", "dtaudz_err", "weight"}) os << ',' << csv(r.opt(k));
+      os << ',' << csv(u.scaled) << ',' << csv(u.scaled_err);
+      for (const char* k : {"C_d", "C_d_err", "a", "a_err", "wall_s", "particles"}) os << ',' << csv(r.opt(k));
+      os << ',' << u.role << ',' << quote(u.status) << ',' << quote(r.dir.string()) << '\n';
+    }
+    common::write_text_atomic(sibling_path(laws_file, "runs.csv"), os.str());
+  }
+  {
+    std::ostringstream os;
+    os << "run,kind,theta_deg,g,mu,ratio,F_seg,F_seg_err,F_seg_th,F_seg_th_err,pressure_term,shear_term,status\n";
+    for (const auto& a : res.additivity)
+      os << quote(a.run) << ',' << a.kind << ',' << csv(a.theta_deg) << ',' << csv(a.g) << ',' << csv(a.mu) << ','
+         << csv(a.ratio) << ',' << csv(a.F_seg) << ',' << csv(a.F_seg_err) << ',' << csv(a.F_th) << ','
+         << csv(a.F_th_err) << ',' << csv(a.pressure_term) << ',' << csv(a.shear_term) << ',' << quote(a.status)
+         << '\n';
+    common::write_text_atomic(sibling_path(laws_file, "additivity.csv"), os.str());
+  }
+  {
+    toml::table t;
+    t.insert("laws", laws_file.filename().string());
+    t.insert("provisional", res.laws.provisional);
+    t.insert("provisional_parts", res.laws.provisional_parts);
+    t.insert("provenance", toml::table{{"source", res.laws.provenance.source},
+                                       {"command", res.laws.provenance.command},
+                                       {"version", res.laws.provenance.version},
+                                       {"date", res.laws.provenance.date}});
+    const laws::Rheology& R = res.laws.rheology;
+    toml::table rh{{"form", laws::to_string(R.form)}, {"calibrated", res.rheology.has_value()},
+                   {"mu_c", R.mu_c}, {"mu_c_err", R.mu_c_err}, {"phi_c", R.phi_c}, {"phi_c_err", R.phi_c_err},
+                   {"a_phi", R.a_phi}, {"a_phi_err", R.a_phi_err}};
+    if (R.form == laws::RheologyForm::linear)
+      rh.insert("b", R.b), rh.insert("b_err", R.b_err);
+    else
+      rh.insert("mu_2", R.mu_2), rh.insert("mu_2_err", R.mu_2_err), rh.insert("I_0", R.I_0),
+          rh.insert("I_0_err", R.I_0_err);
+    if (res.rheology) {
+      rh.insert("runs", res.rheology->points);
+      rh.insert("mu_chi2", res.rheology->mu_chi2), rh.insert("mu_dof", res.rheology->mu_dof);
+      rh.insert("phi_chi2", res.rheology->phi_line.chi2), rh.insert("phi_dof", res.rheology->phi_line.dof);
+    }
+    t.insert("rheology", rh);
+    toml::table tp;
+    for (const auto& [k, v] : res.table_points) tp.insert(k, v);
+    t.insert("table_runs", tp);
+    toml::array notes;
+    for (const auto& n : res.notes) notes.push_back(n);
+    t.insert("notes", notes);
+    std::ostringstream os;
+    os << "# segflux calibrate: fit report (" << common::utc_now_iso8601() << ")\n" << t << "\n";
+    common::write_text_atomic(sibling_path(laws_file, "fit.toml"), os.str());
+  }
+}
+
+}  // namespace segflux::calibrate
