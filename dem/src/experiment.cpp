@@ -97,6 +97,7 @@ ExperimentConfig from_document(const common::Document& doc) {
   }
   if (auto r = root.optional_table("run")) {
     c.steady_window = r->positive("steady_window", c.steady_window);
+    c.ramp_strain = r->non_negative("ramp_strain", c.ramp_strain);
     c.steady_min = r->non_negative("steady_min", c.steady_min);
     c.steady_max = r->positive("steady_max", c.steady_max);
     if (c.steady_max < c.steady_min) r->fail("steady_max", "must be >= steady_min");
@@ -145,7 +146,7 @@ toml::table config_table(const ExperimentConfig& c, int threads) {
     t.insert("intruder", toml::table{{"diameter_d", c.cell.dc_d}, {"mode", mode}, {"k", c.trap_k},
                                      {"z0", c.z0_frac}, {"force", c.pull_force}, {"stop", c.drag_stop_frac}});
   }
-  t.insert("run", toml::table{{"steady_window", c.steady_window}, {"steady_min", c.steady_min},
+  t.insert("run", toml::table{{"steady_window", c.steady_window}, {"ramp_strain", c.ramp_strain}, {"steady_min", c.steady_min},
                               {"steady_max", c.steady_max}, {"steady_tol_gap_d", c.steady_tol_gap_d},
                               {"steady_tol_tau", c.steady_tol_tau}, {"measure_strain", c.measure_strain},
                               {"sample_strain", c.sample_strain}});
@@ -236,9 +237,10 @@ struct Driver {
   long compact_steps = 0;
   double compact_last_gap = 0;
   // steady
-  double win_start = 0;
+  double win_start = 0, shear_start_time = 0;
   Accum win;
-  std::vector<double> win_gap, win_tau, win_end;
+  std::vector<double> win_gap, win_tau, win_end, win_imb, win_iz;
+  double bulk_mass = 0;
   double steady_strain = -1;
   bool steady = false;
   double z0 = 0;
@@ -293,6 +295,9 @@ void Driver::setup() {
   compact_last_gap = sys.gap();
   for (std::size_t i = 0; i < sys.particles().size(); ++i)
     if (sys.particles().kind[i] == Kind::bulk) bulk_idx.push_back(static_cast<int>(i));
+  for (std::size_t i = 0; i < sys.particles().size(); ++i)
+    if (sys.particles().kind[i] == Kind::bulk || sys.particles().kind[i] == Kind::intruder)
+      bulk_mass += sys.particles().m[i];
 }
 
 void Driver::save(const std::filesystem::path& path) const {
@@ -304,7 +309,7 @@ void Driver::save(const std::filesystem::path& path) const {
   rs << rng;
   wr(o, rs.str());
   wr(o, phase); wr(o, compact_steps); wr(o, compact_last_gap);
-  wr(o, win_start); wr(o, win); wr(o, win_gap); wr(o, win_tau); wr(o, win_end);
+  wr(o, win_start); wr(o, shear_start_time); wr(o, win); wr(o, win_gap); wr(o, win_tau); wr(o, win_end); wr(o, win_imb); wr(o, win_iz); wr(o, bulk_mass);
   wr(o, steady_strain); wr(o, steady); wr(o, z0);
   wr(o, meas_start); wr(o, meas_start_time); wr(o, meas_start_step); wr(o, samples); wr(o, acc);
   for (auto* v : {&s_t, &s_strain, &s_gap, &s_tau_top, &s_P_top, &s_tau_bot, &s_P_bot, &s_iz, &s_ifz, &s_ifx,
@@ -342,7 +347,7 @@ void Driver::load(const std::filesystem::path& path) {
   rd(in, rs);
   std::istringstream(rs) >> rng;
   rd(in, phase); rd(in, compact_steps); rd(in, compact_last_gap);
-  rd(in, win_start); rd(in, win); rd(in, win_gap); rd(in, win_tau); rd(in, win_end);
+  rd(in, win_start); rd(in, shear_start_time); rd(in, win); rd(in, win_gap); rd(in, win_tau); rd(in, win_end); rd(in, win_imb); rd(in, win_iz); rd(in, bulk_mass);
   rd(in, steady_strain); rd(in, steady); rd(in, z0);
   rd(in, meas_start); rd(in, meas_start_time); rd(in, meas_start_step); rd(in, samples); rd(in, acc);
   for (auto* v : {&s_t, &s_strain, &s_gap, &s_tau_top, &s_P_top, &s_tau_bot, &s_P_bot, &s_iz, &s_ifz, &s_ifx,
@@ -424,6 +429,11 @@ void Driver::loop() {
       if (phase == kCompact) {
         // compaction under P0 with V = 0; done when the gap stops moving
         const long chunk = 500;
+        if (c.cell.dc_d > 0 && c.intruder_mode != IntruderMode::free) {
+          // hold the intruder near its final trap height while the packing settles
+          sys.mutable_params().intruder_mode = IntruderMode::trap;
+          sys.mutable_params().trap_z0 = sys.bottom_surface() + c.z0_frac * sys.gap();
+        }
         for (long k = 0; k < chunk; ++k) one_step();
         compact_steps += chunk;
         const double g = sys.gap();
@@ -435,8 +445,9 @@ void Driver::loop() {
             std::fprintf(stderr, "segflux dem: warning: compaction not settled after %ld steps; shearing anyway\n",
                          compact_steps);
           SystemParams& p = sys.mutable_params();
-          p.V = c.V;
+          p.V = 0;
           p.plate_vmax = 0;
+          shear_start_time = sys.time();
           z0 = sys.bottom_surface() + c.z0_frac * sys.gap();
           if (c.cell.dc_d > 0) {
             p.intruder_mode = c.intruder_mode == IntruderMode::force ? IntruderMode::trap : c.intruder_mode;
@@ -450,11 +461,21 @@ void Driver::loop() {
         continue;
       }
       if (phase == kSteady) {
+        // start the plate smoothly: V ramps up linearly over the first
+        // ramp_strain (an impulsive start slams the top layer into the plate)
+        const double t_ramp = c.ramp_strain * sys.gap() / c.V;
+        if (sys.time() - shear_start_time < t_ramp)
+          sys.mutable_params().V = c.V * std::max(1e-3, (sys.time() - shear_start_time) / t_ramp);
+        else
+          sys.mutable_params().V = c.V;
         one_step();
         accumulate(win, sys, Lx, 0);
         if (sys.strain() - win_start >= c.steady_window) {
           win_gap.push_back(win.gap / win.n);
           win_tau.push_back(win.tau_top / win.n);
+          // momentum balance of the grains along x: τ_top − τ_bottom + M g_x / L = 0 when steady
+          win_imb.push_back((win.tau_top - win.tau_bot) / win.n + bulk_mass * c.gx / Lx);
+          win_iz.push_back(sys.intruder() >= 0 ? win.iz / win.n : 0.0);
           win_end.push_back(sys.strain());
           win = Accum{};
           win_start = sys.strain();
@@ -462,8 +483,12 @@ void Driver::loop() {
           if (sys.strain() >= c.steady_min && nw >= 4) {
             std::vector<double> x(win_end.end() - 4, win_end.end()), yg(win_gap.end() - 4, win_gap.end()),
                 yt(win_tau.end() - 4, win_tau.end());
+            std::vector<double> yi(win_iz.end() - 4, win_iz.end());
             const LinearFit fg = weighted_linear_fit(x, yg, {});
             const LinearFit ft = weighted_linear_fit(x, yt, {});
+            const LinearFit fi = weighted_linear_fit(x, yi, {});
+            double imb = 0;
+            for (std::size_t k = nw - 4; k < nw; ++k) imb += win_imb[k] / 4;
             const double span = x.back() - x.front();
             double tmean = 0;
             for (double v : yt) tmean += v / 4;
@@ -471,7 +496,11 @@ void Driver::loop() {
                                 std::fabs(fg.slope) < 2 * fg.slope_err;
             const bool tau_ok = std::fabs(ft.slope * span) < c.steady_tol_tau * std::fabs(tmean) ||
                                 std::fabs(ft.slope) < 2 * ft.slope_err;
-            if (gap_ok && tau_ok) {
+            // the intruder has stopped drifting (it relaxes slowly where the flow creeps)
+            const bool iz_ok = sys.intruder() < 0 || std::fabs(fi.slope * span) < c.steady_tol_gap_d * d ||
+                               std::fabs(fi.slope) < 2 * fi.slope_err;
+            const bool balance_ok = std::fabs(imb) < 2 * c.steady_tol_tau * std::fabs(tmean);
+            if (gap_ok && tau_ok && iz_ok && balance_ok) {
               steady = true;
               steady_strain = sys.strain();
             }
@@ -741,6 +770,8 @@ void Driver::write_outputs(const RunResult& r) {
     common::h5::dataset(ts, "steady_window_strain", win_end, "1");
     common::h5::dataset(ts, "steady_window_gap", win_gap, "m");
     common::h5::dataset(ts, "steady_window_tau", win_tau, "Pa");
+    common::h5::dataset(ts, "steady_window_imbalance", win_imb, "Pa");
+    common::h5::dataset(ts, "steady_window_intruder_z", win_iz, "m");
     H5::Group pg = f.createGroup("profiles");
     const SlabProfile p = prof->result();
     common::h5::attr(pg, "snapshots", static_cast<long>(prof->snapshots()));

@@ -35,7 +35,7 @@ struct ExperimentConfig {
   double P0 = 1600, V = 2.5, gx = 0, gz = 0;
   double dt_fraction = 0.02;     ///< Δt = dt_fraction · t_c(lightest pair)
   double skin_d = 0.3;           ///< Verlet skin in units of d
-  double max_overlap = 0.1;      ///< blow-up threshold on δ / d_min of the pair
+  double max_overlap = 0.3;      ///< blow-up threshold on δ / d_min of the pair (an impact at 7 m/s reaches ~0.25)
   IntruderMode intruder_mode = IntruderMode::none;
   double trap_k = 70;            ///< [N/m]
   double z0_frac = 0.5;          ///< trap centre (or drag start) as a fraction of the gap
@@ -43,6 +43,7 @@ struct ExperimentConfig {
   double drag_stop_frac = 0.8;   ///< drag: stop when the intruder reaches this fraction of the gap
   // run control (strains are γ = ∫ V/h dt)
   double steady_window = 1.0, steady_min = 2.0, steady_max = 20.0;
+  double ramp_strain = 0.2;        ///< the plate velocity ramps from 0 to V over this strain
   double steady_tol_gap_d = 0.05;  ///< allowed drift of the gap over the test span, in d
   double steady_tol_tau = 0.03;    ///< allowed relative drift of the wall shear stress
   double measure_strain = 10;

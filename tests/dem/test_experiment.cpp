@@ -1,0 +1,133 @@
+// Experiment driver: bit-for-bit resume from checkpoints, clear errors for bad
+// experiment files, and blow-up reports.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "segflux/common/config.hpp"
+#include "segflux/dem/experiment.hpp"
+
+using namespace segflux::dem;
+namespace fs = std::filesystem;
+
+namespace {
+const char* kSmall = R"(experiment = "segregation"
+seed = 5
+[cell]
+width_d = 12
+particles = 140
+P0 = 1600
+V = 1.0
+gravity = [1.0, -3.0]
+[intruder]
+diameter_d = 2
+z0 = 0.5
+[run]
+steady_window = 0.2
+steady_min = 0.4
+steady_max = 0.6
+measure_strain = 0.4
+sample_strain = 0.02
+[measure]
+fit_half_width_d = 3
+wall_skip_d = 1
+)";
+
+fs::path fresh(const std::string& name) {
+  fs::path p = fs::path(SEGFLUX_BINARY_DIR) / "tests" / "dem" / name;
+  fs::remove_all(p);
+  return p;
+}
+}  // namespace
+
+TEST(Experiment, ResumedRunContinuesTheSameTrajectoryBitForBit) {
+  const ExperimentConfig cfg = parse_experiment(kSmall, "small.toml");
+  for (int threads : {1, 2}) {
+    RunOptions a;
+    a.out_dir = fresh("resume_a" + std::to_string(threads));
+    a.threads = threads;
+    a.progress = false;
+    const RunResult ra = run_experiment(cfg, kSmall, a);
+    ASSERT_FALSE(ra.stopped_early);
+
+    RunOptions b = a;
+    b.out_dir = fresh("resume_b" + std::to_string(threads));
+    b.checkpoint_every = 0.15;
+    b.stop_after_steps = 1;  // stop at the first checkpoint, then at each later one
+    RunResult rb = run_experiment(cfg, kSmall, b);
+    int interruptions = 0;
+    while (rb.stopped_early) {
+      ++interruptions;
+      ASSERT_LT(interruptions, 100);
+      b.resume = true;
+      b.stop_after_steps = static_cast<long>(rb.values.at("steps")) + 1;
+      rb = run_experiment(cfg, kSmall, b);
+    }
+    EXPECT_GE(interruptions, 4) << "the run should have been interrupted in both the steady and measurement phases";
+    EXPECT_EQ(rb.text.at("state_checksum"), ra.text.at("state_checksum")) << threads << " threads";
+    EXPECT_EQ(rb.values.at("steps"), ra.values.at("steps"));
+    // quantities from the checkpointed time series are identical
+    EXPECT_EQ(rb.values.at("F_seg_spring"), ra.values.at("F_seg_spring"));
+    EXPECT_EQ(rb.values.at("F_seg_contact"), ra.values.at("F_seg_contact"));
+    EXPECT_EQ(rb.values.at("mu_wall"), ra.values.at("mu_wall"));
+    EXPECT_TRUE(fs::exists(b.out_dir / "run.h5"));
+    EXPECT_TRUE(fs::exists(b.out_dir / "summary.toml"));
+  }
+}
+
+TEST(Experiment, ResumeRefusesAnotherExperimentFile) {
+  const ExperimentConfig cfg = parse_experiment(kSmall, "small.toml");
+  RunOptions b;
+  b.out_dir = fresh("resume_other");
+  b.progress = false;
+  b.checkpoint_every = 0.15;
+  b.stop_after_steps = 1;
+  ASSERT_TRUE(run_experiment(cfg, kSmall, b).stopped_early);
+  b.resume = true;
+  const std::string other = std::string(kSmall) + "# edited\n";
+  try {
+    run_experiment(cfg, other, b);
+    FAIL() << "expected an error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("different experiment file"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Experiment, BadFilesNameFileLineAndKey) {
+  auto expect_error = [](const std::string& text, const std::string& needle) {
+    try {
+      parse_experiment(text, "exp.toml");
+      ADD_FAILURE() << "no error for:\n" << text;
+    } catch (const segflux::common::ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("exp.toml"), std::string::npos) << e.what();
+    }
+  };
+  expect_error("experiment = \"rheology\"\n[cell]\nP0 = -3\n", "P0");
+  expect_error("experiment = \"rheology\"\n[cell]\nVelocity = 3\n", "Velocity");   // unknown key
+  expect_error("experiment = \"viscosity\"\n", "experiment");                       // not a choice
+  expect_error("experiment = \"drag\"\n", "intruder");                               // drag needs a force
+  expect_error("experiment = \"rheology\"\n[cell]\ngravity = [1.0]\n", "gravity");  // two components
+  expect_error("experiment = \"rheology\"\n[numerics]\ndt_fraction = 0.5\n", "dt_fraction");
+  expect_error("experiment = \"segregation\"\n[intruder]\nz0 = 1.5\n", "z0");
+}
+
+TEST(Experiment, BlowUpSaysWhatWhereWhenAndSavesTheState) {
+  const std::string text = std::string(kSmall) + "[numerics]\nmax_overlap = 1e-4\n";
+  const ExperimentConfig cfg = parse_experiment(text, "blow.toml");
+  RunOptions o;
+  o.out_dir = fresh("blowup");
+  o.progress = false;
+  try {
+    run_experiment(cfg, text, o);
+    FAIL() << "expected a blow-up";
+  } catch (const std::runtime_error& e) {
+    const std::string m = e.what();
+    for (const char* needle : {"blow-up", "overlap", "disk", "x =", "step", "strain", "blowup_state.bin"})
+      EXPECT_NE(m.find(needle), std::string::npos) << needle << " missing in: " << m;
+  }
+  EXPECT_TRUE(fs::exists(o.out_dir / "blowup_state.bin"));
+  EXPECT_FALSE(fs::exists(o.out_dir / "summary.toml"));
+}
