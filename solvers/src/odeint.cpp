@@ -33,6 +33,7 @@ void controlled_loop(const char* method, double h, const TransientOptions& opt, 
     while (t < opt.t_end) {
       mon.tick(t);
       mon.check_steps(k.steps + k.failed_steps, t);
+      mon.project(t);
       double dt = std::min(h, opt.t_end - t);
       const bool last = (dt == opt.t_end - t);
       const double t_before = t;
@@ -71,8 +72,9 @@ void run_dopri5(const Problem& p, const Tridiag& a, std::vector<double>& c,
   const ExplicitLimits lim = explicit_limits(p, a);
   const double dt_stable = (lim.lambda_max > 0) ? 3.3 / lim.lambda_max : INFINITY;
   // Cost: 6 stages of a tridiagonal product plus odeint's vector algebra,
-  // roughly 3 ns per cell and stage on this class of machine.
-  refuse_if_hopeless("dopri5", p, lim, dt_stable, 6 * 3e-9 * static_cast<double>(c.size()), opt);
+  // ~20 ns per cell and step plus ~0.5 µs overhead (bench machine, 2026).
+  refuse_if_hopeless("dopri5", p, lim, dt_stable, 5e-7 + 2e-8 * static_cast<double>(c.size()), opt,
+                     mon);
   using State = std::vector<double>;
   auto stepper = odeint::make_controlled(opt.atol, opt.rtol, odeint::runge_kutta_dopri5<State>());
   auto sys = [&](const State& x, State& dxdt, double) {

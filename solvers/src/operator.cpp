@@ -8,13 +8,13 @@ namespace segflux::solvers::detail {
 
 void Tridiag::apply(const double* x, double* y) const {
   const std::size_t n = size();
-  if (n == 1) {
-    y[0] = di[0] * x[0];
-    return;
+  double left = 0.0;  // J_{−1/2} = 0: zero-flux wall
+  for (std::size_t i = 0; i + 1 < n; ++i) {
+    const double right = fa[i] * x[i] - fb[i] * x[i + 1];
+    y[i] = (left - right) * inv_h[i];
+    left = right;
   }
-  y[0] = di[0] * x[0] + up[0] * x[1];
-  for (std::size_t i = 1; i + 1 < n; ++i) y[i] = lo[i] * x[i - 1] + di[i] * x[i] + up[i] * x[i + 1];
-  y[n - 1] = lo[n - 1] * x[n - 2] + di[n - 1] * x[n - 1];
+  y[n - 1] = left * inv_h[n - 1];
 }
 
 Tridiag build_operator(const Problem& p, Part part) {
@@ -23,6 +23,10 @@ Tridiag build_operator(const Problem& p, Part part) {
   t.lo.assign(n, 0.0);
   t.di.assign(n, 0.0);
   t.up.assign(n, 0.0);
+  t.fa.assign(n, 0.0);
+  t.fb.assign(n, 0.0);
+  t.inv_h.resize(n);
+  for (std::size_t i = 0; i < n; ++i) t.inv_h[i] = 1.0 / (p.faces[i + 1] - p.faces[i]);
   for (std::size_t f = 0; f + 1 < n; ++f) {
     const double hl = p.faces[f + 1] - p.faces[f], hr = p.faces[f + 2] - p.faces[f + 1];
     SgWeights s = sg_weights(p.w[f], p.D[f], 0.5 * (hl + hr));
@@ -33,6 +37,8 @@ Tridiag build_operator(const Problem& p, Part part) {
     } else if (part == Part::diffusion) {
       s.a = s.b = m;
     }
+    t.fa[f] = s.a;
+    t.fb[f] = s.b;
     // Face f takes a·c_f out of cell f and b·c_{f+1} out of cell f+1.
     t.di[f] -= s.a / hl;
     t.up[f] = s.b / hl;

@@ -17,8 +17,12 @@ namespace segflux::solvers::detail {
 
 struct Tridiag {
   std::vector<double> lo, di, up;  ///< lo[0] and up[n−1] are 0
+  std::vector<double> fa, fb;      ///< face weights: J_f = fa_f x_f − fb_f x_{f+1}
+  std::vector<double> inv_h;       ///< 1/h_i
   std::size_t size() const { return di.size(); }
-  /// y = A x
+  /// y = A x in flux form, y_i = (J_{i−1} − J_i)/h_i: each face flux is computed
+  /// once and enters both its cells, so Σ h_i y_i telescopes to round-off of y
+  /// even when D/Δz² is 1e10 and the fluxes cancel (the row form would not).
   void apply(const double* x, double* y) const;
 };
 

@@ -45,14 +45,18 @@ void march(const Problem& p, const std::vector<double>& h, std::size_t s, std::s
     acc.add(face_pe(p, i - 1));
     r.log_c[i] = acc.value();
   }
+  // Normalise relative to the peak: e_i = exp(L_i − L_max) ∈ (0, 1] and
+  // c_i = e_i·m/S with S = Σ e_j h_j, so Σ h c = m to round-off whatever the span
+  // of L (adding a shift of order L_max to ln c first would lose digits).
   double top = -kInf;
-  for (std::size_t i = s; i <= e; ++i) top = std::max(top, r.log_c[i] + std::log(h[i]));
+  for (std::size_t i = s; i <= e; ++i) top = std::max(top, r.log_c[i]);
   detail::NeumaierSum se;
-  for (std::size_t i = s; i <= e; ++i) se.add(std::exp(r.log_c[i] + std::log(h[i]) - top));
-  const double shift = std::log(m) - top - std::log(se.value());
+  for (std::size_t i = s; i <= e; ++i) se.add(std::exp(r.log_c[i] - top) * h[i]);
+  const double scale = m / se.value(), log_scale = std::log(m) - std::log(se.value());
   for (std::size_t i = s; i <= e; ++i) {
-    r.log_c[i] += shift;
-    r.c[i] = std::exp(r.log_c[i]);  // underflows to 0 far below the peak: log_c keeps it
+    const double rel = r.log_c[i] - top;
+    r.c[i] = std::exp(rel) * scale;  // underflows to 0 far below the peak: log_c keeps it
+    r.log_c[i] = rel + log_scale;
   }
 }
 

@@ -125,10 +125,6 @@ void copy_out(N_Vector y, std::vector<double>& c) {
 
 }  // namespace
 
-// CVODE's constraint handling (cvode.c, cvCheckConstraints in 6.x): a
-// corrected y that violates c ≥ 0 by a little is projected onto 0 instead of
-// the step being retried; that projection adds mass, which is why
-// TransientOptions::cvode_constraints is off by default.
 void run_cvode(const Problem&, const Tridiag& a, std::vector<double>& c,
                const TransientOptions& opt, Counters& k, Monitor& mon) {
   const sunindextype n = static_cast<sunindextype>(c.size());
@@ -189,9 +185,10 @@ void run_arkode_imex(const Problem& p, std::vector<double>& c, const TransientOp
   const ExplicitLimits lim = explicit_limits(p, adv);
   // Upwind advection: the explicit ERK of ARK 4(3) is stable for Courant
   // numbers up to about 1 on it; refuse when that alone needs too many steps
-  // (a rough 20 ns per cell and stage for the cost estimate).
-  refuse_if_hopeless("arkode-imex", p, lim, lim.dt_cfl, 1e-8 * static_cast<double>(c.size()) * 6,
-                     opt);
+  // (cost estimate: ~5 µs of ARKODE overhead per step plus ~50 ns per cell,
+  // measured on the bench machine, 2026).
+  refuse_if_hopeless("arkode-imex", p, lim, lim.dt_cfl, 5e-6 + 5e-8 * static_cast<double>(c.size()),
+                     opt, mon);
   const sunindextype n = static_cast<sunindextype>(c.size());
   Context sc;
   std::string msg;
@@ -225,6 +222,7 @@ void run_arkode_imex(const Problem& p, std::vector<double>& c, const TransientOp
     mon.tick(t);
     check(ARKStepEvolve(mem.p, opt.t_end, y.get(), &t, ARK_ONE_STEP), "ARKStepEvolve");
     mon.check_steps(++steps, t);
+    mon.project(t);
   }
   copy_out(y.get(), c);
   long v = 0, fe = 0, fi = 0;

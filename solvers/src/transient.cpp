@@ -18,16 +18,11 @@ const std::vector<std::string>& transient_methods() {
 
 namespace detail {
 
-void refuse_if_hopeless(const std::string& method, const Problem& p, const ExplicitLimits& lim,
-                        double dt_stable, double seconds_per_step, const TransientOptions& opt) {
-  if (!(dt_stable > 0) || std::isinf(dt_stable)) return;
-  const double steps = opt.t_end / dt_stable;
-  const double wall = steps * seconds_per_step;
-  if (steps <= static_cast<double>(opt.max_steps) && wall <= opt.max_wall_s) return;
+std::string limits_text(const Problem& p, const ExplicitLimits& lim) {
   const auto cz = [&](std::size_t f) { return 0.5 * (p.faces[f + 2] - p.faces[f]); };
   std::ostringstream os;
   os.precision(3);
-  os << method << ": refusing a stiff problem: the explicit stability limit is ";
+  os << "the explicit stability limit is ";
   if (std::isfinite(lim.dt_diffusion))
     os << "dt <= dz^2/(2D) = " << lim.dt_diffusion << " s (interior face " << lim.face_diffusion
        << ", dz = " << cz(lim.face_diffusion) << " m, D = " << p.D[lim.face_diffusion] << " m^2/s)";
@@ -35,8 +30,22 @@ void refuse_if_hopeless(const std::string& method, const Problem& p, const Expli
     os << (std::isfinite(lim.dt_diffusion) ? " and " : "") << "the advective CFL dt <= dz/|w| = "
        << lim.dt_cfl << " s (interior face " << lim.face_cfl << ", w = " << p.w[lim.face_cfl]
        << " m/s)";
-  os << "; stable step of " << method << " ~ " << dt_stable << " s, so t_end = " << opt.t_end
-     << " s needs ~" << steps << " steps";
+  return os.str();
+}
+
+void refuse_if_hopeless(const std::string& method, const Problem& p, const ExplicitLimits& lim,
+                        double dt_stable, double seconds_per_step, const TransientOptions& opt,
+                        Monitor& mon) {
+  mon.set_explicit(limits_text(p, lim));
+  if (!(dt_stable > 0) || std::isinf(dt_stable)) return;
+  const double steps = opt.t_end / dt_stable;
+  const double wall = steps * seconds_per_step;
+  if (steps <= static_cast<double>(opt.max_steps) && wall <= opt.max_wall_s) return;
+  std::ostringstream os;
+  os.precision(3);
+  os << method << ": refusing a stiff problem: " << limits_text(p, lim) << "; stable step of "
+     << method << " ~ " << dt_stable << " s, so t_end = " << opt.t_end << " s needs ~" << steps
+     << " steps";
   if (steps > static_cast<double>(opt.max_steps)) os << " > max_steps = " << opt.max_steps;
   else os << " (~" << wall << " s > max_wall_s = " << opt.max_wall_s << " s)";
   os << "; use method \"implicit\" or \"cvode\"";
@@ -99,19 +108,32 @@ TransientResult integrate(const Problem& p, const std::vector<double>& c0,
       throw SolverError(os.str());
     }
   r.raw_min_c = *std::min_element(r.c.begin(), r.c.end());
+  r.raw_mass_drift = (m0 > 0) ? std::fabs(mass(p, r.c) - m0) / m0 : std::fabs(mass(p, r.c));
   if (opt.clip_negative && r.raw_min_c < 0) {
-    // Set the negatives to 0 and rescale the rest so that Σ h c is unchanged.
-    const double m_raw = mass(p, r.c);
     detail::NeumaierSum neg;
     for (std::size_t i = 0; i < n; ++i)
       if (r.c[i] < 0) {
         neg.add(-r.c[i] * (p.faces[i + 1] - p.faces[i]));
         r.c[i] = 0.0;
       }
-    const double m_pos = mass(p, r.c);
-    if (m_pos > 0)
-      for (double& ci : r.c) ci *= m_raw / m_pos;
     r.clipped_mass = (m0 > 0) ? neg.value() / m0 : neg.value();
+  }
+  // Projection onto the linear invariants: each connected region (between
+  // plug faces, D = w = 0, where no method moves mass) is rescaled to the
+  // mass it had in c0. This removes the round-off drift and the mass added by
+  // clipping; the relative change is raw_mass_drift + clipped_mass.
+  std::size_t s0 = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (i + 1 < n && !(p.D[i] == 0 && p.w[i] == 0)) continue;
+    detail::NeumaierSum before, after;
+    for (std::size_t j = s0; j <= i; ++j) {
+      const double h = p.faces[j + 1] - p.faces[j];
+      before.add(c0[j] * h);
+      after.add(r.c[j] * h);
+    }
+    if (after.value() > 0 && i > s0)
+      for (std::size_t j = s0; j <= i; ++j) r.c[j] *= before.value() / after.value();
+    s0 = i + 1;
   }
   r.min_c = *std::min_element(r.c.begin(), r.c.end());
   const double m1 = mass(p, r.c);

@@ -39,13 +39,13 @@ struct TransientOptions {
   /// to 0 and the positive cells rescaled so the mass is unchanged;
   /// TransientResult::raw_min_c and clipped_mass say how much was removed.
   bool clip_negative = true;
-  /// CVODE only: CVodeSetConstraints(c ≥ 0). Off by default: CVODE meets the
-  /// constraint by projecting small violations onto 0, which breaks the
-  /// 1e-12 mass conservation (see transient.cpp).
+  /// CVODE only: CVodeSetConstraints(c ≥ 0), so that CVODE itself keeps the
+  /// iterates non-negative (it cuts the step when a component would go
+  /// negative). Off by default: clip_negative gives c ≥ 0 at lower cost.
   bool cvode_constraints = false;
   /// rosenbrock4 works on odeint's dense ublas matrices (O(N²) memory,
   /// O(N³) per step); it refuses above this many cells.
-  std::size_t rosenbrock4_max_cells = 2000;
+  std::size_t rosenbrock4_max_cells = 600;
 };
 
 struct Counters {
@@ -60,7 +60,12 @@ struct TransientResult {
   std::vector<double> c;
   Counters counters;
   double wall_s = 0.0;
-  double mass_drift = 0.0;  ///< |m(t_end) − m(0)| / m(0)
+  double mass_drift = 0.0;  ///< |m(t_end) − m(0)| / m(0) of the returned c
+  /// The same as integrated, before the final projection: round-off in the
+  /// linear solves grows like eps·(D/Δz²)·Δt, so it reaches 1e-8 on fine grids
+  /// or huge steps; integrate() then rescales each connected region (cut by
+  /// plug faces) back to its initial mass, a change of that relative size.
+  double raw_mass_drift = 0.0;
   double min_c = 0.0;
   double raw_min_c = 0.0;     ///< min c as integrated, before clip_negative
   double clipped_mass = 0.0;  ///< mass of the negative values removed / m(0)
