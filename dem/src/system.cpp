@@ -196,6 +196,66 @@ void System::build_neighbours() {
   ++rebuilds_;
 }
 
+namespace {
+struct Worst {
+  double ratio = 0;
+  int i = -1, j = -1;
+};
+// The pair loop over rows [i0, i1) of the half list, accumulating into fx, fz, tq.
+// One row belongs to one caller, so the springs of a row are written by one thread.
+inline Worst pair_rows(int i0, int i1, const double* x, const double* z, const double* vx, const double* vz,
+                       const double* w, const double* r, const int* first, const int* nbr, const double* shift,
+                       double* spring, const ContactParams& cp, double dt, bool advance, double* fx, double* fz,
+                       double* tq) {
+  Worst worst;
+  for (int i = i0; i < i1; ++i) {
+    const double xi = x[i], zi = z[i], ri = r[i], vxi = vx[i], vzi = vz[i], wri = r[i] * w[i];
+    double fxi = 0, fzi = 0, tqi = 0;
+    for (int k = first[i]; k < first[i + 1]; ++k) {
+      const int j = nbr[k];
+      const double dx = xi - (x[j] + shift[k]);
+      const double dz = zi - z[j];
+      const double rj = r[j];
+      const double rs = ri + rj;
+      const double rsq = dx * dx + dz * dz;
+      if (rsq >= rs * rs) {
+        if (advance) spring[k] = 0.0;
+        continue;
+      }
+      const double dist = std::sqrt(rsq);
+      const double inv = 1.0 / dist;
+      const double nx = dx * inv, nz = dz * inv;
+      const double delta = rs - dist;
+      const double dvx = vxi - vx[j], dvz = vzi - vz[j];
+      const double vn = dvx * nx + dvz * nz;
+      const double vt = -dvx * nz + dvz * nx - (wri + rj * w[j]);
+      double sp = spring[k];
+      const ContactForce f = hooke_history(cp, delta, vn, vt, dt, sp);
+      if (advance) spring[k] = sp;
+      const double Fx = f.fn * nx - f.ft * nz;
+      const double Fz = f.fn * nz + f.ft * nx;
+      fxi += Fx;
+      fzi += Fz;
+      tqi -= ri * f.ft;
+      fx[j] -= Fx;
+      fz[j] -= Fz;
+      tq[j] -= rj * f.ft;
+      // overlap relative to the smaller diameter, compared without a division
+      const double rmin = ri < rj ? ri : rj;
+      if (delta > 2.0 * rmin * worst.ratio) {
+        worst.ratio = delta / (2.0 * rmin);
+        worst.i = i;
+        worst.j = j;
+      }
+    }
+    fx[i] += fxi;
+    fz[i] += fzi;
+    tq[i] += tqi;
+  }
+  return worst;
+}
+}  // namespace
+
 void System::compute_forces(bool advance) {
   const int n = static_cast<int>(P_.size());
   const double* x = P_.x.data();
@@ -212,75 +272,45 @@ void System::compute_forces(bool advance) {
   const double dt = p_.dt;
   std::vector<double> worst(threads_, 0.0);
   std::vector<int> wi(threads_, -1), wj(threads_, -1);
+  if (threads_ == 1) {  // no buffers, no reduction
+    std::fill(P_.fx.begin(), P_.fx.end(), 0.0);
+    std::fill(P_.fz.begin(), P_.fz.end(), 0.0);
+    std::fill(P_.tq.begin(), P_.tq.end(), 0.0);
+    const Worst wr = pair_rows(0, n, x, z, vx, vz, w, r, first, nbr, shift, spring, cp, dt, advance, P_.fx.data(),
+                               P_.fz.data(), P_.tq.data());
+    worst[0] = wr.ratio, wi[0] = wr.i, wj[0] = wr.j;
+  } else {
 #pragma omp parallel num_threads(threads_)
-  {
-    const int tid = omp_get_thread_num();
-    double* fx = tfx_[tid].data();
-    double* fz = tfz_[tid].data();
-    double* tq = ttq_[tid].data();
-    std::fill_n(fx, n, 0.0);
-    std::fill_n(fz, n, 0.0);
-    std::fill_n(tq, n, 0.0);
-    double wmax = 0;
-    int bi = -1, bj = -1;
-#pragma omp for schedule(static)
-    for (int i = 0; i < n; ++i) {
-      const double xi = x[i], zi = z[i], ri = r[i], vxi = vx[i], vzi = vz[i], wri = r[i] * w[i];
-      double fxi = 0, fzi = 0, tqi = 0;
-      for (int k = first[i]; k < first[i + 1]; ++k) {
-        const int j = nbr[k];
-        const double dx = xi - (x[j] + shift[k]);
-        const double dz = zi - z[j];
-        const double rs = ri + r[j];
-        const double rsq = dx * dx + dz * dz;
-        if (rsq >= rs * rs) {
-          if (advance) spring[k] = 0.0;
-          continue;
-        }
-        const double dist = std::sqrt(rsq);
-        const double inv = 1.0 / dist;
-        const double nx = dx * inv, nz = dz * inv;
-        const double delta = rs - dist;
-        const double dvx = vxi - vx[j], dvz = vzi - vz[j];
-        const double vn = dvx * nx + dvz * nz;
-        const double vt = -dvx * nz + dvz * nx - (wri + r[j] * w[j]);
-        double s = spring[k];
-        const ContactForce f = hooke_history(cp, delta, vn, vt, dt, s);
-        if (advance) spring[k] = s;
-        const double Fx = f.fn * nx - f.ft * nz;
-        const double Fz = f.fn * nz + f.ft * nx;
-        fxi += Fx;
-        fzi += Fz;
-        tqi -= ri * f.ft;
-        fx[j] -= Fx;
-        fz[j] -= Fz;
-        tq[j] -= r[j] * f.ft;
-        const double ratio = delta / (2.0 * std::min(ri, r[j]));
-        if (ratio > wmax) {
-          wmax = ratio;
-          bi = i;
-          bj = j;
-        }
-      }
-      fx[i] += fxi;
-      fz[i] += fzi;
-      tq[i] += tqi;
-    }
-    worst[tid] = wmax;
-    wi[tid] = bi;
-    wj[tid] = bj;
+    {
+      const int tid = omp_get_thread_num();
+      double* fx = tfx_[tid].data();
+      double* fz = tfz_[tid].data();
+      double* tq = ttq_[tid].data();
+      std::fill_n(fx, n, 0.0);
+      std::fill_n(fz, n, 0.0);
+      std::fill_n(tq, n, 0.0);
+      // static partition of the rows by pair count, so the threads get equal work
+      const long npairs = first[n];
+      auto row_at = [&](long target) {
+        return static_cast<int>(std::lower_bound(first, first + n, static_cast<int>(target)) - first);
+      };
+      const int i0 = row_at(npairs * tid / threads_);
+      const int i1 = tid == threads_ - 1 ? n : row_at(npairs * (tid + 1) / threads_);
+      const Worst wr = pair_rows(i0, i1, x, z, vx, vz, w, r, first, nbr, shift, spring, cp, dt, advance, fx, fz, tq);
+      worst[tid] = wr.ratio, wi[tid] = wr.i, wj[tid] = wr.j;
 #pragma omp barrier
 #pragma omp for schedule(static)
-    for (int i = 0; i < n; ++i) {
-      double a = 0, b = 0, c = 0;
-      for (int t = 0; t < threads_; ++t) {
-        a += tfx_[t][i];
-        b += tfz_[t][i];
-        c += ttq_[t][i];
+      for (int i = 0; i < n; ++i) {
+        double a = 0, b = 0, c = 0;
+        for (int t = 0; t < threads_; ++t) {
+          a += tfx_[t][i];
+          b += tfz_[t][i];
+          c += ttq_[t][i];
+        }
+        P_.fx[i] = a;
+        P_.fz[i] = b;
+        P_.tq[i] = c;
       }
-      P_.fx[i] = a;
-      P_.fz[i] = b;
-      P_.tq[i] = c;
     }
   }
   worst_ratio_ = 0;

@@ -1,0 +1,110 @@
+// Throughput of the DEM engine on the dense reference cell (≈ 40 d × 40 d,
+// ~1700 grains, g = 0, P0 = 1600 Pa, V = 2.5 m/s, the paper's contact
+// parameters, Δt = t_c/50), measured in particle-steps per second with 1 and 2
+// threads from the same prepared state. It also writes that state as a LAMMPS
+// data file plus the matching parameters, so run_bench.sh can time LAMMPS
+// (pair_style gran/hooke/history) on exactly the same cell as the baseline.
+//
+// usage: dem_bench OUTDIR [steps]
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "segflux/dem/build.hpp"
+#include "segflux/dem/system.hpp"
+
+using namespace segflux::dem;
+
+int main(int argc, char** argv) {
+  if (argc < 2) {
+    std::fprintf(stderr, "usage: dem_bench OUTDIR [steps]\n");
+    return 2;
+  }
+  const std::string out = argv[1];
+  const long steps = argc > 2 ? std::stol(argv[2]) : 20000;
+  CellSpec spec;  // defaults: d = 1.5 mm ±20 %, 40 d wide, 1700 grains
+  std::mt19937_64 rng(1);
+  Particles P = build_cell(spec, rng);
+  SystemParams p;
+  p.Lx = spec.width_d * spec.d;
+  p.P0 = 1600;
+  p.dt = 0.02 * collision_time(p.contact, lightest_pair_meff(spec));
+  p.skin = 0.3 * spec.d;
+  p.max_overlap = 0.3;
+  p.plate_vmax = 0.25;
+  System s(p, std::move(P), 1);
+  // compaction, then 1 strain of shear with V ramped up over 0.2 strain
+  double last = s.gap();
+  for (int k = 0; k < 400; ++k) {
+    s.run(500);
+    if (std::fabs(s.gap() - last) < 1e-3 * spec.d) break;
+    last = s.gap();
+  }
+  s.mutable_params().plate_vmax = 0;
+  const double t0 = s.time();
+  while (s.strain() < 1.0) {
+    const double ramp = 0.2 * s.gap() / 2.5;
+    s.mutable_params().V = 2.5 * std::min(1.0, std::max(1e-3, (s.time() - t0) / ramp));
+    s.step();
+  }
+  std::ostringstream state(std::ios::binary);
+  s.save(state);
+  const std::size_t n = s.particles().size();
+  std::printf("cell: %zu disks (%ld free), Lx = %.4g m, gap = %.4g m (%.1f d), dt = %.4g s\n", n,
+              static_cast<long>(spec.particles), p.Lx, s.gap(), s.gap() / spec.d, p.dt);
+  // LAMMPS data file: z of this code is LAMMPS's y; types 1 bulk, 2 bottom, 3 top
+  {
+    const Particles& q = s.particles();
+    double ylo = 1e9, yhi = -1e9;
+    for (std::size_t i = 0; i < n; ++i) ylo = std::min(ylo, q.z[i] - q.r[i]), yhi = std::max(yhi, q.z[i] + q.r[i]);
+    std::ofstream f(out + "/cell.data");
+    f.precision(17);
+    f << "segflux dem_bench reference cell\n\n" << n << " atoms\n3 atom types\n\n";
+    f << 0.0 << " " << p.Lx << " xlo xhi\n" << ylo - 0.01 << " " << yhi + 0.03 << " ylo yhi\n-0.0015 0.0015 zlo zhi\n\n";
+    f << "Atoms # sphere\n\n";
+    for (std::size_t i = 0; i < n; ++i) {
+      const int type = q.kind[i] == Kind::bottom ? 2 : q.kind[i] == Kind::top ? 3 : 1;
+      // density column: mass is reset per atom in masses.in (2D mass per unit depth)
+      f << i + 1 << " " << type << " " << 2 * q.r[i] << " " << 2500.0 << " " << q.x[i] << " " << q.z[i] << " 0\n";
+    }
+    f << "\nVelocities\n\n";
+    for (std::size_t i = 0; i < n; ++i)
+      f << i + 1 << " " << q.vx[i] << " " << q.vz[i] << " 0 0 0 " << q.w[i] << "\n";
+    std::ofstream m(out + "/masses.in");
+    m.precision(17);
+    for (std::size_t i = 0; i < n; ++i) m << "set atom " << i + 1 << " mass " << q.m[i] << "\n";
+    // LAMMPS gran/hooke/history takes damping per unit mass (force = m_eff γ v):
+    // γ[1/s] = γ[kg/s] / m_eff, here for a pair of mean disks (m_eff = m/2).
+    const double m_mean = 2500 * M_PI * 0.25 * spec.d * spec.d * (1 + spec.polydispersity * spec.polydispersity / 3);
+    std::ofstream v(out + "/params.in");
+    v.precision(17);
+    v << "variable dt equal " << p.dt << "\n";
+    v << "variable kn equal " << p.contact.kn << "\nvariable kt equal " << p.contact.kt << "\n";
+    v << "variable gn equal " << p.contact.gamma_n / (0.5 * m_mean) << "\n";
+    v << "variable gt equal " << p.contact.gamma_t / (0.5 * m_mean) << "\n";
+    v << "variable mu equal " << p.contact.mu_g << "\nvariable skin equal " << p.skin << "\n";
+    int ntop = 0;
+    for (std::size_t i = 0; i < n; ++i) ntop += q.kind[i] == Kind::top;
+    v << "variable fy equal " << -p.P0 * p.Lx / ntop << "\nvariable V equal 2.5\n";
+    v << "variable steps equal " << steps << "\n";
+  }
+  for (int threads : {1, 2}) {
+    System t;
+    {
+      std::istringstream in(state.str(), std::ios::binary);
+      t = System(p, s.particles(), 1);
+      t.load(in);
+      t.set_threads(threads);
+    }
+    t.run(200);  // warm-up
+    const auto a = std::chrono::steady_clock::now();
+    t.run(steps);
+    const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - a).count();
+    std::printf("segflux threads=%d steps=%ld wall_s=%.3f particle_steps_per_s=%.4g\n", threads, steps, el,
+                static_cast<double>(steps) * static_cast<double>(n) / el);
+  }
+  return 0;
+}
