@@ -5,6 +5,7 @@
 // Prints F_seg, its pressure and shear terms and the F, G used. A term whose
 // gradient is exactly zero does not look up its table (so --dtaudz 0 works with
 // a law file without G).
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -23,10 +24,10 @@ struct ForceOptions {
   bool clamp = false;
 };
 
-std::string show(double v) {
+std::string show(double v) {  // shortest text that reads back as v
   char buf[64];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  return buf;
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
 }
 
 void check(const char* opt, double v, bool positive, bool non_negative) {
@@ -54,8 +55,8 @@ void force(const ForceOptions& o) {
   else std::printf("  F(mu, R) not used (dP/dz = 0)\n");
   if (o.dtaudz != 0.0) std::printf("  G(mu, R) = %.10g\n", G);
   else std::printf("  G(mu, R) not used (d|tau|/dz = 0)\n");
-  std::printf("  pressure term -(pi dc^2/4) F dP/dz     = %.10g N\n", f.pressure_term);
-  std::printf("  shear term    -(pi dc^2/4) G d|tau|/dz = %.10g N\n", f.shear_term);
+  std::printf("  pressure term -(pi dc^2/4) F dP/dz     = %.10g N\n", f.pressure_term + 0.0);  // + 0.0: print 0, not -0
+  std::printf("  shear term    -(pi dc^2/4) G d|tau|/dz = %.10g N\n", f.shear_term + 0.0);
   std::printf("  F_seg = %.10g N\n", f.total);
 }
 

@@ -64,7 +64,7 @@ struct Chute {
 
 struct VerticalChute {
   double W = 0.06;         ///< distance between the walls [m]
-  double P_wall = 1000.0;  ///< uniform normal stress on the walls [Pa]
+  double P_wall = 1200.0;  ///< uniform normal stress on the walls [Pa]
   double g = 9.81;         ///< gravity along x [m/s²] (sign: direction of the flow)
 };
 

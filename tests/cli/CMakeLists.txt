@@ -1,0 +1,116 @@
+# CLI tests: run build/segflux (predict, force) and check the exit status, the
+# message (regular expression) and the files left behind (run_case.cmake).
+# Label `unit` (each runs in well under a second).
+add_executable(make_law_file make_law_file.cpp)
+target_link_libraries(make_law_file PRIVATE segflux::laws segflux_warnings)
+add_executable(check_profile check_profile.cpp)
+target_link_libraries(check_profile PRIVATE segflux_warnings)
+
+set(SEGFLUX_RUN_CASE ${CMAKE_CURRENT_SOURCE_DIR}/run_case.cmake CACHE INTERNAL "")
+set(SCENES ${CMAKE_CURRENT_SOURCE_DIR}/scenes)
+
+# segflux_cli_case(<name> <label> RC <0|nonzero> ARGS <a|b|c> [REGEX re] [NO_FILE f]
+#                  [HAS_FILES a|b] [THEN exe|args] [FIXTURE name] [CMD exe])
+function(segflux_cli_case name label)
+  cmake_parse_arguments(C "" "RC;ARGS;REGEX;NO_FILE;HAS_FILES;THEN;FIXTURE;CMD" "" ${ARGN})
+  if(NOT C_CMD)
+    set(C_CMD $<TARGET_FILE:segflux>)
+  endif()
+  set(defs -DCMD=${C_CMD} -DARGS=${C_ARGS} -DEXPECT_RC=${C_RC}
+           -DWORKDIR=${CMAKE_CURRENT_BINARY_DIR}/work/${name})
+  foreach(k REGEX NO_FILE HAS_FILES THEN)
+    if(DEFINED C_${k})
+      list(APPEND defs "-D${k}=${C_${k}}")
+    endif()
+  endforeach()
+  add_test(NAME ${name} COMMAND ${CMAKE_COMMAND} ${defs} -P ${SEGFLUX_RUN_CASE})
+  set_tests_properties(${name} PROPERTIES LABELS ${label})
+  if(C_FIXTURE)
+    set_tests_properties(${name} PROPERTIES FIXTURES_REQUIRED ${C_FIXTURE})
+  endif()
+endfunction()
+
+# A law file without the G table, made by laws::write_law_file (fixture).
+set(NO_G ${CMAKE_CURRENT_BINARY_DIR}/laws_without_G.h5)
+add_test(NAME cli.make_law_file_without_G COMMAND make_law_file ${NO_G} G)
+set_tests_properties(cli.make_law_file_without_G PROPERTIES LABELS unit FIXTURES_SETUP laws_no_G)
+
+# --- predict: the built-in default scene and the outputs ---------------------
+segflux_cli_case(cli.predict_default unit RC 0 ARGS predict
+  REGEX "scene 'default: paper cell.*\\(plane_shear\\), 200 cells.*PROVISIONAL.*steady: c_bottom = [0-9.e+-]+, c_top = [0-9.e+-]+"
+  HAS_FILES segflux-out/profile.csv|segflux-out/profile.h5|segflux-out/summary.toml
+  THEN $<TARGET_FILE:check_profile>|segflux-out/profile.csv|top)
+segflux_cli_case(cli.predict_transient unit RC 0 ARGS predict|-o|out|--transient|2|--method|implicit
+  REGEX "transient \\(implicit, t = 2 s\\): c_bottom = .*steps = [1-9][0-9]*"
+  HAS_FILES out/profile.csv|out/profile.h5|out/summary.toml)
+# "A plane-shear scene with vertical gravity runs with a law file that has no G table."
+segflux_cli_case(cli.predict_vertical_gravity_without_G unit RC 0
+  ARGS predict|${SCENES}/vertical_gravity.toml|-o|out|--laws|${NO_G}
+  REGEX "laws: test law file: built-in law set without G"
+  HAS_FILES out/profile.csv FIXTURE laws_no_G
+  THEN $<TARGET_FILE:check_profile>|out/profile.csv|top)
+segflux_cli_case(cli.predict_clamp_allows_out_of_range unit RC 0
+  ARGS predict|${SCENES}/steep_chute_clamp.toml|-o|out HAS_FILES out/profile.csv)
+
+# --- predict: bad input exits non-zero, names file/key/line/value, writes nothing
+segflux_cli_case(cli.bad_unknown_key unit RC nonzero ARGS predict|${SCENES}/unknown_key.toml|-o|out
+  REGEX "unknown_key\\.toml:[0-9]+: unknown key 'plane_shear\\.foo' = 1" NO_FILE out/profile.csv)
+segflux_cli_case(cli.bad_key_of_other_scene unit RC nonzero ARGS predict|${SCENES}/other_scene_table.toml|-o|out
+  REGEX "other_scene_table\\.toml:[0-9]+: unknown key 'chute'" NO_FILE out/profile.csv)
+segflux_cli_case(cli.bad_missing_key unit RC nonzero ARGS predict|${SCENES}/missing_key.toml|-o|out
+  REGEX "missing_key\\.toml:[0-9]+: missing required key 'plane_shear\\.V'" NO_FILE out/profile.csv)
+segflux_cli_case(cli.bad_negative_value unit RC nonzero ARGS predict|${SCENES}/negative_value.toml|-o|out
+  REGEX "negative_value\\.toml:[0-9]+: key 'plane_shear\\.P0' = -1600: must be > 0" NO_FILE out/profile.csv)
+segflux_cli_case(cli.bad_nan_value unit RC nonzero ARGS predict|${SCENES}/nan_value.toml|-o|out
+  REGEX "nan_value\\.toml:[0-9]+: key 'plane_shear\\.h' = nan: must be finite" NO_FILE out/profile.csv)
+segflux_cli_case(cli.bad_mu_out_of_range unit RC nonzero ARGS predict|${SCENES}/steep_chute.toml|-o|out
+  REGEX "steep_chute\\.toml: chute: at z = .*mu = 0\\.7.*outside the calibrated range \\[0\\.28, 0\\.55\\]"
+  NO_FILE out/profile.csv)
+segflux_cli_case(cli.bad_uncalibrated_ratio unit RC nonzero ARGS predict|${SCENES}/uncalibrated_ratio.toml|-o|out
+  REGEX "R = 2" NO_FILE out/profile.csv)
+segflux_cli_case(cli.bad_missing_table unit RC nonzero
+  ARGS predict|${SCENES}/horizontal_gravity.toml|-o|out|--laws|${NO_G}
+  REGEX "horizontal_gravity\\.toml: scene 'plane_shear' needs the G table .*has no G table"
+  NO_FILE out/profile.csv FIXTURE laws_no_G)
+segflux_cli_case(cli.bad_profile_csv unit RC nonzero ARGS predict|${SCENES}/bad_profile.toml|-o|out
+  REGEX "bad_profile\\.csv:3: column 'tau' = 'oops' is not a number" NO_FILE out/profile.csv)
+segflux_cli_case(cli.bad_scene_file_missing unit RC nonzero ARGS predict|${SCENES}/no_such_scene.toml|-o|out
+  REGEX "no_such_scene\\.toml" NO_FILE out/profile.csv)
+segflux_cli_case(cli.bad_transient_time unit RC nonzero ARGS predict|-o|out|--transient|-1
+  REGEX "--transient -1: must be a finite time > 0" NO_FILE out/profile.csv)
+segflux_cli_case(cli.bad_method unit RC nonzero ARGS predict|-o|out|--transient|1|--method|euler
+  REGEX "--method euler: unknown transient method \\(known: implicit" NO_FILE out/profile.csv)
+segflux_cli_case(cli.bad_law_file unit RC nonzero ARGS predict|-o|out|--laws|no_such_laws.h5
+  REGEX "no_such_laws\\.h5" NO_FILE out/profile.csv)
+
+# --- force --------------------------------------------------------------------
+# μ = 0.39, R = 4, d_c = 6 mm, dP/dz = −15000 Pa/m: F = 2.4 + 0.73 e^{−0.11/0.051} = 2.48445…,
+# F_seg = (π 0.006²/4)·2.48445·15000 = 1.05369 N (by hand).
+segflux_cli_case(cli.force_pressure unit RC 0
+  ARGS force|--mu|0.39|--ratio|4|--dc|0.006|--dpdz|-15000|--dtaudz|0
+  REGEX "F\\(mu, R\\) = 2\\.48445.*G\\(mu, R\\) not used.*F_seg = 1\\.0536")
+segflux_cli_case(cli.force_without_G_table unit RC 0
+  ARGS force|--mu|0.39|--ratio|4|--dc|0.006|--dpdz|-15000|--dtaudz|0|--laws|${NO_G}
+  REGEX "F_seg = 1\\.0536" FIXTURE laws_no_G)
+segflux_cli_case(cli.force_shear_needs_G unit RC nonzero
+  ARGS force|--mu|0.39|--ratio|4|--dc|0.006|--dpdz|0|--dtaudz|-3000|--laws|${NO_G}
+  REGEX "has no G table" FIXTURE laws_no_G)
+segflux_cli_case(cli.force_out_of_range unit RC nonzero
+  ARGS force|--mu|0.2|--ratio|4|--dc|0.006|--dpdz|-15000|--dtaudz|0
+  REGEX "mu = 0\\.2 is outside the calibrated range")
+segflux_cli_case(cli.force_clamp unit RC 0
+  ARGS force|--mu|0.2|--ratio|4|--dc|0.006|--dpdz|-15000|--dtaudz|0|--clamp
+  REGEX "F\\(mu, R\\) = 3\\.13")
+segflux_cli_case(cli.force_nan unit RC nonzero
+  ARGS force|--mu|nan|--ratio|4|--dc|0.006|--dpdz|-15000|--dtaudz|0
+  REGEX "--mu nan: must be finite")
+segflux_cli_case(cli.force_negative_dc unit RC nonzero
+  ARGS force|--mu|0.39|--ratio|4|--dc|-0.006|--dpdz|-15000|--dtaudz|0
+  REGEX "--dc -0\\.006: must be > 0")
+
+# --- --plot (only where /usr/bin/python3 has matplotlib and h5py) -------------
+execute_process(COMMAND /usr/bin/python3 -c "import h5py, matplotlib" RESULT_VARIABLE py_rc OUTPUT_QUIET ERROR_QUIET)
+if(py_rc EQUAL 0)
+  segflux_cli_case(cli.predict_plot unit RC 0 ARGS predict|-o|out|--plot
+    REGEX "profile\\.png" HAS_FILES out/profile.png|out/profile.csv)
+endif()

@@ -1,0 +1,2 @@
+# flux: scenes against hand-derived formulas, sign conventions, missing tables.
+segflux_add_gtest(test_flux_scenes unit SOURCES test_scenes.cpp LIBS segflux::flux Boost::headers)

@@ -1,0 +1,406 @@
+// Each scene's fields against formulas derived by hand here (flux/README.md),
+// sign conventions (scene.hpp), and "a scene needs only what it uses".
+//
+// Most checks use the built-in law set with a_phi = 0 (φ = φ_c constant), for
+// which the momentum balance gives exactly linear P and τ:
+//   plane shear:     P(z) = P₀ − ρφ g_z (h − z),  τ(z) = τ_h + ρφ g_x (h − z);
+//   vertical chute:  P = P_w,  τ(z) = ρφ g (W/2 − z).
+// The linear rheology gives γ̇ = max(0, (|τ|/P − μ_c)/b) √(P/ρ)/d. τ_h is checked
+// against ∫γ̇ dz = V computed here by adaptive Gauss–Kronrod quadrature split at
+// the plug edge, and against an independent bisection on τ_h.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <numbers>
+
+#include <boost/math/quadrature/gauss_kronrod.hpp>
+
+#include "segflux/flux/profile_csv.hpp"
+#include "segflux/flux/scene.hpp"
+#include "segflux/laws/law_set.hpp"
+
+namespace {
+
+using namespace segflux;
+namespace fs = std::filesystem;
+
+constexpr double kPi = std::numbers::pi;
+
+laws::LawSet constant_phi_laws() {
+  laws::LawSet l = laws::default_law_set();
+  l.rheology.a_phi = 0.0;
+  return l;
+}
+
+// F, G at R = 4 (GFP 2016) and the provisional drag/diffusivity constants, by hand.
+double F4(double mu) { return 2.4 + 0.73 * std::exp(-(mu - 0.28) / 0.051); }
+double G4(double mu) { return -(2.0 + 5.5 * std::exp(-(mu - 0.28) / 0.076)); }
+constexpr double kCd = 3.0 * kPi, kA = 0.04;
+
+// Segregation velocity by hand: w = F_net γ̇/(C_d μ P), F_net = −A(F P' + G |τ|') + ρ A g_z.
+double w_by_hand(double mu, double P, double gd, double dPdz, double dabstau, double gz, const flux::Grain& g) {
+  const double A = kPi * g.dc * g.dc / 4.0;
+  const double Fp = dPdz != 0.0 ? F4(mu) * dPdz : 0.0;
+  const double Gs = dabstau != 0.0 ? G4(mu) * dabstau : 0.0;
+  const double Fnet = -A * (Fp + Gs) + g.rho * A * gz;
+  return Fnet * gd / (kCd * mu * P);
+}
+
+void expect_rel(double got, double want, double rel, const std::string& what) {
+  EXPECT_LE(std::abs(got - want), rel * std::abs(want)) << what << ": got " << got << ", want " << want;
+}
+
+flux::SceneSpec plane_shear_spec(double gx, double gz, double P0, int cells = 100) {
+  flux::SceneSpec s;
+  s.name = "test";
+  flux::PlaneShear p;
+  p.h = 0.06;
+  p.P0 = P0;
+  p.V = 2.5;
+  p.gx = gx;
+  p.gz = gz;
+  s.params = p;
+  s.cells = cells;
+  return s;
+}
+
+// ∫₀ʰ γ̇ dz for plane shear with vertical gravity and constant φ, by quadrature.
+double flow_vertical(double tau_h, double P0, double gz, double h, double phi, const laws::Rheology& rh,
+                     const flux::Grain& g) {
+  auto P = [&](double z) { return P0 - g.rho * phi * gz * (h - z); };
+  auto gd = [&](double z) {
+    const double mu = tau_h / P(z);
+    return mu > rh.mu_c ? (mu - rh.mu_c) / rh.b * std::sqrt(P(z) / g.rho) / g.d : 0.0;
+  };
+  // Plug edge: τ_h/P(z_p) = μ_c.
+  const double zp = h - (tau_h / rh.mu_c - P0) / (-g.rho * phi * gz);
+  const double a = std::clamp(zp, 0.0, h);
+  using GK = boost::math::quadrature::gauss_kronrod<double, 61>;
+  return GK::integrate(gd, a, h, 15, 1e-14);
+}
+
+TEST(PlaneShear, VerticalGravityFieldsMatchHandFormulas) {
+  const laws::LawSet L = constant_phi_laws();
+  const double gz = -7.5, P0 = 1600.0, h = 0.06, V = 2.5;
+  const auto spec = plane_shear_spec(0.0, gz, P0);
+  const auto r = flux::build_scene(spec, L);
+  const double phi = L.rheology.phi_c, rho = spec.grain.rho;
+  const double tau_h = r.diagnostic("tau_top");
+  ASSERT_EQ(r.cells.size(), 100u);
+  for (std::size_t i = 0; i < r.cells.size(); ++i) {
+    const double z = r.cells.z[i];
+    expect_rel(z, (i + 0.5) * h / 100, 1e-12, "z");
+    expect_rel(r.cells.P[i], P0 - rho * phi * gz * (h - z), 1e-12, "P");
+    expect_rel(r.cells.tau[i], tau_h, 1e-12, "tau");
+    expect_rel(r.cells.phi[i], phi, 1e-15, "phi");
+    expect_rel(r.cells.dPdz[i], rho * phi * gz, 1e-14, "dP/dz");
+    EXPECT_EQ(r.cells.dabstau_dz[i], 0.0);
+    const double mu = tau_h / r.cells.P[i];
+    expect_rel(r.cells.mu[i], mu, 1e-12, "mu");
+    const double gd = mu > 0.28 ? (mu - 0.28) / 1.1 * std::sqrt(r.cells.P[i] / rho) / spec.grain.d : 0.0;
+    expect_rel(r.cells.gammadot[i], gd, 1e-10, "gammadot");
+    // Table interpolation of F is accurate to ~1e-7 (tests/laws), hence 1e-6 here.
+    expect_rel(r.cells.w[i], w_by_hand(mu, r.cells.P[i], gd, rho * phi * gz, 0.0, gz, spec.grain), 1e-6, "w");
+    expect_rel(r.cells.D[i], kA * gd * spec.grain.d * spec.grain.d, 1e-12, "D");
+  }
+  // τ_h satisfies ∫γ̇ dz = V, by independent quadrature (RK4 on 8192 sub-steps: ~1e-9).
+  const double U = flow_vertical(tau_h, P0, gz, h, phi, L.rheology, spec.grain);
+  EXPECT_LE(std::abs(U - V) / V, 1e-7) << "int gammadot dz = " << U;
+  // And an independent bisection on τ_h agrees.
+  double lo = 0.28 * P0, hi = 2.0 * P0;
+  for (int it = 0; it < 200; ++it) {
+    const double mid = 0.5 * (lo + hi);
+    (flow_vertical(mid, P0, gz, h, phi, L.rheology, spec.grain) < V ? lo : hi) = mid;
+  }
+  expect_rel(tau_h, 0.5 * (lo + hi), 1e-7, "tau_h vs bisection");
+  // u(0) = 0, u(h) = V (the last cell centre is half a cell below the plate).
+  EXPECT_NEAR(r.cells.u.front(), 0.0, 1e-3 * V);
+  EXPECT_LT(r.cells.u.back(), V);
+  // The problem: faces, w and D at the interior faces.
+  ASSERT_EQ(r.problem.faces.size(), 101u);
+  ASSERT_EQ(r.problem.w.size(), 99u);
+  for (std::size_t j = 0; j < r.problem.w.size(); ++j) {
+    const double z = r.problem.faces[j + 1];
+    const double P = P0 - rho * phi * gz * (h - z);
+    const double mu = tau_h / P;
+    const double gd = mu > 0.28 ? (mu - 0.28) / 1.1 * std::sqrt(P / rho) / spec.grain.d : 0.0;
+    expect_rel(r.problem.w[j], w_by_hand(mu, P, gd, rho * phi * gz, 0.0, gz, spec.grain), 1e-6, "w at face");
+    expect_rel(r.problem.D[j], kA * gd * spec.grain.d * spec.grain.d, 1e-10, "D at face");
+  }
+  EXPECT_EQ(r.tables_used, (std::vector<std::string>{"F", "drag", "diffusivity"}));
+}
+
+TEST(PlaneShear, VariablePhiIsSelfConsistent) {
+  // With a_phi > 0 (built-in rheology) P is not linear; check dP/dz = ρφ(I) g_z
+  // at each point against the finite difference of the P the scene returns.
+  const laws::LawSet& L = laws::default_law_set();
+  const auto spec = plane_shear_spec(0.0, -7.5, 1600.0, 400);
+  const auto r = flux::build_scene(spec, L);
+  for (std::size_t i = 1; i + 1 < r.cells.size(); ++i) {
+    const double I = r.cells.I[i];
+    expect_rel(r.cells.phi[i], L.rheology.phi(I), 1e-12, "phi = phi(I)");
+    const double fd = (r.cells.P[i + 1] - r.cells.P[i - 1]) / (r.cells.z[i + 1] - r.cells.z[i - 1]);
+    expect_rel(fd, spec.grain.rho * r.cells.phi[i] * -7.5, 1e-5, "dP/dz central difference");
+  }
+  EXPECT_LE(r.diagnostic("velocity_residual"), 1e-12);
+}
+
+TEST(PlaneShear, HorizontalGravityLinearShearStressAndTopPlug) {
+  const laws::LawSet L = constant_phi_laws();
+  const double gx = 7.5, P0 = 4500.0, h = 0.06;
+  const auto spec = plane_shear_spec(gx, 0.0, P0);
+  const auto r = flux::build_scene(spec, L);
+  const double phi = L.rheology.phi_c, rho = spec.grain.rho, tau_h = r.diagnostic("tau_top");
+  int plug = 0;
+  for (std::size_t i = 0; i < r.cells.size(); ++i) {
+    const double z = r.cells.z[i];
+    expect_rel(r.cells.P[i], P0, 1e-14, "P uniform");
+    expect_rel(r.cells.tau[i], tau_h + rho * phi * gx * (h - z), 1e-12, "tau linear");
+    expect_rel(r.cells.dabstau_dz[i], -rho * phi * gx, 1e-14, "d|tau|/dz");
+    EXPECT_EQ(r.cells.dPdz[i], 0.0);
+    if (r.cells.mu[i] <= 0.28) {
+      ++plug;
+      EXPECT_EQ(r.cells.gammadot[i], 0.0);
+      EXPECT_EQ(r.cells.w[i], 0.0);
+      EXPECT_EQ(r.cells.D[i], 0.0);
+      EXPECT_GT(z, h / 2) << "the plug of horizontal gravity is at the top (GFP 2016 §2)";
+    } else {
+      // Large grains are pushed towards high |τ|, i.e. down (F_seg < 0).
+      EXPECT_LT(r.cells.F_seg[i], 0.0);
+      expect_rel(r.cells.w[i],
+                 w_by_hand(r.cells.mu[i], P0, r.cells.gammadot[i], 0.0, -rho * phi * gx, 0.0, spec.grain), 1e-6,
+                 "w");
+    }
+  }
+  EXPECT_GT(plug, 0) << "tau_h = " << tau_h << " should leave a plug at the top";
+  EXPECT_EQ(r.diagnostic("plug_cells"), plug);
+  EXPECT_EQ(r.tables_used, (std::vector<std::string>{"G", "drag", "diffusivity"}));
+}
+
+TEST(SignConventions, MomentumBalanceAndForceDirections) {
+  const laws::LawSet L = constant_phi_laws();
+  // Gravity towards −z: P decreases upwards to P₀ at the top plate; V > 0 gives τ > 0, γ̇ > 0;
+  // large grains (R = 4) are pushed up (F_seg > 0, towards low pressure).
+  {
+    const auto r = flux::build_scene(plane_shear_spec(0.0, -7.5, 1600.0), L);
+    for (std::size_t i = 0; i < r.cells.size(); ++i) {
+      EXPECT_LT(r.cells.dPdz[i], 0.0);
+      EXPECT_GT(r.cells.tau[i], 0.0);
+      EXPECT_GE(r.cells.gammadot[i], 0.0);
+      if (r.cells.gammadot[i] > 0) EXPECT_GT(r.cells.F_seg[i], 0.0);
+    }
+    EXPECT_GT(r.cells.P.front(), r.cells.P.back());
+    EXPECT_NEAR(r.cells.P.back(), 1600.0 + 2500 * 0.82 * 7.5 * 0.06 / 200, 1e-9);
+  }
+  // g_x > 0: dτ/dz = −ρφ g_x < 0; g_x < 0: dτ/dz > 0 and |τ| grows upwards, so
+  // F_seg points up. Reversing g_x and V together mirrors τ: same |τ|, same force.
+  {
+    const auto a = flux::build_scene(plane_shear_spec(5.0, 0.0, 4500.0), L);
+    const auto b = flux::build_scene(plane_shear_spec(-5.0, 0.0, 4500.0), L);
+    for (std::size_t i = 0; i < a.cells.size(); ++i) {
+      expect_rel(a.cells.dabstau_dz[i], -2500 * 0.82 * 5.0, 1e-12, "g_x > 0: dtau/dz");
+      if (a.cells.gammadot[i] > 0) EXPECT_LT(a.cells.F_seg[i], 0.0);
+      if (b.cells.gammadot[i] > 0) {
+        EXPECT_GT(b.cells.tau[i], 0.0);
+        EXPECT_GT(b.cells.dabstau_dz[i], 0.0);
+        EXPECT_GT(b.cells.F_seg[i], 0.0);
+      }
+      // Mirror: cell i of b is cell N−1−i of a.
+      const std::size_t m = a.cells.size() - 1 - i;
+      expect_rel(b.cells.mu[i], a.cells.mu[m], 1e-9, "mirror mu");
+      EXPECT_EQ(b.cells.gammadot[i] == 0.0, a.cells.gammadot[m] == 0.0) << "mirror plug, cell " << i;
+      if (b.cells.gammadot[i] > 0) expect_rel(b.cells.F_seg[i], -a.cells.F_seg[m], 1e-9, "mirror F_seg");
+    }
+  }
+}
+
+TEST(Chute, BagnoldProfile) {
+  const laws::LawSet& L = laws::default_law_set();
+  flux::SceneSpec s;
+  flux::Chute c;
+  c.h = 0.03;
+  c.theta_deg = 22.0;
+  c.g = 9.81;
+  s.params = c;
+  s.cells = 60;
+  const auto r = flux::build_scene(s, L);
+  const double th = 22.0 * kPi / 180.0, mu = std::tan(th);
+  const double I = (mu - 0.28) / 1.1, phi = 0.82 - 0.31 * I, rho = 2500.0, d = s.grain.d;
+  const double gammadot0 = I * std::sqrt(phi * 9.81 * std::cos(th)) / d;  // γ̇ / √(h − z)
+  for (std::size_t i = 0; i < r.cells.size(); ++i) {
+    const double z = r.cells.z[i], depth = c.h - z;
+    expect_rel(r.cells.mu[i], mu, 1e-13, "mu = tan theta");
+    expect_rel(r.cells.I[i], I, 1e-12, "I constant");
+    expect_rel(r.cells.phi[i], phi, 1e-14, "phi");
+    expect_rel(r.cells.P[i], rho * phi * 9.81 * std::cos(th) * depth, 1e-13, "P");
+    expect_rel(r.cells.tau[i], rho * phi * 9.81 * std::sin(th) * depth, 1e-13, "tau");
+    expect_rel(r.cells.gammadot[i], gammadot0 * std::sqrt(depth), 1e-12, "Bagnold gammadot");
+    expect_rel(r.cells.u[i], 2.0 / 3.0 * gammadot0 * (std::pow(c.h, 1.5) - std::pow(depth, 1.5)), 1e-12, "u");
+    const double dPdz = -rho * phi * 9.81 * std::cos(th), dtau = -rho * phi * 9.81 * std::sin(th);
+    expect_rel(r.cells.w[i],
+               w_by_hand(mu, r.cells.P[i], r.cells.gammadot[i], dPdz, dtau, -9.81 * std::cos(th), s.grain), 1e-6,
+               "w");
+  }
+  // Both gradients act: large grains rise iff φ(F + G tanθ) > 1 (DESIGN.md).
+  const bool rise = phi * (F4(mu) + G4(mu) * mu) > 1.0;
+  EXPECT_EQ(r.cells.w[10] > 0.0, rise);
+  EXPECT_EQ(r.tables_used, (std::vector<std::string>{"F", "G", "drag", "diffusivity"}));
+  // tanθ ≤ μ_c: no steady flow.
+  c.theta_deg = 15.0;
+  s.params = c;
+  EXPECT_THROW(flux::build_scene(s, L), std::invalid_argument);
+}
+
+TEST(VerticalChute, SymmetryPlugWidthAndLinearShearStress) {
+  for (const double a_phi : {0.0, 0.31}) {
+    laws::LawSet L = laws::default_law_set();
+    L.rheology.a_phi = a_phi;
+    flux::SceneSpec s;
+    flux::VerticalChute v;
+    v.W = 0.06;
+    v.P_wall = 1200.0;  // μ at the walls ≈ 0.49, inside the calibrated [0.28, 0.55]
+    v.g = 9.81;
+    s.params = v;
+    s.cells = 200;
+    const auto r = flux::build_scene(s, L);
+    const double rho = 2500.0, phic = 0.82;
+    const double half = 0.28 * 1200.0 / (rho * phic * 9.81);  // plug half-width, φ = φ_c in the plug
+    expect_rel(r.diagnostic("plug_half_width"), half, 1e-14, "plug half-width");
+    const std::size_t n = r.cells.size();
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::size_t m = n - 1 - i;
+      const double z = r.cells.z[i];
+      expect_rel(r.cells.P[i], 1200.0, 1e-15, "P uniform");
+      EXPECT_EQ(r.cells.dPdz[i], 0.0);
+      // Symmetry about W/2: τ, γ̇, w odd; |τ|, D, u even.
+      EXPECT_NEAR(r.cells.tau[i], -r.cells.tau[m], 1e-12 * 1200.0);
+      EXPECT_NEAR(r.cells.gammadot[i], -r.cells.gammadot[m], 1e-12 * std::abs(r.cells.gammadot[i]) + 1e-300);
+      EXPECT_NEAR(r.cells.w[i], -r.cells.w[m], 1e-12 * std::abs(r.cells.w[i]) + 1e-300);
+      EXPECT_NEAR(r.cells.D[i], r.cells.D[m], 1e-12 * r.cells.D[i] + 1e-300);
+      EXPECT_NEAR(r.cells.u[i], r.cells.u[m], 1e-12 * r.diagnostic("centre_velocity"));
+      const bool in_plug = std::abs(z - 0.03) < half;
+      EXPECT_EQ(r.cells.gammadot[i] == 0.0, in_plug) << "z = " << z;
+      if (a_phi == 0.0) expect_rel(r.cells.tau[i], rho * phic * 9.81 * (0.03 - z), 1e-12, "tau linear");
+      if (!in_plug) {
+        // Large grains go towards the wall of the half they are in (high |τ|).
+        if (z < 0.03) EXPECT_LT(r.cells.w[i], 0.0);
+        else EXPECT_GT(r.cells.w[i], 0.0);
+      }
+    }
+    EXPECT_EQ(r.tables_used, (std::vector<std::string>{"G", "drag", "diffusivity"}));
+  }
+}
+
+TEST(Tables, SceneNeedsOnlyWhatItUses) {
+  laws::LawSet noG = laws::default_law_set();
+  noG.G.reset();
+  laws::LawSet noF = laws::default_law_set();
+  noF.F.reset();
+  // Vertical gravity: no shear-stress gradient, so no G is needed.
+  EXPECT_NO_THROW(flux::build_scene(plane_shear_spec(0.0, -7.5, 1600.0), noG));
+  // Horizontal gravity needs G and says so.
+  try {
+    flux::build_scene(plane_shear_spec(7.5, 0.0, 4500.0), noG);
+    ADD_FAILURE() << "expected a missing-table error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("needs the G table"), std::string::npos) << e.what();
+  }
+  try {
+    flux::build_scene(plane_shear_spec(0.0, -7.5, 1600.0), noF);
+    ADD_FAILURE() << "expected a missing-table error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("needs the F table"), std::string::npos) << e.what();
+  }
+  // The vertical chute has no pressure gradient: no F needed.
+  flux::SceneSpec s;
+  s.params = flux::VerticalChute{};
+  EXPECT_NO_THROW(flux::build_scene(s, noF));
+}
+
+TEST(Errors, OutOfRangeNamesThePoint) {
+  // R = 2 is not calibrated in the built-in law set.
+  auto spec = plane_shear_spec(0.0, -7.5, 1600.0);
+  spec.grain.dc = 2.0 * spec.grain.d;
+  try {
+    flux::build_scene(spec, laws::default_law_set());
+    ADD_FAILURE() << "expected OutOfRangeError";
+  } catch (const laws::OutOfRangeError& e) {
+    EXPECT_NE(std::string(e.what()).find("at z = "), std::string::npos) << e.what();
+  }
+  auto bad = plane_shear_spec(0.0, -7.5, -3.0);
+  EXPECT_THROW(flux::build_scene(bad, laws::default_law_set()), std::invalid_argument);
+  auto lift = plane_shear_spec(0.0, 7.5, 100.0);  // gravity to the top plate outweighs P₀
+  EXPECT_THROW(flux::build_scene(lift, laws::default_law_set()), std::invalid_argument);
+}
+
+class ProfileCsv : public ::testing::Test {
+ protected:
+  fs::path dir = fs::temp_directory_path() / ("segflux_test_profile_" + std::to_string(::getpid()));
+  void SetUp() override { fs::create_directories(dir); }
+  void TearDown() override { fs::remove_all(dir); }
+  std::string write(const std::string& name, const std::string& text) {
+    const fs::path p = dir / name;
+    std::ofstream(p) << text;
+    return p.string();
+  }
+  void expect_error(const std::string& text, const std::string& needle) {
+    const std::string p = write("bad.csv", text);
+    try {
+      flux::read_profile_csv(p);
+      ADD_FAILURE() << "expected an error for:\n" << text;
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+    }
+  }
+};
+
+TEST_F(ProfileCsv, QuadraticProfileOnNonUniformNodes) {
+  // P(z) = 2000 − 1.5e4 z + 4e4 z², τ(z) = 700 + 1e3 z − 2e4 z²: the three-point
+  // formulas are exact for quadratics, so the gradients are exact at every node
+  // and, being linear, exactly interpolated in between.
+  auto P = [](double z) { return 2000.0 - 1.5e4 * z + 4e4 * z * z; };
+  auto T = [](double z) { return 700.0 + 1e3 * z - 2e4 * z * z; };
+  const std::vector<double> zs = {0.0, 0.004, 0.01, 0.013, 0.021, 0.03, 0.034, 0.045, 0.05, 0.06};
+  std::string text = "# a comment\ngammadot, z,tau,P\n";
+  for (double z : zs) {
+    char buf[200];
+    std::snprintf(buf, sizeof buf, "%.17g,%.17g,%.17g,%.17g\n", 20.0 + 100 * z, z, T(z), P(z));
+    text += buf;
+  }
+  const auto prof = flux::read_profile_csv(write("p.csv", text));
+  ASSERT_EQ(prof.z.size(), zs.size());
+  EXPECT_TRUE(prof.phi.empty());
+  flux::UserProfile up = prof;
+  up.gz = -9.81;
+  flux::SceneSpec s;
+  s.params = up;
+  s.cells = 50;
+  s.policy = laws::OutOfRange::clamp;  // the test profile is not a flow curve: μ may leave the table
+  const auto r = flux::build_scene(s, laws::default_law_set());
+  for (std::size_t i = 0; i < r.cells.size(); ++i) {
+    const double z = r.cells.z[i];
+    expect_rel(r.cells.dPdz[i], -1.5e4 + 8e4 * z, 1e-9, "dP/dz");
+    expect_rel(r.cells.dabstau_dz[i], 1e3 - 4e4 * z, 1e-9, "d|tau|/dz");
+    // Linear interpolation of a quadratic: error ≤ |f''| Δ²/8 with Δ ≤ 0.011.
+    EXPECT_NEAR(r.cells.P[i], P(z), 8e4 * 0.011 * 0.011 / 8 + 1e-9);
+    EXPECT_NEAR(r.cells.gammadot[i], 20.0 + 100 * z, 1e-11);
+  }
+  EXPECT_EQ(r.gz, -9.81);
+}
+
+TEST_F(ProfileCsv, MalformedFilesNameTheLine) {
+  expect_error("z,P,tau\n0,1,1\n", "bad.csv:1: header row lacks the column 'gammadot'");
+  expect_error("z,P,tau,gammadot,rho\n", "bad.csv:1: unknown column 'rho'");
+  expect_error("z,P,tau,gammadot\n0,1000,300,10\n0.01,1000,300\n", "bad.csv:3: expected 4 fields, found 3");
+  expect_error("z,P,tau,gammadot\n0,1000,300,10\n0.01,1e3x,300,10\n", "bad.csv:3: column 'P' = '1e3x' is not a number");
+  expect_error("z,P,tau,gammadot\n0,1000,300,10\n0,1000,300,10\n0.02,1000,300,10\n", "bad.csv:3: z = 0 must be greater");
+  expect_error("z,P,tau,gammadot\n0,-5,300,10\n", "bad.csv:2: P = -5 must be > 0");
+  expect_error("z,P,tau,gammadot\n0,1000,300,nan\n", "bad.csv:2: column 'gammadot' = nan must be finite");
+  expect_error("z,P,tau,gammadot\n0,1000,300,10\n0.01,1000,300,10\n", "at least 3");
+  expect_error("z,P,tau,gammadot,phi\n0,1000,300,10,1.5\n", "bad.csv:2: phi = 1.5 must be in (0, 1]");
+  EXPECT_THROW(flux::read_profile_csv((dir / "missing.csv").string()), std::runtime_error);
+}
+
+}  // namespace
