@@ -252,15 +252,18 @@ CalibrationResult calibrate_runs(const std::vector<RunRecord>& runs, const FitOp
     const double sT = std::isfinite(r.opt("dtaudz_err")) ? r.opt("dtaudz_err") : 0.0;
     const double dc = r.ratio * r.d, A = std::numbers::pi * dc * dc / 4;
     a.status = "ok";
-    auto look = [&](const std::optional<laws::Table>& t, const char* nm, double& v, double& e) {
+    // The term the gravity does not drive (G for vertical, F for horizontal gravity) multiplies a
+    // gradient that vanishes up to noise: without a table for it, it is taken as 0 and said so.
+    auto look = [&](const std::optional<laws::Table>& t, const char* nm, bool driven, double& v, double& e) {
       v = 0, e = 0;
-      if (!t) {
-        a.status = std::string(nm) + " absent: term set to 0";
-        return;
-      }
-      if (!t->covers_ratio(r.ratio)) {
-        a.status = std::string(nm) + " not calibrated at R = " + num(r.ratio);
-        v = e = NAN;
+      if (!t || !t->covers_ratio(r.ratio)) {
+        const std::string why = std::string(nm) + (t ? " not calibrated at R = " + num(r.ratio) : " absent");
+        if (driven) {
+          a.status = why;
+          v = e = NAN;
+        } else {
+          a.status = why + ": its term set to 0";
+        }
         return;
       }
       if (a.mu < t->x_min() || a.mu > t->x_max()) a.status = std::string(nm) + " clamped to its mu range";
@@ -268,9 +271,9 @@ CalibrationResult calibrate_runs(const std::vector<RunRecord>& runs, const FitOp
       e = t->stderr_at(a.mu, r.ratio, laws::OutOfRange::clamp);
     };
     double F = 0, Fe = 0, G = 0, Ge = 0;
-    look(L.F, "F", F, Fe);
+    look(L.F, "F", k != GravityKind::horizontal, F, Fe);
     const std::string st1 = a.status;
-    look(L.G, "G", G, Ge);
+    look(L.G, "G", k != GravityKind::vertical, G, Ge);
     if (st1 != "ok" && a.status == "ok") a.status = st1;
     const laws::SegregationForce f = laws::segregation_force(F, G, dc, dPdz, dtdz);
     a.F_th = f.total, a.pressure_term = f.pressure_term, a.shear_term = f.shear_term;

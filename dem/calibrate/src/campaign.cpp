@@ -17,7 +17,7 @@ using common::ConfigError;
 using common::Section;
 
 std::string fnv1a_hex(const std::string& s) {
-  std::uint64_t h = 1469598103934665603ull;
+  std::uint64_t h = 14695981039346656037ull;  // FNV-1a 64 offset basis
   for (unsigned char c : s) {
     h ^= c;
     h *= 1099511628211ull;

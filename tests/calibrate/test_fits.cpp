@@ -1,0 +1,153 @@
+// Unit tests of the calibration fits against hand-computed answers.
+#include <cmath>
+#include <numbers>
+
+#include <gtest/gtest.h>
+
+#include "segflux/calibrate/campaign.hpp"
+#include "segflux/calibrate/fits.hpp"
+
+using namespace segflux::calibrate;
+namespace laws = segflux::laws;
+
+TEST(FitLine, ThreePointsByHand) {
+  // x̄ = 1, ȳ = 3, Σ(x−x̄)(y−ȳ) = 3.9, Σ(x−x̄)² = 2 → b = 1.95, a = 1.05; S = 3, Sx = 3, Sxx = 5, D = 6
+  const LineFit f = fit_line({0, 1, 2}, {1, 3.1, 4.9}, {1, 1, 1});
+  EXPECT_NEAR(f.slope, 1.95, 1e-12);
+  EXPECT_NEAR(f.intercept, 1.05, 1e-12);
+  EXPECT_NEAR(f.chi2, 0.015, 1e-12);
+  EXPECT_EQ(f.dof, 1);
+  EXPECT_DOUBLE_EQ(f.birge, 1.0);  // χ²/dof < 1: stated errors kept
+  EXPECT_NEAR(f.slope_err, std::sqrt(3.0 / 6.0), 1e-12);
+  EXPECT_NEAR(f.intercept_err, std::sqrt(5.0 / 6.0), 1e-12);
+  EXPECT_NEAR(f.covariance, -3.0 / 6.0, 1e-12);
+}
+
+TEST(FitLine, BirgeScalingMakesErrorsReflectTheScatter) {
+  // same data with σ = 0.01: χ² = 150 on 1 dof; the scaled errors equal √(χ²_1 · S/D)_(σ=1)
+  const LineFit f = fit_line({0, 1, 2}, {1, 3.1, 4.9}, {0.01, 0.01, 0.01});
+  EXPECT_NEAR(f.chi2, 150.0, 1e-8);
+  EXPECT_NEAR(f.birge, std::sqrt(150.0), 1e-9);
+  EXPECT_NEAR(f.slope_err, std::sqrt(0.5 * 0.015), 1e-12);
+}
+
+TEST(FitLine, EffectiveVarianceWithXErrors) {
+  // exact line y = 2 + 3x; σ_eff² = 0.1² + 3² 0.1² = 0.1 → w = 10: S = 40, Sx = 60, Sxx = 140, D = 2000
+  const std::vector<double> x{0, 1, 2, 3}, y{2, 5, 8, 11};
+  const LineFit f = fit_line(x, y, {0.1, 0.1, 0.1, 0.1}, {0.1, 0.1, 0.1, 0.1});
+  EXPECT_NEAR(f.slope, 3.0, 1e-12);
+  EXPECT_NEAR(f.intercept, 2.0, 1e-12);
+  EXPECT_NEAR(f.slope_err, std::sqrt(40.0 / 2000.0), 1e-12);
+  const LineFit g = fit_line(x, y, {0.1, 0.1, 0.1, 0.1});
+  EXPECT_NEAR(g.slope_err, std::sqrt(400.0 / 200000.0), 1e-12);
+}
+
+TEST(FitLine, RejectsBadInput) {
+  EXPECT_THROW(fit_line({1}, {1}, {1}), std::invalid_argument);
+  EXPECT_THROW(fit_line({1, 1}, {1, 2}, {1, 1}), std::invalid_argument);  // slope undetermined
+  try {
+    fit_line({0, 1, 2}, {1, 2, 3}, {1, 0, 1});
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("sigma_y[1] = 0"), std::string::npos) << e.what();
+  }
+}
+
+TEST(FitRheology, LinearRecoversKnownLaw) {
+  std::vector<RheologyPoint> p;
+  for (double I : {0.005, 0.01, 0.03, 0.08, 0.15})
+    p.push_back({I, 1e-4, 0.27 + 1.2 * I, 0.002, 0.81 - 0.35 * I, 0.001, "r"});
+  const RheologyFit f = fit_rheology(p, laws::RheologyForm::linear);
+  EXPECT_NEAR(f.rheology.mu_c, 0.27, 1e-10);
+  EXPECT_NEAR(f.rheology.b, 1.2, 1e-9);
+  EXPECT_NEAR(f.rheology.phi_c, 0.81, 1e-10);
+  EXPECT_NEAR(f.rheology.a_phi, 0.35, 1e-9);
+  EXPECT_GT(f.rheology.mu_c_err, 0);
+  EXPECT_GT(f.rheology.b_err, 0);
+  EXPECT_GT(f.rheology.a_phi_err, 0);
+  EXPECT_EQ(f.points, 5);
+}
+
+TEST(FitRheology, JopRecoversKnownLaw) {
+  std::vector<RheologyPoint> p;
+  for (double I : {0.005, 0.01, 0.02, 0.05, 0.1, 0.2, 0.3})
+    p.push_back({I, 0, 0.28 + (0.6 - 0.28) / (1 + 0.3 / I), 0.002, 0.82 - 0.3 * I, 0.001, "r"});
+  const RheologyFit f = fit_rheology(p, laws::RheologyForm::jop);
+  EXPECT_EQ(f.rheology.form, laws::RheologyForm::jop);
+  EXPECT_NEAR(f.rheology.mu_c, 0.28, 1e-6);
+  EXPECT_NEAR(f.rheology.mu_2, 0.6, 1e-5);
+  EXPECT_NEAR(f.rheology.I_0, 0.3, 1e-5);
+  EXPECT_GT(f.rheology.I_0_err, 0);
+}
+
+TEST(ScaledForce, FromTheBuoyancyLikeForce) {
+  const double dc = 6e-3, A = std::numbers::pi * dc * dc / 4, dPdz = -2500 * 0.8 * 7.5;
+  const double Fs = 2.4 * A * 15000;  // F = 2.4 by construction
+  const ScaledForce s = scaled_force(Fs, 0.01 * Fs, dc, dPdz, 0.02 * std::fabs(dPdz));
+  EXPECT_NEAR(s.value, 2.4, 1e-12);
+  EXPECT_NEAR(s.err, 2.4 * std::sqrt(1e-4 + 4e-4), 1e-12);
+  EXPECT_THROW(scaled_force(1, 0.1, dc, 0.0, 0.0), std::invalid_argument);
+}
+
+TEST(BinTable, MeansErrorsCountsAndFill) {
+  const std::vector<TablePoint> p{{0.305, 4, 2.0, 0.1, "a"}, {0.315, 4, 2.2, 0.1, "b"},
+                                  {0.35, 4, 3.0, 0.2, "c"},  {0.345, 2, 1.5, 0.1, "d"},
+                                  {0.7, 4, 9.0, 0.1, "outside"}};
+  const BinnedTable b = bin_table("F", "mu", p, {0.30, 0.32, 0.34, 0.36}, BinCentre::arithmetic,
+                                  laws::RatioInterpolation::none);
+  const laws::Table& t = b.table;
+  ASSERT_EQ(t.x().size(), 2u);  // the empty bin [0.32, 0.34) is dropped
+  EXPECT_NEAR(t.x()[0], 0.31, 1e-12);
+  EXPECT_NEAR(t.x()[1], 0.35, 1e-12);
+  ASSERT_EQ(t.ratios().size(), 2u);
+  EXPECT_DOUBLE_EQ(t.ratios()[0], 2.0);
+  // row R = 4 (index 1): mean 2.1; internal 0.1/√2, external √(Σw(v−m)²/((n−1)Σw)) = 0.1 → 0.1
+  EXPECT_NEAR(t.values()[2], 2.1, 1e-12);
+  EXPECT_NEAR(t.stderrs()[2], 0.1, 1e-12);
+  EXPECT_EQ(t.counts()[2], 2);
+  EXPECT_NEAR(t.values()[3], 3.0, 1e-12);
+  EXPECT_NEAR(t.stderrs()[3], 0.2, 1e-12);
+  // row R = 2: measured at 0.35 only; 0.31 filled as ref × 1.5/3.0
+  EXPECT_NEAR(t.values()[1], 1.5, 1e-12);
+  EXPECT_EQ(t.counts()[1], 1);
+  EXPECT_NEAR(t.values()[0], 2.1 * 0.5, 1e-12);
+  EXPECT_EQ(t.counts()[0], 0);
+  EXPECT_TRUE(std::isnan(t.stderrs()[0]));
+  EXPECT_EQ(b.used, 4);  // the point outside the edges is not used
+  EXPECT_DOUBLE_EQ(b.measured_mask[0], 0.0);
+  EXPECT_DOUBLE_EQ(b.measured_mask[1], 1.0);
+}
+
+TEST(BinTable, GeometricCentresAndRatioIndependent) {
+  const BinnedTable b = bin_table("diffusivity", "I", {{0.02, 7, 0.04, 0.001, "a"}, {0.1, 3, 0.08, 0.002, "b"}},
+                                  {0.01, 0.04, 0.16}, BinCentre::geometric, laws::RatioInterpolation::none, true);
+  EXPECT_NEAR(b.table.x()[0], 0.02, 1e-12);
+  EXPECT_NEAR(b.table.x()[1], 0.08, 1e-12);
+  EXPECT_EQ(b.table.ratios().size(), 1u);  // R ignored
+  EXPECT_TRUE(b.table.ratio_independent());
+  EXPECT_NEAR(b.table(0.08, 123.0), 0.08, 1e-12);
+}
+
+TEST(BinTable, Errors) {
+  // one bin only
+  EXPECT_THROW(bin_table("F", "mu", {{0.31, 4, 2, 0.1, "a"}}, {0.3, 0.32, 0.34}, BinCentre::arithmetic,
+                         laws::RatioInterpolation::none),
+               std::invalid_argument);
+  try {
+    bin_table("G", "mu", {{0.31, 4, 2, 0.0, "run-7"}, {0.33, 4, 2, 0.1, "b"}}, {0.3, 0.32, 0.34},
+              BinCentre::arithmetic, laws::RatioInterpolation::none);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("run-7"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Hashes, KnownVectors) {
+  // FIPS 180-4 examples
+  EXPECT_EQ(sha256_hex("abc"), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+  EXPECT_EQ(sha256_hex(""), "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
+  EXPECT_EQ(sha256_hex("abcdbcdecdefdefgefghfghighijhijkijkljklmklmnlmnomnopnopq"),
+            "248d6a61d20638b8e5c026930c3e6039a33ce45964ff2167f6ecedd419db06c1");
+  // FNV-1a 64 of "a" (reference value of the algorithm's authors)
+  EXPECT_EQ(fnv1a_hex("a"), "af63dc4c8601ec8c");
+}

@@ -1,0 +1,249 @@
+// The runner and the whole fit chain against a fake `segflux dem` (fake_dem.cpp)
+// whose laws are known: the runs are executed, skipped when finished, failures
+// reported, and the fits recover the fake's laws.
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <gtest/gtest.h>
+
+#include "segflux/calibrate/calibrate.hpp"
+#include "segflux/calibrate/campaign.hpp"
+#include "segflux/calibrate/runner.hpp"
+
+using namespace segflux::calibrate;
+namespace fs = std::filesystem;
+
+namespace {
+const char* kCampaign = R"(
+[base.cell]
+P0 = 1600
+V = 2.5
+
+[[sweep]]
+name = "rheo"
+experiment = "rheology"
+[sweep.vary]
+cell.V = [0.5, 1.5, 2.5, 4.0]
+
+[[sweep]]
+name = "F"
+experiment = "segregation"
+[sweep.set]
+cell.gravity = [0.0, -7.5]
+[sweep.vary]
+intruder.z0 = [0.45, 0.5, 0.6, 0.7]
+
+[[sweep]]
+name = "G"
+experiment = "segregation"
+[sweep.set]
+cell.gravity = [5.0, 0.0]
+[sweep.vary]
+intruder.z0 = [0.45, 0.5, 0.6, 0.7]
+
+[[sweep]]
+name = "ratio"
+experiment = "segregation"
+[sweep.set]
+cell.gravity = [0.0, -7.5]
+intruder.z0 = 0.6
+[sweep.vary]
+intruder.diameter_d = [2.0, 6.0]
+
+[[sweep]]
+name = "incl"
+experiment = "segregation"
+[sweep.set]
+intruder.z0 = 0.6
+[sweep.vary]
+g = [5.0]
+theta_deg = [30, 60]
+
+[[sweep]]
+name = "drag"
+experiment = "drag"
+[sweep.set]
+intruder.force = 0.01
+[sweep.vary]
+cell.V = [1.0, 4.0]
+
+[[sweep]]
+name = "diff"
+experiment = "diffusion"
+[sweep.vary]
+cell.V = [1.0, 4.0]
+)";
+
+fs::path fresh_dir(const std::string& name) {
+  const fs::path d = fs::path(SEGFLUX_BINARY_DIR) / "tests" / "calibrate" / name;
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+int lines(const fs::path& f) {
+  std::ifstream in(f);
+  int n = 0;
+  std::string s;
+  while (std::getline(in, s)) ++n;
+  return n;
+}
+double I_of(double V) { return 0.02 * V / 2.5; }  // the fake's I at P0 = 1600
+double F4(double mu) { return 2.4 + 0.73 * std::exp(-(mu - 0.28) / 0.051); }
+double G4(double mu) { return -(2 + 5.5 * std::exp(-(mu - 0.28) / 0.076)); }
+}  // namespace
+
+TEST(Runner, RunsSkipsFinishedAndReportsFailures) {
+  const fs::path dir = fresh_dir("runner");
+  const Campaign c = parse_campaign(kCampaign, "c.toml");
+  RunnerOptions o;
+  o.runs_dir = dir / "runs";
+  o.jobs = 2;
+  o.exe = FAKE_DEM;
+  std::ostringstream log;
+  o.progress = &log;
+  const fs::path count = dir / "count.txt";
+  setenv("FAKE_DEM_COUNT", count.c_str(), 1);
+  setenv("FAKE_DEM_FAIL", "drag_V=4", 1);
+  RunnerReport r = run_campaign(c.runs, o);
+  EXPECT_EQ(r.total, static_cast<int>(c.runs.size()));
+  EXPECT_EQ(r.failed, 1);
+  EXPECT_EQ(r.ran, r.total - 1);
+  ASSERT_EQ(r.failures.size(), 1u);
+  EXPECT_NE(r.failures[0].find("exit status 3"), std::string::npos) << r.failures[0];
+  EXPECT_NE(r.failures[0].find("blow-up"), std::string::npos) << r.failures[0];  // the log's last line
+  EXPECT_EQ(lines(count), r.total);
+  EXPECT_NE(log.str().find("ETA"), std::string::npos);
+  // second pass: only the failed run is started again
+  unsetenv("FAKE_DEM_FAIL");
+  r = run_campaign(c.runs, o);
+  EXPECT_EQ(r.already_done, r.total - 1);
+  EXPECT_EQ(r.ran, 1);
+  EXPECT_EQ(r.failed, 0);
+  EXPECT_EQ(lines(count), r.total + 1);
+  // third pass: nothing to do
+  r = run_campaign(c.runs, o);
+  EXPECT_EQ(r.already_done, r.total);
+  EXPECT_EQ(lines(count), r.total + 1);
+  unsetenv("FAKE_DEM_COUNT");
+  for (const auto& s : c.runs) EXPECT_TRUE(fs::exists(o.runs_dir / s.name / "experiment.toml"));
+}
+
+TEST(Calibrate, RecoversTheFakeLaws) {
+  const fs::path dir = fresh_dir("chain");
+  Campaign c = parse_campaign(kCampaign, "c.toml");
+  c.fit.mu_edges = {0.28, 0.30, 0.32, 0.34, 0.36, 0.38, 0.40, 0.42, 0.44};
+  RunnerOptions o;
+  o.runs_dir = dir / "runs";
+  o.jobs = 2;
+  o.exe = FAKE_DEM;
+  const RunnerReport rep = run_campaign(c.runs, o);
+  ASSERT_EQ(rep.failed, 0);
+  std::vector<RunRecord> recs;
+  for (const auto& s : c.runs) recs.push_back(read_run(o.runs_dir / s.name, s.name, s.sweep));
+  const CalibrationResult res = calibrate_runs(recs, c.fit);
+  // rheology: exact fake data → exact line (tolerance: round-off of the summary's decimal text)
+  ASSERT_TRUE(res.rheology);
+  EXPECT_NEAR(res.laws.rheology.mu_c, 0.27, 1e-9);
+  EXPECT_NEAR(res.laws.rheology.b, 1.2, 1e-8);
+  EXPECT_NEAR(res.laws.rheology.phi_c, 0.81, 1e-9);
+  EXPECT_NEAR(res.laws.rheology.a_phi, 0.35, 1e-8);
+  EXPECT_GT(res.laws.rheology.mu_c_err, 0);
+  EXPECT_FALSE(res.laws.provisional) << res.laws.provisional_parts;
+  // F at R = 4: each node is the weighted mean of F4(μ_i) over its runs
+  ASSERT_TRUE(res.laws.F && res.laws.G && res.laws.drag && res.laws.diffusivity);
+  const auto& F = *res.laws.F;
+  const double mu_b = 0.27 + 1.2 * I_of(2.5);  // fake bulk μ at P0 = 1600, V = 2.5
+  ASSERT_EQ(F.ratios().size(), 3u);            // R = 2, 4, 6
+  const std::size_t nx = F.x().size(), row4 = 1;
+  int checked = 0;
+  for (double z0 : {0.45, 0.5, 0.6, 0.7}) {
+    const double mu = mu_b + 0.3 * (z0 - 0.5);
+    if (mu < 0.28) continue;  // below the first bin edge: not in the table
+    std::size_t i = 0;
+    while (i + 1 < nx && std::fabs(F.x()[i] - mu) > 0.01 + 1e-12) ++i;
+    ASSERT_LE(std::fabs(F.x()[i] - mu), 0.01 + 1e-12);
+    if (F.counts()[row4 * nx + i] != 1) continue;  // one run per node: the node is that run's value
+    EXPECT_NEAR(F.values()[row4 * nx + i], F4(mu), 1e-6 * F4(mu));
+    EXPECT_NEAR(F.stderrs()[row4 * nx + i], 0.02 * F4(mu), 1e-3 * F4(mu));  // 2 % of F_seg
+    ++checked;
+  }
+  EXPECT_GE(checked, 3);
+  const auto& G = *res.laws.G;
+  for (std::size_t i = 0; i < G.x().size(); ++i)
+    if (G.counts()[i] == 1) EXPECT_LT(G.values()[i], 0);  // G < 0: sinks along +∂|τ|/∂z
+  // R = 2 and 6 rows: the fake's s(R) = 0.5 + R/8 relative to R = 4 at the measured node
+  const double mu6 = mu_b + 0.3 * 0.1;
+  EXPECT_NEAR(F(mu6, 6.0, segflux::laws::OutOfRange::clamp) / F(mu6, 4.0, segflux::laws::OutOfRange::clamp),
+              (0.5 + 6.0 / 8) / 1.0, 1e-6);
+  // drag and diffusivity rows exist with errors
+  for (double e : res.laws.drag->stderrs()) EXPECT_TRUE(std::isnan(e) || e > 0);
+  EXPECT_EQ(res.laws.diffusivity->ratios().size(), 1u);
+  // additivity: the fake is exactly additive; at the nodes' μ the prediction matches within the tables' error
+  ASSERT_EQ(res.additivity.size(), 4u + 4u + 2u + 2u);
+  int incl = 0;
+  for (const auto& a : res.additivity) {
+    EXPECT_TRUE(std::isfinite(a.F_th)) << a.run;
+    if (a.kind == "inclined") {
+      ++incl;
+      EXPECT_NEAR(a.theta_deg, a.run.find("theta=30") != std::string::npos ? 30.0 : 60.0, 1e-9);
+      EXPECT_NEAR(a.F_th, a.F_seg, 0.1 * std::fabs(a.F_seg)) << a.run;  // PCHIP between nodes 0.02 apart
+    }
+  }
+  EXPECT_EQ(incl, 2);
+  // outputs
+  const fs::path lf = dir / "laws.h5";
+  write_outputs(lf, res, recs);
+  EXPECT_TRUE(fs::exists(lf));
+  EXPECT_GE(lines(dir / "laws.runs.csv"), static_cast<int>(recs.size()) + 1);
+  EXPECT_EQ(lines(dir / "laws.additivity.csv"), 13);
+  const segflux::laws::LawSet back = segflux::laws::read_law_file(lf.string());
+  ASSERT_TRUE(back.F);
+  EXPECT_EQ(back.F->values(), F.values());
+  EXPECT_FALSE(back.provisional);
+}
+
+TEST(Calibrate, DiscardsRunsBelowMuC) {
+  const fs::path dir = fresh_dir("discard");
+  // fake rheology gives μ_c = 0.27; at low V the intruder's μ = 0.27 + 1.2 I − 0.3·0.2 < μ_c
+  Campaign c = parse_campaign(std::string(kCampaign) + R"(
+[[sweep]]
+name = "low"
+experiment = "segregation"
+[sweep.set]
+cell.gravity = [0.0, -7.5]
+cell.V = 0.5
+intruder.z0 = 0.3
+)",
+                              "c.toml");
+  RunnerOptions o;
+  o.runs_dir = dir / "runs";
+  o.jobs = 2;
+  o.exe = FAKE_DEM;
+  ASSERT_EQ(run_campaign(c.runs, o).failed, 0);
+  std::vector<RunRecord> recs;
+  for (const auto& s : c.runs) recs.push_back(read_run(o.runs_dir / s.name, s.name, s.sweep));
+  const CalibrationResult res = calibrate_runs(recs, c.fit);
+  bool found = false;
+  for (std::size_t i = 0; i < recs.size(); ++i)
+    if (recs[i].sweep == "low") {
+      found = true;
+      EXPECT_NE(res.uses[i].status.find("< mu_c"), std::string::npos) << res.uses[i].status;
+    }
+  EXPECT_TRUE(found);
+}
+
+TEST(ReadRun, MissingKeyIsNamed) {
+  const fs::path dir = fresh_dir("bad") / "r1";
+  fs::create_directories(dir);
+  std::ofstream(dir / "summary.toml") << "experiment = \"drag\"\nparticles = 1\nsteps = 1\nwall_s = 1.0\n"
+                                         "strain = 1.0\nI = 0.1\nmu = 0.3\nphi = 0.8\nC_d = 3.0\n"
+                                         "[config.intruder]\ndiameter_d = 4.0\n";
+  try {
+    read_run(dir);
+    FAIL();
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("summary.toml: missing key 'C_d_err'"), std::string::npos) << e.what();
+  }
+}
