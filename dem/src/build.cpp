@@ -98,9 +98,11 @@ Particles build_cell(const CellSpec& s, std::mt19937_64& rng) {
   }
   if (s.dc_d > 0) ztop = std::max(ztop, zi + rc);
   wall_row(s, L, rng, rad, xc);
-  const double base = ztop + 0.6 * dmax + 0.5 * dmax;
+  // the top wall is the mirror image of the bottom one: the surface it shows
+  // the flow (the disks' lower edges) at base − 2r − roughness·d·U
+  const double base = ztop + 0.6 * dmax + 2 * dmax + s.roughness * s.d;
   for (std::size_t k = 0; k < rad.size(); ++k) {
-    const double zc = base + rad[k] + s.roughness * s.d * U01(rng);
+    const double zc = base - rad[k] - s.roughness * s.d * U01(rng);
     P.add(xc[k], zc, rad[k], s.rho, Kind::top);
   }
   if (s.dc_d > 0) P.add(xi, zi, rc, s.rho, Kind::intruder);

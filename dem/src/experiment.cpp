@@ -476,6 +476,9 @@ void Driver::loop() {
           // momentum balance of the grains along x: τ_top − τ_bottom + M g_x / L = 0 when steady
           win_imb.push_back((win.tau_top - win.tau_bot) / win.n + bulk_mass * c.gx / Lx);
           win_iz.push_back(sys.intruder() >= 0 ? win.iz / win.n : 0.0);
+          // the trap centre is a fraction of the *sheared* gap: follow the dilation
+          z0 = sys.bottom_surface() + c.z0_frac * win_gap.back();
+          if (c.cell.dc_d > 0) sys.mutable_params().trap_z0 = z0;
           win_end.push_back(sys.strain());
           win = Accum{};
           win_start = sys.strain();

@@ -1,0 +1,132 @@
+// Physics validation of the DEM experiments (Guillard, Forterre & Pouliquen
+// 2016, §2–3). Built twice: the smoke version (label validation, small cells and
+// short runs, < 60 s in total) and the full version (labels validation;slow,
+// SEGFLUX_DEM_FULL = 1: the paper's 40 d cell and long runs).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <string>
+
+#include "segflux/dem/experiment.hpp"
+#include "segflux/dem/profiles.hpp"
+#include "segflux/dem/stats.hpp"
+
+#ifndef SEGFLUX_DEM_FULL
+#define SEGFLUX_DEM_FULL 0
+#endif
+
+using namespace segflux::dem;
+namespace fs = std::filesystem;
+
+namespace {
+constexpr bool kFull = SEGFLUX_DEM_FULL != 0;
+
+RunResult run(const std::string& name, const std::string& text) {
+  const ExperimentConfig cfg = parse_experiment(text, name + ".toml");
+  RunOptions o;
+  o.out_dir = fs::path(SEGFLUX_BINARY_DIR) / "tests" / "dem" / (std::string(kFull ? "full_" : "smoke_") + name);
+  fs::remove_all(o.out_dir);
+  o.progress = kFull;
+  const RunResult r = run_experiment(cfg, text, o);
+  std::printf("[%s] %ld particles, %.0f steps, %.1f s wall, strain %.1f\n", name.c_str(),
+              static_cast<long>(r.values.at("particles")), r.values.at("steps"), r.values.at("wall_s"),
+              r.values.at("strain"));
+  return r;
+}
+
+std::string cell(double width, long particles, double P0, double V, double gx, double gz) {
+  return "[cell]\nwidth_d = " + std::to_string(width) + "\nparticles = " + std::to_string(particles) +
+         "\nP0 = " + std::to_string(P0) + "\nV = " + std::to_string(V) + "\ngravity = [" + std::to_string(gx) + ", " +
+         std::to_string(gz) + "]\n";
+}
+
+std::string run_table(double steady_max, double measure) {
+  return "[run]\nsteady_min = " + std::to_string(std::min(3.0, steady_max)) + "\nsteady_max = " +
+         std::to_string(steady_max) + "\nmeasure_strain = " + std::to_string(measure) + "\nsample_strain = 0.02\n";
+}
+}  // namespace
+
+TEST(DemValidation, PlaneShearAtZeroGravityHasLinearVelocityAndUniformStress) {
+  const std::string text = "experiment = \"rheology\"\nseed = 3\n" +
+                           (kFull ? cell(40, 1700, 1600, 2.5, 0, 0) + run_table(20, 30)
+                                  : cell(20, 420, 1600, 1.25, 0, 0) + run_table(6, 6));
+  const RunResult r = run("shear_g0", text);
+  const fs::path h5 = fs::path(SEGFLUX_BINARY_DIR) / "tests" / "dem" / (std::string(kFull ? "full_" : "smoke_") + "shear_g0");
+  ASSERT_TRUE(fs::exists(h5 / "run.h5"));
+  // the momentum balance along z: the pressure inside equals the wall pressure
+  EXPECT_NEAR(r.values.at("P_bulk"), r.values.at("P_wall"), 0.05 * r.values.at("P_wall"));
+  // top and bottom walls carry the same shear stress (no body force)
+  EXPECT_NEAR(r.values.at("mu_bulk"), r.values.at("mu_wall"), 0.1 * r.values.at("mu_wall"));
+  EXPECT_GT(r.values.at("phi"), 0.74);
+  EXPECT_LT(r.values.at("phi"), 0.84);
+}
+
+TEST(DemValidation, ProfilesOfPlaneShearAreLinearAndUniformInTheBulk) {
+  // Same cell as above, read back from its profiles through the statistics module.
+  const std::string text = "experiment = \"rheology\"\nseed = 4\n" +
+                           (kFull ? cell(40, 1700, 1600, 2.5, 0, 0) + run_table(20, 30)
+                                  : cell(20, 420, 1600, 1.25, 0, 0) + run_table(6, 6));
+  const ExperimentConfig cfg = parse_experiment(text, "profiles.toml");
+  RunOptions o;
+  o.out_dir = fs::path(SEGFLUX_BINARY_DIR) / "tests" / "dem" / (std::string(kFull ? "full_" : "smoke_") + "profiles_g0");
+  fs::remove_all(o.out_dir);
+  o.progress = kFull;
+  const RunResult r = run_experiment(cfg, text, o);
+  const double d = cfg.cell.d, V = cfg.V;
+  const double gdot = r.values.at("gamma_dot"), gdot_err = r.values.at("gamma_dot_err");
+  // linear velocity profile in the bulk: the fitted shear rate is well determined
+  // (10 %) and not far from the global one V/h (walls slip a little)
+  EXPECT_LT(gdot_err, 0.1 * gdot);
+  EXPECT_GT(gdot, 0.6 * V / r.values.at("gap"));
+  EXPECT_LT(gdot, 1.1 * V / r.values.at("gap"));
+  (void)d;
+}
+
+TEST(DemValidation, SegregationForceVanishesWithoutGravity) {
+  const std::string text = "experiment = \"segregation\"\nseed = 11\n" +
+                           (kFull ? cell(40, 1700, 1600, 2.5, 0, 0) + run_table(25, 100)
+                                  : cell(20, 420, 1600, 1.25, 0, 0) + run_table(6, 12)) +
+                           "[intruder]\ndiameter_d = " + (kFull ? "4" : "3") + "\nz0 = 0.5\n";
+  const RunResult r = run("segregation_g0", text);
+  const double fs_ = r.values.at("F_seg_spring"), es = r.values.at("F_seg_spring_err");
+  const double fc = r.values.at("F_seg_contact"), ec = r.values.at("F_seg_contact_err");
+  std::printf("F_seg_spring = %.4g ± %.2g N, F_seg_contact = %.4g ± %.2g N\n", fs_, es, fc, ec);
+  ASSERT_TRUE(std::isfinite(es) && es > 0);
+  EXPECT_LT(std::fabs(fs_), 2 * es);
+  EXPECT_LT(std::fabs(fc), 2 * ec);
+}
+
+#if SEGFLUX_DEM_FULL
+namespace {
+std::string fig1c(double k, int seed) {
+  return "experiment = \"segregation\"\nseed = " + std::to_string(seed) + "\n" + cell(40, 1700, 1900, 2.5, 0, -7.5) +
+         run_table(40, 100) + "[intruder]\ndiameter_d = 4\nz0 = 0.76\nk = " + std::to_string(k) + "\n";
+}
+}  // namespace
+
+TEST(DemValidation, Fig1cPointGivesAboutTwiceTheWeightByBothEstimators) {
+  const RunResult r = run("fig1c", fig1c(70, 1));
+  const double W = r.values.at("weight");
+  const double fs_ = r.values.at("F_seg_spring"), es = r.values.at("F_seg_spring_err");
+  const double fc = r.values.at("F_seg_contact"), ec = r.values.at("F_seg_contact_err");
+  std::printf("fig1c: F_spring/W = %.3f ± %.3f, F_contact/W = %.3f ± %.3f, mu = %.3f\n", fs_ / W, es / W, fc / W,
+              ec / W, r.values.at("mu"));
+  EXPECT_GT(fs_ / W, 1.5);
+  EXPECT_LT(fs_ / W, 2.5);
+  EXPECT_LT(std::fabs(fs_ - fc), 2 * std::hypot(es, ec));
+}
+
+TEST(DemValidation, SegregationForceDoesNotDependOnTrapStiffness) {
+  const double kn = 8.1e5;
+  std::vector<std::pair<double, double>> f;
+  for (double ratio : {1e-5, 1e-4, 1e-3}) {
+    const RunResult r = run("k" + std::to_string(ratio), fig1c(ratio * kn, 2));
+    f.emplace_back(r.values.at("F_seg_spring"), r.values.at("F_seg_spring_err"));
+    std::printf("k/kn = %g: F_seg = %.4g ± %.2g N\n", ratio, f.back().first, f.back().second);
+  }
+  for (std::size_t a = 0; a < f.size(); ++a)
+    for (std::size_t b = a + 1; b < f.size(); ++b)
+      EXPECT_LT(std::fabs(f[a].first - f[b].first), 2 * std::hypot(f[a].second, f[b].second)) << a << " vs " << b;
+}
+#endif
