@@ -3,7 +3,7 @@
 # ctest installs this build into a staging prefix (fixture embed_install), then
 # configures, builds and runs each consumer against it and checks its output.
 # All three compute the same plane-shear profile and check it against the
-# published formulas; each prints "N of N checks passed" only when all pass.
+# published formulas; each prints "4 of 4 checks passed" only when all pass.
 set(SEGFLUX_EMBED_STAGE ${PROJECT_BINARY_DIR}/embed-stage)
 add_test(NAME embed_install
   COMMAND ${CMAKE_COMMAND} --install ${PROJECT_BINARY_DIR} --prefix ${SEGFLUX_EMBED_STAGE})
@@ -22,7 +22,7 @@ function(segflux_embed_consumer name)
       --test-command ${bin}/segflux_embed_${name})
   set_tests_properties(embed_${name} PROPERTIES
     FIXTURES_REQUIRED segflux_stage LABELS regression
-    PASS_REGULAR_EXPRESSION "segflux-embed-${name}: ([0-9]+) of \\1 checks passed"
+    PASS_REGULAR_EXPRESSION "segflux-embed-${name}: 4 of 4 checks passed"
     FAIL_REGULAR_EXPRESSION "FAILED")
 endfunction()
 
@@ -42,6 +42,6 @@ if(SEGFLUX_PKG_CONFIG)
       -P ${CMAKE_CURRENT_SOURCE_DIR}/pkgconfig_consumer.cmake)
   set_tests_properties(embed_c_pkgconfig PROPERTIES
     FIXTURES_REQUIRED segflux_stage LABELS regression
-    PASS_REGULAR_EXPRESSION "segflux-embed-c: ([0-9]+) of \\1 checks passed"
+    PASS_REGULAR_EXPRESSION "segflux-embed-c: 4 of 4 checks passed"
     FAIL_REGULAR_EXPRESSION "FAILED")
 endif()

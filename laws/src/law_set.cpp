@@ -92,15 +92,16 @@ LawSet make_default() {
 }  // namespace
 
 const Table& LawSet::require(const std::string& name) const {
+  const std::string src = provenance.source.empty() ? std::string("(no source)") : provenance.source;
   const std::optional<Table>* t = nullptr;
   if (name == "F") t = &F;
   else if (name == "G") t = &G;
   else if (name == "drag") t = &drag;
   else if (name == "diffusivity") t = &diffusivity;
   else
-    throw std::invalid_argument("law set " + provenance.source + ": unknown table name \"" + name +
+    throw std::invalid_argument("law set " + src + ": unknown table name \"" + name +
                                 "\" (known: F, G, drag, diffusivity)");
-  if (!t->has_value()) throw std::runtime_error("law set " + provenance.source + " has no " + name + " table");
+  if (!t->has_value()) throw std::runtime_error("law set " + src + " has no " + name + " table");
   return **t;
 }
 

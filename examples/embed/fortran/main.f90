@@ -14,7 +14,7 @@ program segflux_embed_fortran
   real(c_double), parameter :: pi = 3.14159265358979323846d0
   real(c_double), parameter :: d = 1.5d-3, dc = 6d-3, rho = 2500d0, h = 0.06d0, P_h = 2000d0, &
        mu_h = 0.5d0, gz0 = -9.81d0, phi0 = 0.8d0
-  real(c_double) :: z(n), mu(n), P(n), dPdz(n), gd(n), gz(n), F_seg(n), w(n), D(n), Iv(n)
+  real(c_double) :: z(n), mu(n), P(n), dPdz(n), gd(n), gz(n), F_seg(n), w(n), Dv(n), Iv(n)
   real(c_double) :: s1(n), s2(n), s3(n), Ii, phi, F, area, fseg, wr
   type(c_ptr) :: laws
   type(segflux_grain) :: grain, r2
@@ -38,14 +38,14 @@ program segflux_embed_fortran
      gd(i) = Ii * sqrt(P(i) / rho) / d
      gz(i) = gz0
   end do
-  status = segflux_eval_batch(laws, grain, mu, P, gd, F_seg, w, D, dPdz=dPdz, gz=gz, I=Iv, bad=bad)
+  status = segflux_eval_batch(laws, grain, mu, P, gd, F_seg, w, Dv, dPdz=dPdz, gz=gz, I=Iv, bad=bad)
   if (status /= SEGFLUX_OK) then
      print '(a,i0,a)', 'FAILED batch at point ', bad, ': ' // segflux_error_message()
      stop 1
   end if
   print '(a10,a9,a11,3a14)', 'z [m]', 'mu', 'I', 'F_seg [N]', 'w [m/s]', 'D [m2/s]'
   do i = 1, n
-     print '(f10.4,f9.4,es11.4,3es14.6)', z(i), mu(i), Iv(i), F_seg(i), w(i), D(i)
+     print '(f10.4,f9.4,es11.4,3es14.6)', z(i), mu(i), Iv(i), F_seg(i), w(i), Dv(i)
   end do
   passed = 0
 
@@ -63,7 +63,7 @@ program segflux_embed_fortran
   do i = 1, n
      st = segflux_state(mu(i), P(i), dPdz(i), 0d0, gd(i), gz0)
      ok = ok .and. segflux_evaluate(laws, grain, st, res) == SEGFLUX_OK
-     ok = ok .and. res%F_seg == F_seg(i) .and. res%w == w(i) .and. res%D == D(i)
+     ok = ok .and. res%F_seg == F_seg(i) .and. res%w == w(i) .and. res%D == Dv(i)
   end do
   call report(2, 'batch equals one-point calls', ok)
 

@@ -96,7 +96,8 @@ void require_tables(const segflux::laws::LawSet& L, const segflux_state& s, segf
   auto need = [&](const char* name, const std::optional<Table>& t) {
     if (st == SEGFLUX_OK && !t) {
       st = SEGFLUX_ERR_MISSING_TABLE;
-      msg = "law set " + L.provenance.source + " has no " + name + " table";
+      msg = "law set " + (L.provenance.source.empty() ? std::string("(no source)") : L.provenance.source) +
+            " has no " + name + " table";
     }
   };
   if (s.dPdz != 0.0) need("F", L.F);
