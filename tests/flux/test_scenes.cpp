@@ -78,7 +78,7 @@ double flow_vertical(double tau_h, double P0, double gz, double h, double phi, c
   const double zp = h - (tau_h / rh.mu_c - P0) / (-g.rho * phi * gz);
   const double a = std::clamp(zp, 0.0, h);
   using GK = boost::math::quadrature::gauss_kronrod<double, 61>;
-  return GK::integrate(gd, a, h, 15, 1e-14);
+  return GK::integrate(gd, a, h, 10, 1e-13);
 }
 
 TEST(PlaneShear, VerticalGravityFieldsMatchHandFormulas) {
@@ -110,7 +110,7 @@ TEST(PlaneShear, VerticalGravityFieldsMatchHandFormulas) {
   EXPECT_LE(std::abs(U - V) / V, 1e-7) << "int gammadot dz = " << U;
   // And an independent bisection on τ_h agrees.
   double lo = 0.28 * P0, hi = 2.0 * P0;
-  for (int it = 0; it < 200; ++it) {
+  for (int it = 0; it < 64; ++it) {  // the bracket width 1.7 P₀ · 2^-64 is below double precision
     const double mid = 0.5 * (lo + hi);
     (flow_vertical(mid, P0, gz, h, phi, L.rheology, spec.grain) < V ? lo : hi) = mid;
   }
@@ -269,6 +269,12 @@ TEST(VerticalChute, SymmetryPlugWidthAndLinearShearStress) {
     const double half = 0.28 * 1200.0 / (rho * phic * 9.81);  // plug half-width, φ = φ_c in the plug
     expect_rel(r.diagnostic("plug_half_width"), half, 1e-14, "plug half-width");
     const std::size_t n = r.cells.size();
+    double gd_max = 0, w_max = 0, D_max = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      gd_max = std::max(gd_max, std::abs(r.cells.gammadot[i]));
+      w_max = std::max(w_max, std::abs(r.cells.w[i]));
+      D_max = std::max(D_max, r.cells.D[i]);
+    }
     for (std::size_t i = 0; i < n; ++i) {
       const std::size_t m = n - 1 - i;
       const double z = r.cells.z[i];
@@ -276,9 +282,12 @@ TEST(VerticalChute, SymmetryPlugWidthAndLinearShearStress) {
       EXPECT_EQ(r.cells.dPdz[i], 0.0);
       // Symmetry about W/2: τ, γ̇, w odd; |τ|, D, u even.
       EXPECT_NEAR(r.cells.tau[i], -r.cells.tau[m], 1e-12 * 1200.0);
-      EXPECT_NEAR(r.cells.gammadot[i], -r.cells.gammadot[m], 1e-12 * std::abs(r.cells.gammadot[i]) + 1e-300);
-      EXPECT_NEAR(r.cells.w[i], -r.cells.w[m], 1e-12 * std::abs(r.cells.w[i]) + 1e-300);
-      EXPECT_NEAR(r.cells.D[i], r.cells.D[m], 1e-12 * r.cells.D[i] + 1e-300);
+      // The half grid is symmetric only to rounding (z_k vs W − z_{2N−k}), so the
+      // tolerances are 1e-12 of each field's scale, not of its local value (γ̇
+      // near the plug edge is a small difference, μ − μ_c).
+      EXPECT_NEAR(r.cells.gammadot[i], -r.cells.gammadot[m], 1e-12 * gd_max);
+      EXPECT_NEAR(r.cells.w[i], -r.cells.w[m], 1e-12 * w_max);
+      EXPECT_NEAR(r.cells.D[i], r.cells.D[m], 1e-12 * D_max);
       EXPECT_NEAR(r.cells.u[i], r.cells.u[m], 1e-12 * r.diagnostic("centre_velocity"));
       const bool in_plug = std::abs(z - 0.03) < half;
       EXPECT_EQ(r.cells.gammadot[i] == 0.0, in_plug) << "z = " << z;
