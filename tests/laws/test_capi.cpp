@@ -161,6 +161,14 @@ TEST(CApi, ErrorsHaveCodesAndMessages) {
   EXPECT_EQ(segflux_evaluate(L.h, &bad_grain, &s, 0, &r), SEGFLUX_ERR_INVALID_ARGUMENT);
   EXPECT_NE(std::string(segflux_last_error()).find("grain.d = 0"), std::string::npos) << segflux_last_error();
 
+  EXPECT_EQ(segflux_laws_load_default(nullptr), SEGFLUX_ERR_INVALID_ARGUMENT);
+  EXPECT_NE(std::string(segflux_last_error()).find("NULL argument: out"), std::string::npos) << segflux_last_error();
+  int has = -1;
+  EXPECT_EQ(segflux_laws_has_table(L.h, "H", &has), SEGFLUX_ERR_INVALID_ARGUMENT);
+  EXPECT_NE(std::string(segflux_last_error()).find("\"H\""), std::string::npos) << segflux_last_error();
+  ASSERT_EQ(segflux_laws_has_table(L.h, "drag", &has), SEGFLUX_OK);
+  EXPECT_EQ(has, 1);
+
   segflux_laws* h = reinterpret_cast<segflux_laws*>(0x1);
   EXPECT_EQ(segflux_laws_load_file("/nonexistent/laws.h5", &h), SEGFLUX_ERR_FILE);
   EXPECT_EQ(h, nullptr);

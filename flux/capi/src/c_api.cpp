@@ -41,30 +41,50 @@ using segflux::laws::TableRow;
 
 thread_local std::string t_last_error;
 
-segflux_status fail(segflux_status s, const std::string& msg) {
+// Stores "<fn>: <what>" as this thread's message. noexcept: if even that
+// allocation fails the message is cleared (clear() cannot throw) and the
+// status code still reaches the caller.
+segflux_status fail(segflux_status s, const char* fn, const char* what) noexcept {
   try {
-    t_last_error = msg;
-  } catch (...) {  // out of memory while storing the message: keep the code
+    t_last_error.assign(fn);
+    t_last_error.append(": ");
+    t_last_error.append(what);
+  } catch (...) {
+    t_last_error.clear();
   }
   return s;
 }
 
-// Runs f, translating exceptions into status codes and the thread's message.
+// An error detected by the C layer itself (NULL pointer, missing table), with its code.
+struct CapiError : std::runtime_error {
+  CapiError(segflux_status s, const std::string& m) : std::runtime_error(m), status(s) {}
+  segflux_status status;
+};
+
+// Runs f, translating every exception into a status code and the thread's
+// message: this is the only way out of each extern "C" function, so no
+// exception crosses the ABI.
 template <class Fn>
-segflux_status guarded(const char* fn, segflux_status file_status, Fn&& f) noexcept {
+segflux_status guarded(const char* fn, segflux_status other_status, Fn&& f) noexcept {
   try {
     return f();
+  } catch (const CapiError& e) {
+    return fail(e.status, fn, e.what());
   } catch (const segflux::laws::OutOfRangeError& e) {
-    return fail(SEGFLUX_ERR_OUT_OF_RANGE, std::string(fn) + ": " + e.what());
+    return fail(SEGFLUX_ERR_OUT_OF_RANGE, fn, e.what());
   } catch (const std::invalid_argument& e) {
-    return fail(SEGFLUX_ERR_INVALID_ARGUMENT, std::string(fn) + ": " + e.what());
+    return fail(SEGFLUX_ERR_INVALID_ARGUMENT, fn, e.what());
   } catch (const std::bad_alloc&) {
-    return fail(SEGFLUX_ERR_INTERNAL, std::string(fn) + ": out of memory");
+    return fail(SEGFLUX_ERR_INTERNAL, fn, "out of memory");
   } catch (const std::exception& e) {
-    return fail(file_status, std::string(fn) + ": " + e.what());
+    return fail(other_status, fn, e.what());
   } catch (...) {
-    return fail(SEGFLUX_ERR_INTERNAL, std::string(fn) + ": unknown C++ exception");
+    return fail(SEGFLUX_ERR_INTERNAL, fn, "unknown C++ exception");
   }
+}
+
+[[noreturn]] void null_argument(const char* which) {
+  throw CapiError(SEGFLUX_ERR_INVALID_ARGUMENT, std::string("NULL argument: ") + which);
 }
 
 OutOfRange to_policy(int policy) {
@@ -91,14 +111,13 @@ segflux::flux::Grain to_grain(const segflux_grain& g) {
 
 // Which tables evaluate_local needs at this state, checked before calling it so
 // that a missing table gets its own status code (the message is require()'s).
-void require_tables(const segflux::laws::LawSet& L, const segflux_state& s, segflux_status& st, std::string& msg) {
+void require_tables(const segflux::laws::LawSet& L, const segflux_state& s) {
   if (!(s.gammadot > 0.0)) return;
   auto need = [&](const char* name, const std::optional<Table>& t) {
-    if (st == SEGFLUX_OK && !t) {
-      st = SEGFLUX_ERR_MISSING_TABLE;
-      msg = "law set " + (L.provenance.source.empty() ? std::string("(no source)") : L.provenance.source) +
-            " has no " + name + " table";
-    }
+    if (!t)
+      throw CapiError(SEGFLUX_ERR_MISSING_TABLE,
+                      "law set " + (L.provenance.source.empty() ? std::string("(no source)") : L.provenance.source) +
+                          " has no " + name + " table");
   };
   if (s.dPdz != 0.0) need("F", L.F);
   if (s.dabstau_dz != 0.0) need("G", L.G);
@@ -106,23 +125,18 @@ void require_tables(const segflux::laws::LawSet& L, const segflux_state& s, segf
   need("diffusivity", L.diffusivity);
 }
 
-segflux_status evaluate_one(const segflux_laws* laws, const segflux_grain* grain, const segflux_state* state,
-                            int policy, segflux_result* out, const std::string& where) {
-  if (!laws || !grain || !state || !out)
-    return fail(SEGFLUX_ERR_INVALID_ARGUMENT, where + ": NULL argument (laws, grain, state and out are required)");
-  return guarded(where.c_str(), SEGFLUX_ERR_INTERNAL, [&] {
-    const OutOfRange p = to_policy(policy);
-    const segflux::flux::Grain g = to_grain(*grain);
-    segflux_status st = SEGFLUX_OK;
-    std::string msg;
-    require_tables(laws->laws, *state, st, msg);
-    if (st != SEGFLUX_OK) return fail(st, where + ": " + msg);
-    const segflux::flux::LocalState s{state->mu, state->P, state->dPdz, state->dabstau_dz, state->gammadot,
-                                      state->gz};
-    const segflux::flux::LocalFlux r = segflux::flux::evaluate_local(laws->laws, g, s, p);
-    *out = {r.I, r.F, r.G, r.F_pressure, r.F_shear, r.F_seg, r.F_net, r.w, r.D};
-    return SEGFLUX_OK;
-  });
+// One point; throws (callers run it inside guarded()).
+segflux_result evaluate_one(const segflux_laws* laws, const segflux_grain* grain, const segflux_state* state,
+                            int policy) {
+  if (!laws) null_argument("laws");
+  if (!grain) null_argument("grain");
+  if (!state) null_argument("state");
+  const OutOfRange p = to_policy(policy);
+  const segflux::flux::Grain g = to_grain(*grain);
+  require_tables(laws->laws, *state);
+  const segflux::flux::LocalState s{state->mu, state->P, state->dPdz, state->dabstau_dz, state->gammadot, state->gz};
+  const segflux::flux::LocalFlux r = segflux::flux::evaluate_local(laws->laws, g, s, p);
+  return {r.I, r.F, r.G, r.F_pressure, r.F_shear, r.F_seg, r.F_net, r.w, r.D};
 }
 
 // ---- batch kernel -----------------------------------------------------------
@@ -230,19 +244,19 @@ const char* segflux_version(void) { return SEGFLUX_VERSION; }
 const char* segflux_last_error(void) { return t_last_error.c_str(); }
 
 segflux_status segflux_laws_load_default(segflux_laws** out) {
-  if (!out) return fail(SEGFLUX_ERR_INVALID_ARGUMENT, "segflux_laws_load_default: out is NULL");
-  *out = nullptr;
   return guarded("segflux_laws_load_default", SEGFLUX_ERR_INTERNAL, [&] {
+    if (!out) null_argument("out");
+    *out = nullptr;
     *out = new segflux_laws{segflux::laws::default_law_set()};
     return SEGFLUX_OK;
   });
 }
 
 segflux_status segflux_laws_load_file(const char* path, segflux_laws** out) {
-  if (!out) return fail(SEGFLUX_ERR_INVALID_ARGUMENT, "segflux_laws_load_file: out is NULL");
-  *out = nullptr;
-  if (!path) return fail(SEGFLUX_ERR_INVALID_ARGUMENT, "segflux_laws_load_file: path is NULL");
   return guarded("segflux_laws_load_file", SEGFLUX_ERR_FILE, [&] {
+    if (!out) null_argument("out");
+    *out = nullptr;
+    if (!path) null_argument("path");
     segflux::laws::LawSet L = segflux::laws::read_law_file(path);
     *out = new segflux_laws{std::move(L)};
     return SEGFLUX_OK;
@@ -252,28 +266,32 @@ segflux_status segflux_laws_load_file(const char* path, segflux_laws** out) {
 void segflux_laws_free(segflux_laws* laws) { delete laws; }
 
 segflux_status segflux_laws_provisional(const segflux_laws* laws, int* provisional) {
-  if (!laws || !provisional) return fail(SEGFLUX_ERR_INVALID_ARGUMENT, "segflux_laws_provisional: NULL argument");
-  *provisional = laws->laws.provisional ? 1 : 0;
-  return SEGFLUX_OK;
+  return guarded("segflux_laws_provisional", SEGFLUX_ERR_INTERNAL, [&] {
+    if (!laws) null_argument("laws");
+    if (!provisional) null_argument("provisional");
+    *provisional = laws->laws.provisional ? 1 : 0;
+    return SEGFLUX_OK;
+  });
 }
 
 segflux_status segflux_laws_has_table(const segflux_laws* laws, const char* name, int* has) {
-  if (!laws || !name || !has) return fail(SEGFLUX_ERR_INVALID_ARGUMENT, "segflux_laws_has_table: NULL argument");
   return guarded("segflux_laws_has_table", SEGFLUX_ERR_INTERNAL, [&] {
+    if (!laws) null_argument("laws");
+    if (!name) null_argument("name");
+    if (!has) null_argument("has");
     const std::string n = name;
-    try {
-      laws->laws.require(n);
-      *has = 1;
-    } catch (const std::runtime_error&) {
-      *has = 0;
-    }
+    if (n != "F" && n != "G" && n != "drag" && n != "diffusivity")
+      throw std::invalid_argument("unknown table name \"" + n + "\" (known: F, G, drag, diffusivity)");
+    const segflux::laws::LawSet& L = laws->laws;
+    const std::optional<Table>& t = n == "F" ? L.F : n == "G" ? L.G : n == "drag" ? L.drag : L.diffusivity;
+    *has = t.has_value() ? 1 : 0;
     return SEGFLUX_OK;
   });
 }
 
 segflux_status segflux_rheology(const segflux_laws* laws, double mu, double* I, double* phi) {
-  if (!laws) return fail(SEGFLUX_ERR_INVALID_ARGUMENT, "segflux_rheology: laws is NULL");
   return guarded("segflux_rheology", SEGFLUX_ERR_INTERNAL, [&] {
+    if (!laws) null_argument("laws");
     if (!(mu >= 0.0) || !std::isfinite(mu))
       throw std::invalid_argument("mu = " + std::to_string(mu) + " must be finite and >= 0");
     const double i = laws->laws.rheology.I_of_mu(mu);
@@ -285,7 +303,11 @@ segflux_status segflux_rheology(const segflux_laws* laws, double mu, double* I, 
 
 segflux_status segflux_evaluate(const segflux_laws* laws, const segflux_grain* grain, const segflux_state* state,
                                 int policy, segflux_result* out) {
-  return evaluate_one(laws, grain, state, policy, out, "segflux_evaluate");
+  return guarded("segflux_evaluate", SEGFLUX_ERR_INTERNAL, [&] {
+    if (!out) null_argument("out");
+    *out = evaluate_one(laws, grain, state, policy);
+    return SEGFLUX_OK;
+  });
 }
 
 segflux_status segflux_evaluate_batch(const segflux_laws* laws, const segflux_grain* grain, size_t n,
@@ -293,13 +315,12 @@ segflux_status segflux_evaluate_batch(const segflux_laws* laws, const segflux_gr
                                       const double* dabstau_dz, const double* gammadot, const double* gz,
                                       int policy, double* F_seg, double* w, double* D, double* I, double* F_net,
                                       size_t* bad_index) {
-  if (bad_index) *bad_index = 0;
-  if (!laws || !grain)
-    return fail(SEGFLUX_ERR_INVALID_ARGUMENT, "segflux_evaluate_batch: NULL argument (laws and grain are required)");
-  if (n > 0 && (!mu || !P || !gammadot))
-    return fail(SEGFLUX_ERR_INVALID_ARGUMENT, "segflux_evaluate_batch: NULL input array (mu, P and gammadot are "
-                                              "required; dPdz, dabstau_dz, gz may be NULL)");
   return guarded("segflux_evaluate_batch", SEGFLUX_ERR_INTERNAL, [&] {
+    if (bad_index) *bad_index = 0;
+    if (!laws) null_argument("laws");
+    if (!grain) null_argument("grain");
+    if (n > 0 && (!mu || !P || !gammadot))
+      null_argument("input array (mu, P and gammadot are required; dPdz, dabstau_dz, gz may be NULL)");
     const OutOfRange p = to_policy(policy);
     const segflux::flux::Grain g = to_grain(*grain);
     const segflux::laws::LawSet& L = laws->laws;
@@ -314,16 +335,22 @@ segflux_status segflux_evaluate_batch(const segflux_laws* laws, const segflux_gr
                                               : pick_dp<false>(dPdz, dabstau_dz, gz);
     const std::size_t done = k(rows, g, n, in);
     if (done == n) return SEGFLUX_OK;
-    // Slow path on the failing point: the one-point evaluation gives the exact error.
+    // Slow path on the failing point: the one-point evaluation throws the exact
+    // error of evaluate_local, prefixed with the point's index.
     if (bad_index) *bad_index = done;
     const segflux_state s{mu[done], P[done], dPdz ? dPdz[done] : 0.0, dabstau_dz ? dabstau_dz[done] : 0.0,
                           gammadot[done], gz ? gz[done] : 0.0};
-    segflux_result r;
-    const segflux_status st =
-        evaluate_one(laws, grain, &s, policy, &r, "segflux_evaluate_batch: point " + std::to_string(done));
-    if (st != SEGFLUX_OK) return st;
-    return fail(SEGFLUX_ERR_INTERNAL, "segflux_evaluate_batch: point " + std::to_string(done) +
-                                          " rejected by the batch check but accepted by segflux_evaluate");
+    const std::string where = "point " + std::to_string(done) + ": ";
+    try {
+      evaluate_one(laws, grain, &s, policy);
+    } catch (const CapiError& e) {
+      throw CapiError(e.status, where + e.what());
+    } catch (const segflux::laws::OutOfRangeError& e) {
+      throw segflux::laws::OutOfRangeError(where + e.what());
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(where + e.what());
+    }
+    throw CapiError(SEGFLUX_ERR_INTERNAL, where + "rejected by the batch check but accepted by segflux_evaluate");
   });
 }
 
