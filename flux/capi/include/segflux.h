@@ -107,7 +107,8 @@ SEGFLUX_API segflux_status segflux_evaluate(const segflux_laws* laws, const segf
 /* A batch of n points, struct of arrays. Inputs mu, P, gammadot are required;
  * dPdz, dabstau_dz, gz may be NULL, meaning 0 at every point (then the F or G
  * table is not needed). Outputs F_seg, w, D, I, F_net may each be NULL when not
- * wanted. Identical results to n calls of segflux_evaluate. On failure the
+ * wanted; output arrays must not overlap each other or the inputs (inputs may
+ * share storage). Identical results to n calls of segflux_evaluate. On failure the
  * index of the first failing point is stored in *bad_index (if not NULL),
  * outputs before it are valid and the others unspecified. */
 SEGFLUX_API segflux_status segflux_evaluate_batch(const segflux_laws* laws, const segflux_grain* grain, size_t n,
