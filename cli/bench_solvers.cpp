@@ -1,5 +1,201 @@
-// placeholder: replaced by the owner of `segflux bench solvers`
+// `segflux bench solvers [-o DIR] [--quick]`: work–precision of the five
+// transient back ends and the spatial convergence of the SG discretisation.
+// Writes DIR/work_precision.csv, DIR/convergence.csv, DIR/summary.txt and
+// DIR/work_precision.png (drawn by bench/solvers/plot_work_precision.py with
+// /usr/bin/python3). What is measured and against which reference:
+// bench/solvers/work_precision.hpp.
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <sstream>
+#include <stdexcept>
+
+#include "../bench/solvers/work_precision.hpp"
 #include "commands.hpp"
+
 namespace segflux::cli {
-void register_bench_solvers(CLI::App& bench) { bench.add_subcommand("solvers", "(not yet built)"); }
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct BenchSolversOptions {
+  std::string out = "bench-solvers";
+  bool quick = false;
+  bool no_plot = false;
+  bool verbose = false;
+  std::string plot_script;
+  std::size_t headline_n = 200;
+};
+
+std::string num(double x) {
+  if (std::isnan(x)) return "nan";
+  std::ostringstream os;
+  os.precision(6);
+  os << x;
+  return os.str();
+}
+
+// Write through a temporary file and rename, so a failed run leaves no
+// complete-looking file behind.
+void write_atomic(const fs::path& path, const std::string& text) {
+  const fs::path tmp = path.string() + ".tmp";
+  {
+    std::ofstream f(tmp);
+    if (!f) throw std::runtime_error("bench solvers: cannot write " + tmp.string());
+    f << text;
+    if (!f) throw std::runtime_error("bench solvers: error writing " + tmp.string());
+  }
+  fs::rename(tmp, path);
+}
+
+std::string wp_csv(const std::vector<bench::Row>& rows) {
+  std::ostringstream os;
+  os << "method,scene,N,tolerance,error,wall_s,steps,rhs_evals,jac_evals,"
+        "kind,t_end,atol,error_time,failed_steps,mass_drift,raw_mass_drift,raw_min_c,status\n";
+  for (const auto& r : rows)
+    os << r.method << ',' << r.scene << ',' << r.n << ',' << num(r.rtol) << ',' << num(r.error)
+       << ',' << num(r.wall_s) << ',' << r.steps << ',' << r.rhs_evals << ',' << r.jac_evals << ','
+       << r.kind << ',' << num(r.t_end) << ',' << num(r.atol) << ',' << num(r.error_time) << ','
+       << r.failed_steps << ',' << num(r.mass_drift) << ',' << num(r.raw_mass_drift) << ','
+       << num(r.min_c) << ',' << r.status << '\n';
+  return os.str();
+}
+
+fs::path plot_script(const BenchSolversOptions& o) {
+  if (!o.plot_script.empty()) return o.plot_script;
+  if (const char* src = std::getenv("SEGFLUX_SOURCE_DIR"))
+    return fs::path(src) / "bench/solvers/plot_work_precision.py";
+  // This file is compiled from <source>/cli/bench_solvers.cpp (CMake passes absolute paths).
+  return fs::path(__FILE__).parent_path().parent_path() / "bench/solvers/plot_work_precision.py";
+}
+
+// Fastest successful run of each method under a condition, for the headline.
+std::string headline(const std::vector<bench::Row>& rows, std::size_t n) {
+  std::ostringstream os;
+  os.precision(3);
+  auto best = [&](const std::string& method, const std::string& kind, auto pred) {
+    const bench::Row* b = nullptr;
+    for (const auto& r : rows)
+      if (r.method == method && r.scene == "chute" && r.n == n && r.kind == kind && r.status == "ok" &&
+          pred(r) && (!b || r.wall_s < b->wall_s))
+        b = &r;
+    return b;
+  };
+  os << "Headline: chute-like scene, N = " << n << " (wall s; steps; \"-\": no such run succeeded)\n";
+  os << "  method        rtol=1e-6 long   rtol=1e-6 short  err<=1e-6 long (rtol)  err_time<=1e-6 short (rtol)\n";
+  for (const auto& m : solvers::transient_methods()) {
+    char line[400];
+    auto cell = [](const bench::Row* r, bool with_tol) {
+      char b[80];
+      if (!r) return std::string("-");
+      if (with_tol) std::snprintf(b, sizeof b, "%.2e s (%.0e)", r->wall_s, r->rtol);
+      else std::snprintf(b, sizeof b, "%.2e s; %ld", r->wall_s, r->steps);
+      return std::string(b);
+    };
+    auto at6 = [](const bench::Row& r) { return std::fabs(r.rtol - 1e-6) < 1e-12; };
+    const auto* a = best(m, "long", at6);
+    const auto* b = best(m, "short", at6);
+    const auto* c = best(m, "long", [](const bench::Row& r) { return r.error <= 1e-6; });
+    const auto* d = best(m, "short", [](const bench::Row& r) { return r.error_time <= 1e-6; });
+    std::snprintf(line, sizeof line, "  %-12s  %-16s %-16s %-22s %s\n", m.c_str(), cell(a, false).c_str(),
+                  cell(b, false).c_str(), cell(c, true).c_str(), cell(d, true).c_str());
+    os << line;
+  }
+  return os.str();
+}
+
+void run_bench_solvers(const BenchSolversOptions& o) {
+  bench::Config cfg;
+  if (o.quick) {
+    cfg.grid_sizes = {50};
+    cfg.tolerances = {1e-4, 1e-7};
+    cfg.conv_sizes = {50, 100, 200};
+    cfg.ref_factor = 4;
+    cfg.repeats = 1;
+    cfg.max_wall_s = 2;
+  }
+  if (o.verbose) cfg.log = [](const std::string& s) { std::cout << "  " << s << '\n'; };
+  const fs::path dir(o.out);
+  fs::create_directories(dir);
+  const auto scenes = bench::synthetic_scenes();
+  std::cout << "segflux bench solvers" << (o.quick ? " --quick" : "") << ": scenes";
+  for (const auto& s : scenes) std::cout << ' ' << s.name;
+  std::cout << " (synthetic w(z), D(z); see bench/solvers/work_precision.hpp)\n";
+
+  const auto rows = bench::work_precision(scenes, cfg);
+  write_atomic(dir / "work_precision.csv", wp_csv(rows));
+  int refused = 0;
+  for (const auto& r : rows) refused += (r.status != "ok");
+
+  std::vector<std::pair<std::string, double>> ref_err;
+  const auto conv = bench::convergence(scenes, cfg, ref_err);
+  std::ostringstream cc, table;
+  cc << "scene,N,steady_error,steady_order,transient_error,transient_order\n";
+  table << "Spatial convergence (relative L1; steady vs the analytic profile, transient at t_short vs N = "
+        << cfg.conv_sizes.back() * cfg.ref_factor << ", cvode rtol 1e-11)\n";
+  table << "  scene            N      steady_err  order   transient_err  order\n";
+  for (const auto& r : conv) {
+    cc << r.scene << ',' << r.n << ',' << num(r.steady_error) << ',' << num(r.steady_order) << ','
+       << num(r.transient_error) << ',' << num(r.transient_order) << '\n';
+    char line[200];
+    // Below 1e-13 the steady state is exact (w/D constant per region): no order to measure.
+    const bool exact = r.steady_error < 1e-13;
+    char order[16];
+    std::snprintf(order, sizeof order, "%5.2f", r.steady_order);
+    std::snprintf(line, sizeof line, "  %-15s %5zu   %10.3e  %5s   %12.3e  %5.2f\n", r.scene.c_str(), r.n,
+                  r.steady_error, exact ? "exact" : order, r.transient_error, r.transient_order);
+    table << line;
+  }
+  table << "  error of the fine transient reference itself (|ref(N) - ref(N/2)|/3):";
+  for (const auto& [s, e] : ref_err) table << ' ' << s << ' ' << num(e);
+  table << '\n';
+  write_atomic(dir / "convergence.csv", cc.str());
+
+  const std::size_t hn = o.quick ? cfg.grid_sizes.front() : o.headline_n;
+  const std::string head = headline(rows, hn);
+  std::ostringstream summary;
+  summary << table.str() << '\n' << head << "\nruns: " << rows.size() << ", refused: " << refused
+          << " (status column of work_precision.csv)\n";
+  write_atomic(dir / "summary.txt", summary.str());
+  std::cout << summary.str();
+
+  if (!o.no_plot) {
+    const fs::path script = plot_script(o);
+    if (!fs::exists(script))
+      throw std::runtime_error("bench solvers: plot script " + script.string() +
+                               " not found (pass --plot-script PATH, set SEGFLUX_SOURCE_DIR, or use --no-plot)");
+    const std::string cmd = "/usr/bin/python3 '" + script.string() + "' '" +
+                            (dir / "work_precision.csv").string() + "' '" +
+                            (dir / "work_precision.png").string() + "' --n " + std::to_string(hn);
+    const int rc = std::system(cmd.c_str());
+    if (rc != 0)
+      throw std::runtime_error("bench solvers: plotting failed (exit status " + std::to_string(rc) + ") running: " +
+                               cmd + " (needs python3-matplotlib for /usr/bin/python3)");
+    std::cout << "wrote " << (dir / "work_precision.png").string() << '\n';
+  }
+  std::cout << "wrote " << (dir / "work_precision.csv").string() << ", " << (dir / "convergence.csv").string()
+            << ", " << (dir / "summary.txt").string() << '\n';
+}
+
+}  // namespace
+
+void register_bench_solvers(CLI::App& bench) {
+  auto o = std::make_shared<BenchSolversOptions>();
+  auto* cmd = bench.add_subcommand(
+      "solvers", "Work-precision of the transient back ends and spatial convergence of the SG scheme");
+  cmd->add_option("-o,--out", o->out, "output directory")->capture_default_str();
+  cmd->add_flag("--quick", o->quick, "small sizes and few tolerances (a few seconds; for CI)");
+  cmd->add_flag("--no-plot", o->no_plot, "do not draw work_precision.png");
+  cmd->add_flag("-v,--verbose", o->verbose, "print every run");
+  cmd->add_option("--plot-script", o->plot_script, "path to plot_work_precision.py");
+  cmd->add_option("--headline-n", o->headline_n, "grid size of the headline table and the figure")
+      ->capture_default_str();
+  cmd->callback([o] { run_bench_solvers(*o); });
+}
+
 }  // namespace segflux::cli
