@@ -490,8 +490,9 @@ void Driver::loop() {
             const LinearFit fg = weighted_linear_fit(x, yg, {});
             const LinearFit ft = weighted_linear_fit(x, yt, {});
             const LinearFit fi = weighted_linear_fit(x, yi, {});
-            double imb = 0;
-            for (std::size_t k = nw - 4; k < nw; ++k) imb += win_imb[k] / 4;
+            double imb = 0, imb2 = 0;
+            for (std::size_t k = nw - 4; k < nw; ++k) imb += win_imb[k] / 4, imb2 += win_imb[k] * win_imb[k] / 4;
+            const double imb_se = std::sqrt(std::max(0.0, imb2 - imb * imb) / 3.0);  // of the 4-window mean
             const double span = x.back() - x.front();
             double tmean = 0;
             for (double v : yt) tmean += v / 4;
@@ -502,7 +503,7 @@ void Driver::loop() {
             // the intruder has stopped drifting (it relaxes slowly where the flow creeps)
             const bool iz_ok = sys.intruder() < 0 || std::fabs(fi.slope * span) < c.steady_tol_gap_d * d ||
                                std::fabs(fi.slope) < 2 * fi.slope_err;
-            const bool balance_ok = std::fabs(imb) < 2 * c.steady_tol_tau * std::fabs(tmean);
+            const bool balance_ok = std::fabs(imb) < 2 * c.steady_tol_tau * std::fabs(tmean) || std::fabs(imb) < 2 * imb_se;
             if (gap_ok && tau_ok && iz_ok && balance_ok) {
               steady = true;
               steady_strain = sys.strain();

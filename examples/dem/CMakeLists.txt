@@ -1,0 +1,18 @@
+# DEM examples run as tests with short settings (the files themselves are the
+# full-length versions): each is rewritten with a shorter [run] table and its
+# printed summary is checked by a regular expression.
+foreach(ex rheology_small drag_small diffusion_small segregation_fig1c)
+  set(measure 1)
+  if(ex STREQUAL "diffusion_small")
+    set(measure 4.5)  # at least twice the MSD lag of 2 strains
+  endif()
+  add_test(NAME example_dem_${ex}
+    COMMAND ${CMAKE_COMMAND} -DSEGFLUX=$<TARGET_FILE:segflux> -DIN=${CMAKE_CURRENT_SOURCE_DIR}/${ex}.toml -DMEASURE=${measure}
+            -DOUT=${CMAKE_CURRENT_BINARY_DIR}/${ex} -P ${CMAKE_CURRENT_SOURCE_DIR}/run_short.cmake)
+endforeach()
+set_tests_properties(example_dem_rheology_small PROPERTIES LABELS regression
+  PASS_REGULAR_EXPRESSION "rheology: [0-9]+ particles.*mu = 0\\.[2-5]")
+set_tests_properties(example_dem_drag_small PROPERTIES LABELS regression PASS_REGULAR_EXPRESSION "C_d = [0-9.]+")
+set_tests_properties(example_dem_diffusion_small PROPERTIES LABELS regression PASS_REGULAR_EXPRESSION "a = [0-9.]+")
+set_tests_properties(example_dem_segregation_fig1c PROPERTIES LABELS regression
+  PASS_REGULAR_EXPRESSION "F_seg_spring = [-0-9.e]+ ± [0-9.e]+ N, F_seg_contact")
