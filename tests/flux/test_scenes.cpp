@@ -81,7 +81,7 @@ double flow_vertical(double tau_h, double P0, double gz, double h, double phi, c
   return GK::integrate(gd, a, h, 10, 1e-13);
 }
 
-TEST(PlaneShear, VerticalGravityFieldsMatchHandFormulas) {
+TEST(FluxPlaneShear, VerticalGravityFieldsMatchHandFormulas) {
   const laws::LawSet L = constant_phi_laws();
   const double gz = -7.5, P0 = 1600.0, h = 0.06, V = 2.5;
   const auto spec = plane_shear_spec(0.0, gz, P0);
@@ -132,7 +132,7 @@ TEST(PlaneShear, VerticalGravityFieldsMatchHandFormulas) {
   EXPECT_EQ(r.tables_used, (std::vector<std::string>{"F", "drag", "diffusivity"}));
 }
 
-TEST(PlaneShear, VariablePhiIsSelfConsistent) {
+TEST(FluxPlaneShear, VariablePhiIsSelfConsistent) {
   // With a_phi > 0 (built-in rheology) P is not linear; check dP/dz = ρφ(I) g_z
   // at each point against the finite difference of the P the scene returns.
   const laws::LawSet& L = laws::default_law_set();
@@ -147,7 +147,7 @@ TEST(PlaneShear, VariablePhiIsSelfConsistent) {
   EXPECT_LE(r.diagnostic("velocity_residual"), 1e-12);
 }
 
-TEST(PlaneShear, HorizontalGravityLinearShearStressAndTopPlug) {
+TEST(FluxPlaneShear, HorizontalGravityLinearShearStressAndTopPlug) {
   const laws::LawSet L = constant_phi_laws();
   const double gx = 7.5, P0 = 4500.0, h = 0.06;
   const auto spec = plane_shear_spec(gx, 0.0, P0);
@@ -179,7 +179,7 @@ TEST(PlaneShear, HorizontalGravityLinearShearStressAndTopPlug) {
   EXPECT_EQ(r.tables_used, (std::vector<std::string>{"G", "drag", "diffusivity"}));
 }
 
-TEST(SignConventions, MomentumBalanceAndForceDirections) {
+TEST(FluxSignConventions, MomentumBalanceAndForceDirections) {
   const laws::LawSet L = constant_phi_laws();
   // Gravity towards −z: P decreases upwards to P₀ at the top plate; V > 0 gives τ > 0, γ̇ > 0;
   // large grains (R = 4) are pushed up (F_seg > 0, towards low pressure).
@@ -216,7 +216,7 @@ TEST(SignConventions, MomentumBalanceAndForceDirections) {
   }
 }
 
-TEST(Chute, BagnoldProfile) {
+TEST(FluxChute, BagnoldProfile) {
   const laws::LawSet& L = laws::default_law_set();
   flux::SceneSpec s;
   flux::Chute c;
@@ -253,7 +253,7 @@ TEST(Chute, BagnoldProfile) {
   EXPECT_THROW(flux::build_scene(s, L), std::invalid_argument);
 }
 
-TEST(VerticalChute, SymmetryPlugWidthAndLinearShearStress) {
+TEST(FluxVerticalChute, SymmetryPlugWidthAndLinearShearStress) {
   for (const double a_phi : {0.0, 0.31}) {
     laws::LawSet L = laws::default_law_set();
     L.rheology.a_phi = a_phi;
@@ -302,7 +302,7 @@ TEST(VerticalChute, SymmetryPlugWidthAndLinearShearStress) {
   }
 }
 
-TEST(Tables, SceneNeedsOnlyWhatItUses) {
+TEST(FluxTables, SceneNeedsOnlyWhatItUses) {
   laws::LawSet noG = laws::default_law_set();
   noG.G.reset();
   laws::LawSet noF = laws::default_law_set();
@@ -328,7 +328,7 @@ TEST(Tables, SceneNeedsOnlyWhatItUses) {
   EXPECT_NO_THROW(flux::build_scene(s, noF));
 }
 
-TEST(Errors, OutOfRangeNamesThePoint) {
+TEST(FluxErrors, OutOfRangeNamesThePoint) {
   // R = 2 is not calibrated in the built-in law set.
   auto spec = plane_shear_spec(0.0, -7.5, 1600.0);
   spec.grain.dc = 2.0 * spec.grain.d;
@@ -344,7 +344,7 @@ TEST(Errors, OutOfRangeNamesThePoint) {
   EXPECT_THROW(flux::build_scene(lift, laws::default_law_set()), std::invalid_argument);
 }
 
-class ProfileCsv : public ::testing::Test {
+class FluxProfileCsv : public ::testing::Test {
  protected:
   fs::path dir = fs::temp_directory_path() / ("segflux_test_profile_" + std::to_string(::getpid()));
   void SetUp() override { fs::create_directories(dir); }
@@ -365,7 +365,7 @@ class ProfileCsv : public ::testing::Test {
   }
 };
 
-TEST_F(ProfileCsv, QuadraticProfileOnNonUniformNodes) {
+TEST_F(FluxProfileCsv, QuadraticProfileOnNonUniformNodes) {
   // P(z) = 2000 − 1.5e4 z + 4e4 z², τ(z) = 700 + 1e3 z − 2e4 z²: the three-point
   // formulas are exact for quadratics, so the gradients are exact at every node
   // and, being linear, exactly interpolated in between.
@@ -399,7 +399,7 @@ TEST_F(ProfileCsv, QuadraticProfileOnNonUniformNodes) {
   EXPECT_EQ(r.gz, -9.81);
 }
 
-TEST_F(ProfileCsv, MalformedFilesNameTheLine) {
+TEST_F(FluxProfileCsv, MalformedFilesNameTheLine) {
   expect_error("z,P,tau\n0,1,1\n", "bad.csv:1: header row lacks the column 'gammadot'");
   expect_error("z,P,tau,gammadot,rho\n", "bad.csv:1: unknown column 'rho'");
   expect_error("z,P,tau,gammadot\n0,1000,300,10\n0.01,1000,300\n", "bad.csv:3: expected 4 fields, found 3");
