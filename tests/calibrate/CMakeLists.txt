@@ -9,3 +9,23 @@ segflux_add_gtest(test_calibrate_campaign unit SOURCES test_campaign.cpp LIBS se
 segflux_add_gtest(test_calibrate_runner unit SOURCES test_runner.cpp LIBS segflux::calibrate)
 target_compile_definitions(test_calibrate_runner PRIVATE FAKE_DEM="$<TARGET_FILE:fake_dem>")
 add_dependencies(test_calibrate_runner fake_dem)
+
+# Law-file checker shared with examples/calibrate (smoke chain).
+add_executable(check_calibrated_laws check_laws.cpp)
+target_link_libraries(check_calibrated_laws PRIVATE segflux::laws segflux_warnings)
+
+# The command line end to end on the fake dem: calibrate → law file → check.
+if(TARGET segflux)
+  set(_fake_out ${CMAKE_CURRENT_BINARY_DIR}/cli_fake)
+  add_test(NAME calibrate_cli_fake
+           COMMAND ${CMAKE_COMMAND} -E env SEGFLUX_CALIBRATE_DEM=$<TARGET_FILE:fake_dem>
+                   $<TARGET_FILE:segflux> calibrate ${CMAKE_CURRENT_SOURCE_DIR}/fake_campaign.toml
+                   -o ${_fake_out}/laws.h5 --runs-dir ${_fake_out}/runs --jobs 2)
+  set_tests_properties(calibrate_cli_fake PROPERTIES LABELS unit FIXTURES_SETUP calibrate_fake
+                       PASS_REGULAR_EXPRESSION "provisional: no")
+  add_test(NAME calibrate_cli_fake_laws COMMAND check_calibrated_laws ${_fake_out}/laws.h5 F G drag diffusivity)
+  set_tests_properties(calibrate_cli_fake_laws PROPERTIES LABELS unit FIXTURES_REQUIRED calibrate_fake)
+  add_test(NAME calibrate_cli_bad_campaign
+           COMMAND $<TARGET_FILE:segflux> calibrate ${CMAKE_CURRENT_SOURCE_DIR}/test_campaign.cpp -o ${_fake_out}/x.h5)
+  set_tests_properties(calibrate_cli_bad_campaign PROPERTIES LABELS unit WILL_FAIL TRUE)
+endif()

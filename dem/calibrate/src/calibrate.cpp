@@ -75,6 +75,7 @@ RunRecord read_run(const fs::path& dir, const std::string& name, const std::stri
   r.experiment = ex->get();
   for (const auto& [k, v] : t)
     if (auto x = number(&v)) r.values[std::string(k.str())] = *x;
+  if (auto st = t["steady"].value<bool>()) r.steady = *st ? 1 : 0;
   if (const toml::table* cfg = t.get_as<toml::table>("config")) {
     if (const toml::array* g = cfg->at_path("cell.gravity").as_array(); g && g->size() == 2) {
       r.gx = number(g->get(0)).value_or(0.0);
@@ -208,6 +209,10 @@ CalibrationResult calibrate_runs(const std::vector<RunRecord>& runs, const FitOp
       u.role = "unused";
     }
   }
+  int unsteady = 0;
+  for (std::size_t i = 0; i < runs.size(); ++i) unsteady += runs[i].steady == 0 && res.uses[i].status == "used";
+  if (unsteady)
+    res.notes.push_back(std::to_string(unsteady) + " fitted run(s) were not found steady by the DEM (steady = false)");
   const auto interp = fit.ratio_interpolation;
   auto build = [&](const char* name, const char* xname, const std::vector<TablePoint>& p,
                    const std::vector<double>& edges, BinCentre c, bool indep) -> std::optional<laws::Table> {
@@ -312,7 +317,7 @@ void write_outputs(const fs::path& laws_file, const CalibrationResult& res, cons
   {
     std::ostringstream os;
     os << "run,sweep,experiment,gravity,gx,gz,ratio,P0,V,I,I_err,mu,mu_err,phi,phi_err,F_seg,F_seg_err,dPdz,"
-          "dPdz_err,dtaudz,dtaudz_err,weight,scaled,scaled_err,C_d,C_d_err,a,a_err,wall_s,particles,role,status,dir\n";
+          "dPdz_err,dtaudz,dtaudz_err,weight,scaled,scaled_err,C_d,C_d_err,a,a_err,wall_s,particles,steady,role,status,dir\n";
     for (std::size_t i = 0; i < runs.size(); ++i) {
       const RunRecord& r = runs[i];
       const RunUse& u = res.uses[i];
@@ -324,7 +329,7 @@ void write_outputs(const fs::path& laws_file, const CalibrationResult& res, cons
       for (const char* k : {"dPdz", "dPdz_err", "dtaudz", "dtaudz_err", "weight"}) os << ',' << csv(r.opt(k));
       os << ',' << csv(u.scaled) << ',' << csv(u.scaled_err);
       for (const char* k : {"C_d", "C_d_err", "a", "a_err", "wall_s", "particles"}) os << ',' << csv(r.opt(k));
-      os << ',' << u.role << ',' << quote(u.status) << ',' << quote(r.dir.string()) << '\n';
+      os << ',' << r.steady << ',' << u.role << ',' << quote(u.status) << ',' << quote(r.dir.string()) << '\n';
     }
     common::write_text_atomic(sibling_path(laws_file, "runs.csv"), os.str());
   }

@@ -34,6 +34,7 @@ struct RunRecord {
   double ratio = 0;        ///< d_c/d (0: no intruder)
   double d = 1.5e-3;       ///< mean diameter [m]
   double P0 = NAN, V = NAN;
+  int steady = -1;         ///< the DEM's steadiness flag: 1, 0, or -1 when absent
   std::map<std::string, double> values;  ///< every number of the summary
   /// A required number; throws std::runtime_error naming summary.toml and the key.
   double get(const std::string& key) const;
