@@ -114,3 +114,8 @@ if(py_rc EQUAL 0)
   segflux_cli_case(cli.predict_plot unit RC 0 ARGS predict|-o|out|--plot
     REGEX "profile\\.png" HAS_FILES out/profile.png|out/profile.csv)
 endif()
+
+# --- the files predict writes, read back (gtest running the binary) -----------
+segflux_add_gtest(test_predict_outputs unit SOURCES test_predict_outputs.cpp
+  LIBS segflux::common HDF5::HDF5 tomlplusplus::tomlplusplus)
+add_dependencies(test_predict_outputs segflux)

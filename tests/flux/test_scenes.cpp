@@ -147,6 +147,30 @@ TEST(FluxPlaneShear, VariablePhiIsSelfConsistent) {
   EXPECT_LE(r.diagnostic("velocity_residual"), 1e-12);
 }
 
+TEST(FluxPlaneShear, JopRheologyReachesV) {
+  // μ(I) = μ_c + (μ_2 − μ_c) I/(I + I_0) bounds μ below μ_2: the root finder
+  // must stay inside that domain. γ̇ at each cell from I = I_0 (μ − μ_c)/(μ_2 − μ).
+  laws::LawSet L = constant_phi_laws();
+  L.rheology.form = laws::RheologyForm::jop;
+  L.rheology.mu_2 = 0.6;
+  L.rheology.I_0 = 0.3;
+  const auto spec = plane_shear_spec(0.0, -7.5, 1600.0, 100);
+  const auto r = flux::build_scene(spec, L);
+  EXPECT_LE(r.diagnostic("velocity_residual"), 1e-10);
+  for (std::size_t i = 0; i < r.cells.size(); ++i) {
+    const double mu = r.cells.mu[i];
+    ASSERT_LT(mu, 0.6);
+    const double I = mu > 0.28 ? 0.3 * (mu - 0.28) / (0.6 - mu) : 0.0;
+    expect_rel(r.cells.gammadot[i], I * std::sqrt(r.cells.P[i] / 2500.0) / spec.grain.d, 1e-12, "jop gammadot");
+  }
+  // A top-plate speed that needs the layer to slide faster than μ_2 allows at any
+  // finite I is still reachable (I → ∞ as μ → μ_2): V = 40 m/s must not throw a
+  // domain error, only leave the calibrated range of the tables (I > 0.25).
+  auto fast = spec;
+  std::get<flux::PlaneShear>(fast.params).V = 40.0;
+  EXPECT_THROW(flux::build_scene(fast, L), laws::OutOfRangeError);
+}
+
 TEST(FluxPlaneShear, HorizontalGravityLinearShearStressAndTopPlug) {
   const laws::LawSet L = constant_phi_laws();
   const double gx = 7.5, P0 = 4500.0, h = 0.06;
