@@ -5,7 +5,7 @@
 // data file plus the matching parameters, so run_bench.sh can time LAMMPS
 // (pair_style gran/hooke/history) on exactly the same cell as the baseline.
 //
-// usage: dem_bench OUTDIR [steps]
+// usage: dem_bench OUTDIR [steps] [repeats]   (best of `repeats`, default 3)
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -91,20 +91,27 @@ int main(int argc, char** argv) {
     v << "variable fy equal " << -p.P0 * p.Lx / ntop << "\nvariable V equal 2.5\n";
     v << "variable steps equal " << steps << "\n";
   }
-  for (int threads : {1, 2}) {
-    System t;
-    {
-      std::istringstream in(state.str(), std::ios::binary);
-      t = System(p, s.particles(), 1);
-      t.load(in);
-      t.set_threads(threads);
+  // best of `repeats` (the machine is shared: the fastest repeat is the least disturbed),
+  // alternating 1 and 2 threads so both see the same background load
+  const int repeats = argc > 3 ? std::stoi(argv[3]) : 3;
+  double best[3] = {1e300, 1e300, 1e300};
+  for (int rep = 0; rep < repeats; ++rep)
+    for (int threads : {1, 2}) {
+      System t;
+      {
+        std::istringstream in(state.str(), std::ios::binary);
+        t = System(p, s.particles(), 1);
+        t.load(in);
+        t.set_threads(threads);
+      }
+      t.run(200);  // warm-up
+      const auto a = std::chrono::steady_clock::now();
+      t.run(steps);
+      const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - a).count();
+      best[threads] = std::min(best[threads], el);
     }
-    t.run(200);  // warm-up
-    const auto a = std::chrono::steady_clock::now();
-    t.run(steps);
-    const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - a).count();
-    std::printf("segflux threads=%d steps=%ld wall_s=%.3f particle_steps_per_s=%.4g\n", threads, steps, el,
-                static_cast<double>(steps) * static_cast<double>(n) / el);
-  }
+  for (int threads : {1, 2})
+    std::printf("segflux threads=%d steps=%ld wall_s=%.3f particle_steps_per_s=%.4g\n", threads, steps,
+                best[threads], static_cast<double>(steps) * static_cast<double>(n) / best[threads]);
   return 0;
 }

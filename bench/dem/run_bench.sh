@@ -1,18 +1,25 @@
 #!/bin/sh
 # DEM throughput: segflux (1 and 2 threads) against Debian's LAMMPS (lmp, one
 # core, pair_style gran/hooke/history) on the same dense reference cell, in the
-# same run. Usage: bench/dem/run_bench.sh BUILD_DIR [steps]  (default 20000)
+# same run. Usage: [REPEATS=3] [OMP_WAIT_POLICY=...] bench/dem/run_bench.sh BUILD_DIR [steps]  (default 20000)
 set -eu
 build=${1:?usage: run_bench.sh BUILD_DIR [steps]}
 steps=${2:-20000}
 here=$(cd "$(dirname "$0")" && pwd)
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-"$build/bench/dem/dem_bench" "$work" "$steps" | tee "$work/segflux.txt"
+repeats=${REPEATS:-3}
+# the machine may be shared: every timing is the best of $repeats runs
+"$build/bench/dem/dem_bench" "$work" "$steps" "$repeats" | tee "$work/segflux.txt"
 cp "$here/bench.lmp" "$work/"
-(cd "$work" && OMP_NUM_THREADS=1 lmp -in bench.lmp -log lammps.log -screen none)
-# "Loop time of T on 1 procs for N steps with A atoms" (the second run is the timed one)
-lmp_line=$(grep "^Loop time" "$work/lammps.log" | tail -1)
+best=""
+for r in $(seq "$repeats"); do
+  (cd "$work" && OMP_NUM_THREADS=1 lmp -in bench.lmp -log lammps.log -screen none)
+  # "Loop time of T on 1 procs for N steps with A atoms" (the second run is the timed one)
+  line=$(grep "^Loop time" "$work/lammps.log" | tail -1)
+  t=$(echo "$line" | awk '{print $4}')
+  if [ -z "$best" ] || awk -v a="$t" -v b="$best" 'BEGIN{exit !(a<b)}'; then best=$t; lmp_line=$line; fi
+done
 echo "lammps: $lmp_line"
 awk -v l="$lmp_line" 'BEGIN{ split(l, a, " "); t=a[4]; n=a[9]; at=a[12]; printf "lammps threads=1 particle_steps_per_s=%.4g\n", n*at/t }' | tee -a "$work/segflux.txt"
 s1=$(sed -n 's/^segflux threads=1 .*particle_steps_per_s=\([^ ]*\)/\1/p' "$work/segflux.txt")

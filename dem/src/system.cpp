@@ -219,7 +219,7 @@ inline Worst pair_rows(int i0, int i1, const double* x, const double* z, const d
       const double rs = ri + rj;
       const double rsq = dx * dx + dz * dz;
       if (rsq >= rs * rs) {
-        if (advance) spring[k] = 0.0;
+        if (advance && spring[k] != 0.0) spring[k] = 0.0;
         continue;
       }
       const double dist = std::sqrt(rsq);
@@ -381,15 +381,6 @@ void System::step() {
   const double dt = p_.dt, half = 0.5 * dt;
   const std::size_t n = P_.size();
   Particles& P = P_;
-  for (std::size_t i = 0; i < n; ++i) {
-    if (!is_free(P.kind[i])) continue;
-    const double im = 1.0 / P.m[i];
-    P.vx[i] += P.fx[i] * im * half;
-    P.vz[i] += P.fz[i] * im * half;
-    P.w[i] += P.tq[i] / P.inertia[i] * half;
-    P.x[i] += P.vx[i] * dt;
-    P.z[i] += P.vz[i] * dt;
-  }
   if (!top_idx_.empty()) {
     plate_vz_ += (top_fz_ - p_.P0 * p_.Lx) / plate_mass_ * half;
     if (p_.plate_vmax > 0) plate_vz_ = std::clamp(plate_vz_, -p_.plate_vmax, p_.plate_vmax);
@@ -406,8 +397,29 @@ void System::step() {
   time_ += dt;
   const double h = gap();
   if (h > 0 && !top_idx_.empty()) strain_ += p_.V / h * dt;
-  check_state();
-  if (need_rebuild()) build_neighbours();
+  // One pass: first half kick and drift of the free disks, the sanity checks
+  // (finite, inside the cell) and the largest displacement since the last build.
+  const bool walls = !top_idx_.empty();
+  const double lo = bottom_surface_ - 4 * r_small_max_, hi = top_surface() + 4 * r_small_max_;
+  double maxd2 = 0;
+  bool suspicious = false;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (is_free(P.kind[i])) {
+      const double im = 1.0 / P.m[i];
+      P.vx[i] += P.fx[i] * im * half;
+      P.vz[i] += P.fz[i] * im * half;
+      P.w[i] += P.tq[i] / P.inertia[i] * half;
+      P.x[i] += P.vx[i] * dt;
+      P.z[i] += P.vz[i] * dt;
+      // the sum is non-finite if any term is (the detailed check follows)
+      if (!std::isfinite(P.x[i] + P.z[i] + P.vx[i] + P.vz[i] + P.w[i]) || (walls && (P.z[i] < lo || P.z[i] > hi)))
+        suspicious = true;
+    }
+    const double dx = P.x[i] - xb_[i], dz = P.z[i] - zb_[i];
+    maxd2 = std::max(maxd2, dx * dx + dz * dz);
+  }
+  if (suspicious || !std::isfinite(plate_z_)) check_state();  // throws with the details
+  if (maxd2 > 0.25 * p_.skin * p_.skin) build_neighbours();
   compute_forces(true);
   for (std::size_t i = 0; i < n; ++i) {
     if (!is_free(P.kind[i])) continue;
