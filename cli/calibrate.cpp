@@ -1,5 +1,5 @@
 // `segflux calibrate CAMPAIGN.toml -o LAWS.h5 [--runs-dir DIR] [--jobs N] [--threads T]
-//                     [--dry-run] [--keep-going]`
+//                     [--dry-run] [--keep-going] [--fit-only]`
 // Runs a campaign of DEM experiments as child processes of this executable
 // (`segflux dem RUN.toml -o RUNDIR`), skipping finished runs, then fits the laws
 // (dem/calibrate) and writes LAWS.h5 with LAWS.runs.csv, LAWS.additivity.csv and
@@ -36,7 +36,7 @@ void register_calibrate(CLI::App& app) {
   struct Opts {
     std::string campaign, out, runs_dir;
     int jobs = 0, threads = 0;
-    bool dry_run = false, keep_going = false;
+    bool dry_run = false, keep_going = false, fit_only = false;
   };
   auto o = std::make_shared<Opts>();
   CLI::App* sub = app.add_subcommand("calibrate", "Run a campaign of DEM experiments and fit a law file from it");
@@ -50,6 +50,7 @@ void register_calibrate(CLI::App& app) {
       ->check(CLI::Range(1, 256));
   sub->add_flag("--dry-run", o->dry_run, "List and validate the runs, run nothing, write nothing but experiment files");
   sub->add_flag("--keep-going", o->keep_going, "Fit from the runs that finished even if some failed");
+  sub->add_flag("--fit-only", o->fit_only, "Run nothing: fit from the runs already finished (a partial campaign)");
   sub->callback([o] {
     calibrate::Campaign c = calibrate::load_campaign(o->campaign);
     const fs::path laws_file = o->out;
@@ -93,7 +94,15 @@ void register_calibrate(CLI::App& app) {
     ro.threads = threads;
     ro.checkpoint_every = c.checkpoint_every;
     ro.progress = &std::cerr;
-    const calibrate::RunnerReport rep = calibrate::run_campaign(c.runs, ro);
+    calibrate::RunnerReport rep;
+    if (o->fit_only) {
+      rep.total = static_cast<int>(c.runs.size());
+      for (const auto& r : c.runs) rep.already_done += calibrate::run_finished(runs_dir, r);
+      std::fprintf(stderr, "calibrate: --fit-only: %d of %d runs finished, fitting from them\n", rep.already_done,
+                   rep.total);
+    } else {
+      rep = calibrate::run_campaign(c.runs, ro);
+    }
     if (rep.failed > 0 && !o->keep_going) {
       std::string m = "calibrate: " + std::to_string(rep.failed) + " of " + std::to_string(rep.total) +
                       " runs failed (rerun to retry them, or --keep-going to fit without them):";
