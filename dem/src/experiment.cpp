@@ -627,9 +627,18 @@ RunResult Driver::finish() {
   V["gap"] = gap.mean, V["gap_err"] = gap.err;
   V["P_wall"] = Pt.mean, V["P_wall_err"] = Pt.err;
   V["tau_wall"] = tt.mean, V["tau_wall_err"] = tt.err;
-  std::vector<double> mu_series(s_P_top.size());
-  for (std::size_t k = 0; k < mu_series.size(); ++k) mu_series[k] = std::fabs(s_tau_top[k]) / s_P_top[k];
-  const Stat mw = stat(mu_series);
+  // μ at the wall as a ratio of means, μ = ⟨|τ|⟩/⟨P⟩ (a sample with the plate briefly out of
+  // contact has P = 0, so the mean of ratios is not defined); its error is that of the
+  // mean of q_k = |τ_k| − μ P_k divided by ⟨P⟩ (the ratio estimator, correlations kept).
+  Stat mw{NAN, NAN};
+  if (!s_P_top.empty() && Pt.mean > 0) {
+    double tabs = 0;
+    for (double t : s_tau_top) tabs += std::fabs(t);
+    mw.mean = tabs / static_cast<double>(s_tau_top.size()) / Pt.mean;
+    std::vector<double> q(s_P_top.size());
+    for (std::size_t k = 0; k < q.size(); ++k) q[k] = std::fabs(s_tau_top[k]) - mw.mean * s_P_top[k];
+    mw.err = stat(q).err / Pt.mean;
+  }
   V["mu_wall"] = mw.mean, V["mu_wall_err"] = mw.err;
   // bulk region of the profile
   const SlabProfile pr = prof->result();
@@ -683,6 +692,7 @@ RunResult Driver::finish() {
     V["F_seg_contact"] = fc.mean, V["F_seg_contact_err"] = fc.err;
     V["weight"] = -laws::intruder_weight_z(c.cell.rho, 2 * rc, gz);  // m_c g_z of the paper (> 0 for g downward)
     V["m_c"] = m_c;
+    V["dc"] = 2 * rc;
     // stresses at z̄ measured away from the intruder
     GradientWindow w;
     w.fit_half_width = c.fit_half_width_d * d;
@@ -713,6 +723,7 @@ RunResult Driver::finish() {
     V["C_d_err"] = std::fabs(Cd) * std::sqrt(std::pow(xi_err / xi, 2) + std::pow(gdot_err / gdot, 2) +
                                              std::pow(mw.err / mw.mean, 2) + std::pow(Pt.err / Pt.mean, 2));
     V["force"] = c.pull_force;
+    V["dc"] = 2 * rc;
   }
   if (c.kind == ExperimentKind::diffusion) {
     const std::size_t nb = bulk_idx.size(), ns = static_cast<std::size_t>(samples);
