@@ -11,3 +11,14 @@ if(TARGET segflux AND TARGET check_calibrated_laws)
   add_test(NAME calibrate_smoke_laws COMMAND check_calibrated_laws ${_out}/laws.h5 F G drag diffusivity)
   set_tests_properties(calibrate_smoke_laws PROPERTIES LABELS validation FIXTURES_REQUIRED calibrate_smoke)
 endif()
+
+# The figure scripts (figs 2–6 of GFP 2016) on the smoke outputs: they must run
+# and write their PNGs (Debian's /usr/bin/python3 with python3-h5py/matplotlib).
+if(TARGET segflux AND EXISTS /usr/bin/python3)
+  foreach(f 2 3 4 5 6)
+    add_test(NAME calibrate_smoke_fig${f}
+             COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/fig${f}.py ${CMAKE_CURRENT_BINARY_DIR}/smoke/laws.h5)
+    set_tests_properties(calibrate_smoke_fig${f} PROPERTIES LABELS validation FIXTURES_REQUIRED calibrate_smoke
+                         PASS_REGULAR_EXPRESSION "wrote .*laws.fig${f}.png")
+  endforeach()
+endif()
