@@ -285,3 +285,224 @@ TEST(ExtremeScene, PlaneShearBottomApproachingPlug) {
   }
   EXPECT_LT(prev_gap, 1e-3);  // the last flowing V is close to the plug
 }
+
+// μ < μ_c (and μ > the table's top) where the user's profile still flows:
+// under OutOfRange::error the scene fails naming the point, the value and the
+// calibrated range; under clamp it runs with the edge values F(μ_c), G(μ_c).
+// A chute with tanθ < μ_c does not flow at all: an error under both policies.
+namespace {
+flux::UserProfile linear_profile(double mu_bottom, double mu_top) {
+  flux::UserProfile u;
+  u.source = "extreme-mu-profile";
+  for (int k = 0; k <= 40; ++k) {
+    const double z = 0.04 * k / 40.0, s = z / 0.04;
+    const double P = 2000.0 - 25000.0 * z, mu = mu_bottom + (mu_top - mu_bottom) * s;
+    u.z.push_back(z);
+    u.P.push_back(P);
+    u.tau.push_back(mu * P);
+    u.gammadot.push_back(20.0);
+    u.phi.push_back(0.8);
+  }
+  u.gz = -9.81;
+  return u;
+}
+}  // namespace
+
+TEST(ExtremeScene, MuBelowMuCUnderEachPolicy) {
+  flux::SceneSpec spec;
+  spec.params = linear_profile(0.25, 0.60);
+  spec.cells = 40;
+  spec.policy = laws::OutOfRange::error;
+  try {
+    (void)flux::build_scene(spec, laws::default_law_set());
+    ADD_FAILURE() << "mu = 0.25 < mu_c accepted under policy 'error'";
+  } catch (const laws::OutOfRangeError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("mu = 0.25"), std::string::npos) << msg;  // cell 0: μ = 0.25 + 0.35/80
+    EXPECT_NE(msg.find("outside the calibrated range [0.28, 0.55]"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("z = "), std::string::npos) << msg;
+  }
+  spec.policy = laws::OutOfRange::clamp;
+  const flux::SceneResult r = flux::build_scene(spec, laws::default_law_set());
+  const double A = area(spec.grain.dc);
+  int below = 0, above = 0;
+  for (std::size_t i = 0; i < r.cells.size(); ++i) {
+    const double mu = r.cells.mu[i];
+    const double F = r.cells.F_pressure[i] / (-A * r.cells.dPdz[i]);
+    const double G = r.cells.F_shear[i] / (-A * r.cells.dabstau_dz[i]);
+    const double mu_edge = std::clamp(mu, kMuC, 0.55);
+    EXPECT_NEAR(F, F4(mu_edge), 1e-6 * F4(mu_edge)) << "cell " << i << " mu = " << mu;
+    EXPECT_NEAR(G, G4(mu_edge), 1e-6 * std::fabs(G4(mu_edge))) << "cell " << i << " mu = " << mu;
+    below += mu < kMuC;
+    above += mu > 0.55;
+  }
+  EXPECT_GT(below, 2);
+  EXPECT_GT(above, 2);
+  const solvers::Problem& p = r.problem;
+  const std::vector<double> c0(p.cells(), 1.0);
+  const solvers::SteadyResult s = solvers::solve_steady(p, c0);
+  expect_sane(p, s.c, solvers::mass(p, c0), "clamped profile steady");
+  expect_log_steps(s, face_pe(p), 1e-12, "clamped profile");
+  const double t_end = 1e3 * 0.04 * 0.04 / min_positive(p.D);
+  for (const std::string m : {"implicit", "cvode"}) expect_transient_reaches_steady(p, c0, m, t_end, 1e-6, "clamped");
+
+  for (auto policy : {laws::OutOfRange::error, laws::OutOfRange::clamp}) {
+    flux::SceneSpec c = chute_spec(-1e-3, 20);
+    c.policy = policy;
+    try {
+      (void)flux::build_scene(c, laws::default_law_set());
+      ADD_FAILURE() << "chute with tan(theta) < mu_c accepted";
+    } catch (const std::invalid_argument& e) {
+      const std::string msg = e.what();
+      EXPECT_NE(msg.find("tan(theta) = 0.2797"), std::string::npos) << msg;
+      EXPECT_NE(msg.find("mu_c = 0.28"), std::string::npos) << msg;
+    }
+  }
+}
+
+// A synthetic law set with F, G rows at R = 0.5, 1, 2, 4, 10, linear in ln R
+// (so the table's log interpolation is exact between rows):
+//   F(μ, R) = 1/φ(μ) + s (F₄(μ) − 1/φ(μ)),  G(μ, R) = s G₄(μ),  s = ln R / ln 4,
+// equal to the paper's fits at R = 4 and to the exact constraints at R = 1.
+// For R < 1, φF < 1: the net force on a small intruder points down, so the
+// steady profile of a plane shear under vertical gravity is enriched at the
+// bottom instead of the top.
+namespace {
+double s_of(double R) { return std::log(R) / std::log(4.0); }
+double F_syn(double mu, double R) {
+  const double inv_phi = 1.0 / laws::default_law_set().rheology.phi_of_mu(mu);
+  return inv_phi + s_of(R) * (F4(mu) - inv_phi);
+}
+
+laws::LawSet synthetic_ratio_laws() {
+  const laws::LawSet& def = laws::default_law_set();
+  laws::LawSet s;
+  s.rheology = def.rheology;
+  const std::vector<double> R{0.5, 1.0, 2.0, 4.0, 10.0};
+  std::vector<double> mu;
+  for (int i = 0; i <= 270; ++i) mu.push_back(kMuC + 1e-3 * i);
+  std::vector<double> F, G;
+  for (double r : R)
+    for (double m : mu) {
+      F.push_back(F_syn(m, r));
+      G.push_back(s_of(r) * G4(m));
+    }
+  const std::vector<double> nan(F.size(), std::nan(""));
+  const std::vector<int> zero(F.size(), 0);
+  s.F = laws::Table("F", "mu", mu, R, F, nan, zero, laws::RatioInterpolation::log);
+  s.G = laws::Table("G", "mu", mu, R, G, nan, zero, laws::RatioInterpolation::log);
+  s.drag = def.drag;
+  s.diffusivity = def.diffusivity;
+  s.provenance.source = "synthetic ratio table (tests/extreme)";
+  return s;
+}
+}  // namespace
+
+TEST(ExtremeScene, SizeRatioEdgesAndReversal) {
+  const laws::LawSet L = synthetic_ratio_laws();
+  for (double R : {0.5, 3.0, 10.0}) {
+    const std::string what = "R = " + std::to_string(R);
+    flux::SceneSpec spec = plane_shear_spec(2.5, 200);
+    spec.grain.dc = R * spec.grain.d;
+    const flux::SceneResult r = flux::build_scene(spec, L);
+    const solvers::Problem& p = r.problem;
+    const std::vector<double> pe = plane_shear_pe(spec, r, F_syn), got = face_pe(p);
+    for (std::size_t j = 0; j < pe.size(); ++j) {
+      EXPECT_NEAR(got[j], pe[j], 1e-6 * std::fabs(pe[j])) << what << " face " << j;
+      if (R < 1) EXPECT_LT(got[j], 0.0) << what << " face " << j;  // small intruder sinks
+      else EXPECT_GT(got[j], 0.0) << what << " face " << j;        // large intruder rises
+    }
+    const std::vector<double> c0(p.cells(), 1.0);
+    const solvers::SteadyResult s = solvers::solve_steady(p, c0);
+    expect_sane(p, s.c, solvers::mass(p, c0), what + " steady");
+    expect_log_steps(s, pe, 1e-6, what);
+    if (R < 1) EXPECT_GT(s.log_c.front(), s.log_c.back() + 0.1) << what;  // enriched at the bottom
+    else EXPECT_GT(s.log_c.back(), s.log_c.front() + 0.1) << what;        // enriched at the top
+    const double t_end = 1e3 * 0.06 * 0.06 / min_positive(p.D);
+    for (const std::string m : {"implicit", "cvode"}) expect_transient_reaches_steady(p, c0, m, t_end, 1e-6, what);
+  }
+  // Beyond the edges: an error naming R and the calibrated ratios, or the edge row under clamp.
+  for (double R : {0.4, 12.0}) {
+    flux::SceneSpec spec = plane_shear_spec(2.5, 50);
+    spec.grain.dc = R * spec.grain.d;
+    try {
+      (void)flux::build_scene(spec, L);
+      ADD_FAILURE() << "R = " << R << " accepted under policy 'error'";
+    } catch (const laws::OutOfRangeError& e) {
+      const std::string msg = e.what();
+      EXPECT_NE(msg.find("R = " + std::string(R < 1 ? "0.4" : "12")), std::string::npos) << msg;
+      EXPECT_NE(msg.find("[0.5, 10]"), std::string::npos) << msg;
+    }
+    spec.policy = laws::OutOfRange::clamp;
+    const flux::SceneResult r = flux::build_scene(spec, L);
+    const double A = area(spec.grain.dc), edge = R < 1 ? 0.5 : 10.0;
+    for (std::size_t i = 0; i < r.cells.size(); ++i) {
+      const double F = r.cells.F_pressure[i] / (-A * r.cells.dPdz[i]);
+      EXPECT_NEAR(F, F_syn(r.cells.mu[i], edge), 1e-6 * F_syn(r.cells.mu[i], edge)) << "R = " << R << " cell " << i;
+    }
+  }
+}
+
+// Péclet numbers far beyond a double's range of e^x: a plane shear at R = 4
+// with the diffusivity coefficient a lowered (w does not depend on a, D ∝ a),
+// (i) Pe across the domain 1e6 on 100 cells, (ii) Pe per cell 1e8 on 4 cells.
+// The steady profile puts all the mass in the top cell (the rest is below
+// e^{-1e4}); the transient, after 50 transit times, must agree.
+namespace {
+laws::LawSet with_diffusivity(double a) {
+  laws::LawSet s = laws::default_law_set();
+  const laws::Table& d = *s.diffusivity;
+  s.diffusivity = laws::Table("diffusivity", "I", d.x(), {1.0}, std::vector<double>(d.x().size(), a),
+                              std::vector<double>(d.x().size(), std::nan("")), std::vector<int>(d.x().size(), 0),
+                              laws::RatioInterpolation::none, true);
+  s.provenance.source = "built-in with a = " + std::to_string(a) + " (tests/extreme)";
+  return s;
+}
+}  // namespace
+
+TEST(ExtremeScene, HugePecletThroughAScene) {
+  struct Case {
+    int cells;
+    double target;
+    bool per_cell;
+  };
+  for (const Case k : {Case{100, 1e6, false}, Case{4, 1e8, true}}) {
+    const std::string what = std::string(k.per_cell ? "Pe per cell " : "Pe across ") + std::to_string(k.target);
+    const flux::SceneSpec spec = plane_shear_spec(2.5, k.cells);
+    const flux::SceneResult base = flux::build_scene(spec, laws::default_law_set());
+    const std::vector<double> pe0 = face_pe(base.problem);
+    double sum0 = 0;
+    for (double v : pe0) sum0 += v;
+    const double scale = (k.per_cell ? max_of(pe0) : sum0) / k.target;
+    const flux::SceneResult r = flux::build_scene(spec, with_diffusivity(laws::kProvisionalDiffusivityA * scale));
+    const solvers::Problem& p = r.problem;
+    const std::vector<double> got = face_pe(p);
+    double sum = 0;
+    for (std::size_t j = 0; j < got.size(); ++j) {
+      EXPECT_NEAR(got[j], pe0[j] / scale, 1e-9 * pe0[j] / scale) << what << " face " << j;  // Pe ∝ 1/a
+      EXPECT_NEAR(p.w[j], base.problem.w[j], 1e-12 * std::fabs(p.w[j])) << what << " face " << j;  // w independent of a
+      sum += got[j];
+    }
+    EXPECT_NEAR(k.per_cell ? max_of(got) : sum, k.target, 1e-9 * k.target) << what;
+    const std::vector<double> c0(p.cells(), 1.0);
+    const double m0 = solvers::mass(p, c0);
+    const solvers::SteadyResult s = solvers::solve_steady(p, c0);
+    expect_sane(p, s.c, m0, what + " steady");
+    EXPECT_NEAR(s.log_c.back() - s.log_c.front(), sum, 1e-12 * sum) << what;
+    const double top = p.widths().back();
+    EXPECT_NEAR(s.c.back() * top / m0, 1.0, 1e-12) << what;
+    double transit = 0;
+    for (std::size_t j = 0; j < p.w.size(); ++j) transit += (p.faces[j + 2] - p.faces[j]) / std::fabs(p.w[j]);
+    for (const std::string m : {"implicit", "cvode", "dopri5"}) {
+      const Outcome o = run(p, c0, m, 50.0 * transit);
+      if (o.refused) {  // explicit: allowed to refuse, naming its limit
+        EXPECT_EQ(m, "dopri5") << o.message;
+        EXPECT_TRUE(names_limit(o.message)) << o.message;
+        continue;
+      }
+      expect_sane(p, o.r.c, m0, what + " " + m);
+      EXPECT_NEAR(o.r.c.back() * top / m0, 1.0, 1e-8) << what << " " << m;
+      EXPECT_LT(rel_l1(p, o.r.c, s.c), 1e-8) << what << " " << m;
+    }
+  }
+}
