@@ -187,7 +187,7 @@ struct Config {
   std::size_t ref_factor = 8;  ///< fine reference grid = ref_factor × largest N
   double atol_factor = 1e-3;   ///< atol = atol_factor · rtol (c is O(1))
   int repeats = 3;
-  double max_wall_s = 30;
+  double max_wall_s = 10;
   std::function<void(const std::string&)> log;
 };
 

@@ -8,6 +8,17 @@
 //   "rosenbrock4" Boost.Odeint rosenbrock4, adaptive, with the Jacobian
 // Every back end returns the solution with its counters and wall time; library
 // failures become SolverError naming the back end and the flag.
+//
+// What the returned c guarantees, for every back end: no NaN (a non-finite
+// value is a SolverError), c ≥ 0 (clip_negative, default on), and the mass of
+// each connected region (between plug faces) equal to that of c0 to round-off
+// (a final rescaling; raw_mass_drift reports the drift before it). As
+// integrated, none of the five schemes is positivity preserving in general;
+// the negatives seen stay below 10·(atol + rtol·max c) (tests/solvers).
+// Explicit parts (dopri5, the advection of arkode-imex) refuse a run whose
+// stable step would need more than max_steps steps or max_wall_s (estimated
+// up front, then extrapolated from the first 0.25 s), naming Δt ≤ Δz²/(2D)
+// and the advective CFL Δt ≤ Δz/|w|.
 #include <cstddef>
 #include <functional>
 #include <stdexcept>
