@@ -164,6 +164,8 @@ CalibrationResult calibrate_runs(const std::vector<RunRecord>& runs, const FitOp
       const double dc = r.ratio * r.d, mu = r.get("mu");
       if (k == GravityKind::none) {
         u.role = "zero-g", u.status = "check only (F_seg should vanish)";
+        res.notes.push_back("g = 0 run " + r.name + ": F_seg = " + num(u.F_seg) + " +- " + num(u.F_seg_err) +
+                            " N (" + num(std::fabs(u.F_seg) / u.F_seg_err) + " standard errors from 0)");
         continue;
       }
       if (k == GravityKind::inclined) {
@@ -322,7 +324,7 @@ void write_outputs(const fs::path& laws_file, const CalibrationResult& res, cons
       const RunRecord& r = runs[i];
       const RunUse& u = res.uses[i];
       os << quote(r.name) << ',' << quote(r.sweep) << ',' << r.experiment << ','
-         << to_string(classify_gravity(r.gx, r.gz, 1e-9)) << ',' << csv(r.gx) << ',' << csv(r.gz) << ','
+         << (u.role == "F" ? "vertical" : u.role == "G" ? "horizontal" : to_string(classify_gravity(r.gx, r.gz, 1e-9))) << ',' << csv(r.gx) << ',' << csv(r.gz) << ','
          << csv(r.ratio) << ',' << csv(r.P0) << ',' << csv(r.V);
       for (const char* k : {"I", "I_err", "mu", "mu_err", "phi", "phi_err"}) os << ',' << csv(r.opt(k));
       os << ',' << csv(u.F_seg) << ',' << csv(u.F_seg_err);

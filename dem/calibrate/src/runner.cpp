@@ -16,6 +16,7 @@
 #include <thread>
 
 #include "segflux/common/output.hpp"
+#include <toml++/toml.h>
 
 extern char** environ;
 
@@ -59,6 +60,17 @@ std::string last_line(const fs::path& log) {
   while (std::getline(f, line))
     if (!line.empty()) last = line;
   return last;
+}
+
+// Relative cost of a run for the ETA: particle-steps ∝ particles × strain / V at a
+// fixed gap and time step (steps per unit strain ∝ h/(V Δt)). Defaults are the DEM's.
+double relative_cost(const RunSpec& r) {
+  const toml::table& t = r.table;
+  const double n = t.at_path("cell.particles").value<double>().value_or(1700.0);
+  const double V = t.at_path("cell.V").value<double>().value_or(2.5);
+  const double strain = t.at_path("run.steady_min").value<double>().value_or(2.0) +
+                        t.at_path("run.measure_strain").value<double>().value_or(10.0) + 1.0;  // + compaction
+  return n * strain / std::max(V, 1e-3);
 }
 
 struct Child {
@@ -114,20 +126,26 @@ RunnerReport run_campaign(const std::vector<RunSpec>& runs, const RunnerOptions&
       std::to_string(opt.threads) + " threads) in " + opt.runs_dir.string());
   std::vector<Child> active;
   std::size_t next = 0;
-  double done_wall = 0;  // summed wall time of the runs finished in this session
+  double done_wall = 0, done_cost = 0;  // wall time and relative cost of the runs finished in this session
   int done_here = 0;
+  double todo_cost = 0;
+  for (std::size_t i : todo) todo_cost += relative_cost(runs[i]);
+  double started_cost = 0;
   auto last_print = clock::now();
   auto progress_line = [&] {
     const double el = std::chrono::duration<double>(clock::now() - t0).count();
     const std::size_t left = todo.size() - next;
     std::string eta = "?";
     if (done_here > 0) {
-      const double mean = done_wall / done_here;
+      // seconds per unit of relative cost, from the runs finished so far
+      const double rate = done_wall / done_cost;
       double run_left = 0;  // running children: their expected remaining time
       for (const auto& c : active)
-        run_left += std::max(0.0, mean - std::chrono::duration<double>(clock::now() - c.start).count());
-      eta = fmt_duration((static_cast<double>(left) * mean + run_left) / opt.jobs);
+        run_left += std::max(0.0, rate * relative_cost(runs[c.run]) -
+                                      std::chrono::duration<double>(clock::now() - c.start).count());
+      eta = fmt_duration(((todo_cost - started_cost) * rate + run_left) / opt.jobs);
     }
+    (void)left;
     std::ostringstream os;
     os << rep.already_done + rep.ran << "/" << rep.total << " done";
     if (rep.failed) os << " (" << rep.failed << " failed)";
@@ -148,6 +166,7 @@ RunnerReport run_campaign(const std::vector<RunSpec>& runs, const RunnerOptions&
       }
       if (fs::exists(dir / "checkpoint.bin")) args.emplace_back("--resume");
       active.push_back({spawn(exe, args, dir / "dem.log"), todo[next], clock::now()});
+      started_cost += relative_cost(r);
       ++next;
     }
     bool ended = false;
@@ -167,6 +186,7 @@ RunnerReport run_campaign(const std::vector<RunSpec>& runs, const RunnerOptions&
         ++rep.ran;
         ++done_here;
         done_wall += wall;
+        done_cost += relative_cost(r);
       } else {
         ++rep.failed;
         std::string why = w < 0                 ? std::string("lost: ") + std::strerror(errno)
