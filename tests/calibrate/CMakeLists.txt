@@ -17,15 +17,27 @@ target_link_libraries(check_calibrated_laws PRIVATE segflux::laws segflux_warnin
 # The command line end to end on the fake dem: calibrate → law file → check.
 if(TARGET segflux)
   set(_fake_out ${CMAKE_CURRENT_BINARY_DIR}/cli_fake)
+  add_test(NAME calibrate_cli_fake_clean COMMAND ${CMAKE_COMMAND} -E rm -rf ${_fake_out})
+  set_tests_properties(calibrate_cli_fake_clean PROPERTIES LABELS unit FIXTURES_SETUP calibrate_fake_clean)
   add_test(NAME calibrate_cli_fake
            COMMAND ${CMAKE_COMMAND} -E env SEGFLUX_CALIBRATE_DEM=$<TARGET_FILE:fake_dem>
                    $<TARGET_FILE:segflux> calibrate ${CMAKE_CURRENT_SOURCE_DIR}/fake_campaign.toml
                    -o ${_fake_out}/laws.h5 --runs-dir ${_fake_out}/runs --jobs 2)
   set_tests_properties(calibrate_cli_fake PROPERTIES LABELS unit FIXTURES_SETUP calibrate_fake
-                       PASS_REGULAR_EXPRESSION "provisional: no")
+                       PASS_REGULAR_EXPRESSION "provisional: no" FIXTURES_REQUIRED calibrate_fake_clean)
   add_test(NAME calibrate_cli_fake_laws COMMAND check_calibrated_laws ${_fake_out}/laws.h5 F G drag diffusivity)
   set_tests_properties(calibrate_cli_fake_laws PROPERTIES LABELS unit FIXTURES_REQUIRED calibrate_fake)
+  # Refusals, checked by their message (PASS_REGULAR_EXPRESSION ignores the exit status).
   add_test(NAME calibrate_cli_bad_campaign
            COMMAND $<TARGET_FILE:segflux> calibrate ${CMAKE_CURRENT_SOURCE_DIR}/test_campaign.cpp -o ${_fake_out}/x.h5)
   set_tests_properties(calibrate_cli_bad_campaign PROPERTIES LABELS unit WILL_FAIL TRUE)
+  add_test(NAME calibrate_cli_bad_experiment
+           COMMAND $<TARGET_FILE:segflux> calibrate ${CMAKE_CURRENT_SOURCE_DIR}/bad_experiment.toml
+                   -o ${_fake_out}/bad.h5 --dry-run)
+  set_tests_properties(calibrate_cli_bad_experiment PROPERTIES LABELS unit
+                       PASS_REGULAR_EXPRESSION "sweep 'neg', run neg_P0=-5_.*cell.P0' = -5")
+  add_test(NAME calibrate_cli_too_many_jobs
+           COMMAND $<TARGET_FILE:segflux> calibrate ${CMAKE_CURRENT_SOURCE_DIR}/fake_campaign.toml
+                   -o ${_fake_out}/j.h5 --jobs 1000 --dry-run)
+  set_tests_properties(calibrate_cli_too_many_jobs PROPERTIES LABELS unit PASS_REGULAR_EXPRESSION "exceeds the [0-9]+ cores")
 endif()
