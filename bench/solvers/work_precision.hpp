@@ -35,6 +35,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <functional>
 #include <limits>
 #include <string>
@@ -264,12 +265,16 @@ inline std::vector<Row> work_precision(const std::vector<Scene>& scenes, const C
               r.error = lng ? rel_l1(p, c, steady) : rel_l1(p, c, fine_here);
               r.error_time = lng ? r.error : rel_l1(p, c, same);
             }
-            if (cfg.log)
-              cfg.log(sc.name + " N=" + std::to_string(n) + " " + m + " rtol=" + std::to_string(tol) +
-                      " " + kind + ": " +
-                      (r.status == "ok" ? "error " + std::to_string(r.error) + ", " +
-                                              std::to_string(r.wall_s) + " s"
-                                        : "refused"));
+            if (cfg.log) {
+              char line[256];
+              if (r.status == "ok")
+                std::snprintf(line, sizeof line, "%s N=%zu %s rtol=%.0e %s: error %.3e, %.3e s, %ld steps",
+                              sc.name.c_str(), n, m.c_str(), tol, kind, r.error, r.wall_s, r.steps);
+              else
+                std::snprintf(line, sizeof line, "%s N=%zu %s rtol=%.0e %s: refused: %.160s", sc.name.c_str(),
+                              n, m.c_str(), tol, kind, r.message.c_str());
+              cfg.log(line);
+            }
             rows.push_back(r);
           }
         }

@@ -11,7 +11,11 @@
 // so it stays bounded on the stiff modes, and the step is accepted when its
 // weighted RMS norm (weights 1/(atol + rtol |c|), as in SUNDIALS) is ≤ 1:
 // rtol then means a local error per step, as for CVODE. Step-size update
-// h ← h · clamp(0.9 err^{−1/3}, 0.2, 5).
+// h ← h · clamp(0.9 err^{−1/3}, 0.2, 5). Since the local error of this
+// 2nd-order scheme is O(h³), the global error scales like rtol^{2/3}: measured
+// by `segflux bench solvers` (chute, N = 200, t = 0.05) it is 8·rtol at
+// rtol = 1e-6 and 17·rtol at 1e-7 (CVODE stays below rtol there); ask for a
+// tighter rtol than the accuracy wanted.
 // Mass: each stage is a linear combination of the previous state and of A·(·),
 // whose weighted column sums vanish (operator.hpp), so Σ h c is kept to round-off.
 // Positivity is not guaranteed (the trapezoidal stage is not positive for

@@ -216,3 +216,30 @@ TEST(Transient, CvodeConstraintsOption) {
   EXPECT_GE(r.raw_min_c, 0.0);
   EXPECT_TRUE(test::all_finite(r.c));
 }
+
+// D = w = 0 everywhere (a domain that is all plug): nothing moves, no NaN, for every back end.
+TEST_P(EveryMethod, AllPlugDomainDoesNotMove) {
+  Problem p = make_problem(uniform_faces(12), [](double) { return 0.0; }, [](double) { return 0.0; });
+  std::vector<double> c0;
+  for (std::size_t i = 0; i < 12; ++i) c0.push_back(0.5 + 0.1 * static_cast<double>(i));
+  TransientOptions opt;
+  opt.t_end = 3.0;
+  const TransientResult r = integrate(p, c0, GetParam(), opt);
+  for (std::size_t i = 0; i < 12; ++i) EXPECT_NEAR(r.c[i], c0[i], 1e-15 * c0[i]) << GetParam() << " " << i;
+  EXPECT_LE(r.raw_mass_drift, 1e-15);
+}
+
+// max_steps is a hard limit for every back end, reported as a SolverError that names it.
+TEST_P(EveryMethod, MaxStepsIsAHardLimit) {
+  const Problem p = chute(30);
+  TransientOptions opt;
+  opt.t_end = 1.0;
+  opt.max_steps = 5;
+  try {
+    integrate(p, bump(p), GetParam(), opt);
+    FAIL() << GetParam() << " finished in 5 steps";
+  } catch (const SolverError& e) {
+    EXPECT_NE(std::string(e.what()).find("max_steps"), std::string::npos) << e.what();
+    EXPECT_EQ(std::string(e.what()).rfind(GetParam(), 0), 0u) << e.what();
+  }
+}
