@@ -299,7 +299,7 @@ void System::compute_forces(bool advance) {
       const Worst wr = pair_rows(i0, i1, x, z, vx, vz, w, r, first, nbr, shift, spring, cp, dt, advance, fx, fz, tq);
       worst[tid] = wr.ratio, wi[tid] = wr.i, wj[tid] = wr.j;
 #pragma omp barrier
-#pragma omp for schedule(static)
+#pragma omp for schedule(static) nowait  // the end of the parallel region is the barrier
       for (int i = 0; i < n; ++i) {
         double a = 0, b = 0, c = 0;
         for (int t = 0; t < threads_; ++t) {

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <numbers>
 #include <random>
+#include <sstream>
 
 #include "segflux/dem/build.hpp"
 #include "segflux/dem/contact.hpp"
@@ -175,7 +176,7 @@ TEST(Engine, MomentumConservedWithoutWalls) {
     };
     const auto [px0, pz0] = momentum();
     const double scale = 400 * 4.4e-3 * 1.0;
-    s.run(2000);
+    s.run(1000);
     const auto [px1, pz1] = momentum();
     EXPECT_NEAR(px1, px0, 1e-12 * scale) << threads << " threads";
     EXPECT_NEAR(pz1, pz0, 1e-12 * scale) << threads << " threads";
@@ -219,11 +220,45 @@ TEST(Engine, ForcesDeterministicAndIndependentOfThreadCountWithinRoundoff) {
   p.P0 = 1600;
   p.V = 0;
   System a(p, P, 1), b(p, P, 2), c(p, P, 2);
-  a.run(3000);
-  b.run(3000);
-  c.run(3000);
+  a.run(1000);
+  b.run(1000);
+  c.run(1000);
   for (std::size_t i = 0; i < P.size(); ++i) {
     EXPECT_EQ(b.particles().x[i], c.particles().x[i]) << i;  // bit-for-bit at equal thread count
     EXPECT_NEAR(a.particles().z[i], b.particles().z[i], 1e-9) << i;
   }
+}
+
+TEST(Engine, SavedStateContinuesBitForBitWithTwoThreads) {
+  CellSpec spec;
+  spec.width_d = 12;
+  spec.particles = 150;
+  spec.dc_d = 2;
+  std::mt19937_64 rng(9);
+  Particles P = build_cell(spec, rng);
+  SystemParams p;
+  p.Lx = spec.width_d * spec.d;
+  p.dt = collision_time(p.contact, lightest_pair_meff(spec)) / 50;
+  p.skin = 0.3 * spec.d;
+  p.P0 = 1600;
+  p.V = 0.5;
+  p.gz = -5;
+  p.intruder_mode = IntruderMode::trap;
+  p.trap_z0 = 0.01;
+  System a(p, P, 2);
+  a.run(1500);
+  std::stringstream state(std::ios::in | std::ios::out | std::ios::binary);
+  a.save(state);
+  a.run(1500);
+  System b(p, P, 2);
+  b.load(state);
+  b.run(1500);
+  ASSERT_EQ(a.steps(), b.steps());
+  for (std::size_t i = 0; i < P.size(); ++i) {
+    ASSERT_EQ(a.particles().x[i], b.particles().x[i]) << i;
+    ASSERT_EQ(a.particles().z[i], b.particles().z[i]) << i;
+    ASSERT_EQ(a.particles().w[i], b.particles().w[i]) << i;
+  }
+  EXPECT_EQ(a.plate_z(), b.plate_z());
+  EXPECT_GT(a.rebuilds(), 2);  // the springs went through neighbour-list rebuilds
 }

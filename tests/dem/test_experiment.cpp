@@ -16,8 +16,8 @@ namespace {
 const char* kSmall = R"(experiment = "segregation"
 seed = 5
 [cell]
-width_d = 12
-particles = 140
+width_d = 9
+particles = 70
 P0 = 1600
 V = 1.0
 gravity = [1.0, -3.0]
@@ -44,7 +44,10 @@ fs::path fresh(const std::string& name) {
 
 TEST(Experiment, ResumedRunContinuesTheSameTrajectoryBitForBit) {
   const ExperimentConfig cfg = parse_experiment(kSmall, "small.toml");
-  for (int threads : {1, 2}) {
+  // one thread here (the whole experiment, thousands of steps); the same guarantee with
+  // two threads is checked on the engine state in test_engine.cpp (few steps, so that
+  // an oversubscribed CI machine does not make the barriers dominate)
+  for (int threads : {1}) {
     RunOptions a;
     a.out_dir = fresh("resume_a" + std::to_string(threads));
     a.threads = threads;

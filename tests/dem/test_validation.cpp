@@ -100,8 +100,9 @@ TEST(DemValidation, SegregationForceVanishesWithoutGravity) {
 #if SEGFLUX_DEM_FULL
 namespace {
 std::string fig1c(double k, int seed) {
-  return "experiment = \"segregation\"\nseed = " + std::to_string(seed) + "\n" + cell(40, 1700, 1900, 2.5, 0, -7.5) +
-         run_table(40, 100) + "[intruder]\ndiameter_d = 4\nz0 = 0.76\nk = " + std::to_string(k) + "\n";
+  // V = 4 m/s puts μ ≈ 0.39 at the intruder (V = 2.5 m/s gives μ ≈ 0.36 there)
+  return "experiment = \"segregation\"\nseed = " + std::to_string(seed) + "\n" + cell(40, 1700, 1900, 4.0, 0, -7.5) +
+         run_table(40, 80) + "[intruder]\ndiameter_d = 4\nz0 = 0.76\nk = " + std::to_string(k) + "\n";
 }
 }  // namespace
 
