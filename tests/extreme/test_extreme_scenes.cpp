@@ -278,7 +278,9 @@ TEST(ExtremeScene, PlaneShearBottomApproachingPlug) {
       expect_log_steps(s, pe, 1e-6, what);
     } else {
       for (std::size_t i = 0; i + 1 < p.cells(); ++i)
-        if (i > 0 && p.D[i - 1] == 0.0 && p.D[i] == 0.0) EXPECT_EQ(s.c[i], c0[i]) << what << " plug cell " << i;
+        if (i > 0 && p.D[i - 1] == 0.0 && p.D[i] == 0.0) {
+          EXPECT_EQ(s.c[i], c0[i]) << what << " plug cell " << i;
+        }
     }
     const double t_end = 1e3 * 0.06 * 0.06 / min_positive(p.D);
     for (const std::string m : {"implicit", "cvode"}) expect_transient_reaches_steady(p, c0, m, t_end, 1e-6, what);
@@ -506,3 +508,199 @@ TEST(ExtremeScene, HugePecletThroughAScene) {
     }
   }
 }
+
+// The silo plug of a vertical chute: D = w = 0 where |τ| ≤ μ_c P (the centre),
+// γ̇ → 0 linearly towards its edge. Only the G term acts (∂P/∂z = 0) and large
+// grains go to the walls. Each flowing region keeps its initial mass, the plug
+// cells keep c0 exactly; Pe against the formula with G from the paper.
+TEST(ExtremeScene, VerticalChutePlug) {
+  flux::SceneSpec spec;
+  spec.params = flux::VerticalChute{};
+  spec.cells = 120;
+  const flux::SceneResult r = flux::build_scene(spec, laws::default_law_set());
+  const auto& vc = std::get<flux::VerticalChute>(spec.params);
+  const solvers::Problem& p = r.problem;
+  const std::size_t nf = p.w.size();
+  EXPECT_GT(r.diagnostic("plug_cells"), 10);
+  const std::vector<double> dz = centre_gaps(p), got = face_pe(p);
+  std::vector<std::size_t> plug;
+  for (std::size_t j = 0; j < nf; ++j) {
+    const auto& f = r.faces;
+    if (f.gammadot[j] == 0.0) {
+      EXPECT_EQ(p.w[j], 0.0) << "face " << j;
+      EXPECT_EQ(p.D[j], 0.0) << "face " << j;
+      plug.push_back(j);
+      continue;
+    }
+    // |τ| = |∫ ρφ g dz| from the centre: ∂|τ|/∂z = sgn(z − W/2) ρ φ |g|.
+    const double dabs = (f.z[j] > vc.W / 2 ? 1.0 : -1.0) * spec.grain.rho * f.phi[j] * std::fabs(vc.g);
+    const double pe = pe_formula(spec.grain, 0.0, G4(f.mu[j]), f.mu[j], f.P[j], 0.0, dabs, 0.0, dz[j]);
+    EXPECT_NEAR(got[j], pe, 1e-6 * std::fabs(pe)) << "face " << j;
+    EXPECT_TRUE(f.z[j] < vc.W / 2 ? got[j] < 0 : got[j] > 0) << "face " << j << ": towards the wall";
+  }
+  ASSERT_GT(plug.size(), 10u);
+  // γ̇ → 0 smoothly: D falls monotonically from the wall to the plug edge, to a
+  // small fraction of its wall value at the last flowing face.
+  const std::size_t first = plug.front(), last = plug.back();
+  for (std::size_t j = 1; j < first; ++j) EXPECT_LT(p.D[j], p.D[j - 1]) << "face " << j;
+  for (std::size_t j = last + 2; j < nf; ++j) EXPECT_GT(p.D[j], p.D[j - 1]) << "face " << j;
+  EXPECT_LT(p.D[first - 1], 0.1 * p.D[0]);
+  std::vector<double> c0;
+  for (double z : p.centres()) c0.push_back(1.0 + 0.5 * std::sin(7.0 * z / vc.W));
+  const solvers::SteadyResult s = solvers::solve_steady(p, c0);
+  EXPECT_EQ(s.regions, 2);
+  expect_sane(p, s.c, solvers::mass(p, c0), "silo steady");
+  const double t_end = 1e3 * vc.W * vc.W / min_positive(p.D);
+  for (const std::string m : {"implicit", "cvode"}) {
+    const Outcome o = run(p, c0, m, t_end);
+    ASSERT_FALSE(o.refused) << m << ": " << o.message;
+    expect_sane(p, o.r.c, solvers::mass(p, c0), "silo " + m);
+    EXPECT_LT(rel_l1(p, o.r.c, s.c), 1e-6) << m;
+    // Mass of the region next to the wall z = 0 (cells 0..first), computed from c0 here.
+    const std::vector<double> h = p.widths();
+    double m_left0 = 0, m_left = 0;
+    for (std::size_t i = 0; i <= first; ++i) {
+      m_left0 += c0[i] * h[i];
+      m_left += o.r.c[i] * h[i];
+    }
+    EXPECT_NEAR(m_left, m_left0, 1e-12 * m_left0) << m;
+    for (std::size_t i = first + 1; i <= last; ++i) EXPECT_EQ(o.r.c[i], c0[i]) << m << " plug cell " << i;
+    EXPECT_GT(o.r.c.front(), o.r.c[first]) << m << ": enriched at the wall";
+  }
+}
+
+// Coefficients with a jump, in a user profile (z, P, τ, γ̇, φ on 201 nodes):
+// (i) γ̇ jumps ×100 at mid-height: w/D does not depend on γ̇, so the steady
+//     profile equals that of the same profile without the jump, while the
+//     transient has time scales 100 apart;
+// (ii) τ steps (μ 0.35 → 0.45): a spike of ∂|τ|/∂z one node wide; away from it
+//     Pe follows the formula on each side, and both transients reach the steady state.
+namespace {
+flux::UserProfile step_profile(double gd_lo, double gd_hi, double mu_lo, double mu_hi) {
+  flux::UserProfile u;
+  u.source = "extreme-step-profile";
+  for (int k = 0; k <= 200; ++k) {
+    const double z = 0.05 * k / 200.0, P = 3000.0 - 40000.0 * z;
+    const bool hi = k > 100;
+    u.z.push_back(z);
+    u.P.push_back(P);
+    u.tau.push_back((hi ? mu_hi : mu_lo) * P);
+    u.gammadot.push_back(hi ? gd_hi : gd_lo);
+    u.phi.push_back(0.8);
+  }
+  u.gz = -9.81;
+  return u;
+}
+}  // namespace
+
+TEST(ExtremeScene, CoefficientJumps) {
+  flux::SceneSpec spec;
+  spec.cells = 150;
+  spec.params = step_profile(1.0, 100.0, 0.4, 0.4);
+  const flux::SceneResult jump = flux::build_scene(spec, laws::default_law_set());
+  spec.params = step_profile(1.0, 1.0, 0.4, 0.4);
+  const flux::SceneResult flat = flux::build_scene(spec, laws::default_law_set());
+  const solvers::Problem& p = jump.problem;
+  EXPECT_GT(max_of(p.D), 50.0 * min_positive(p.D));
+  const std::vector<double> pe = face_pe(p), pe_flat = face_pe(flat.problem), dz = centre_gaps(p);
+  for (std::size_t j = 0; j < pe.size(); ++j) {
+    EXPECT_NEAR(pe[j], pe_flat[j], 1e-12 * std::fabs(pe_flat[j])) << "face " << j;
+    const auto& f = jump.faces;
+    const double formula = pe_formula(spec.grain, F4(0.4), G4(0.4), 0.4, f.P[j], -40000.0, -0.4 * 40000.0, -9.81, dz[j]);
+    EXPECT_NEAR(pe[j], formula, 1e-6 * std::fabs(formula)) << "face " << j;
+  }
+  std::vector<double> c0;
+  for (double z : p.centres()) c0.push_back(1.0 + 0.5 * std::cos(120.0 * z));
+  const solvers::SteadyResult s = solvers::solve_steady(p, c0), sf = solvers::solve_steady(flat.problem, c0);
+  expect_sane(p, s.c, solvers::mass(p, c0), "gammadot jump steady");
+  EXPECT_LT(rel_l1(p, s.c, sf.c), 1e-12);
+  const double t_end = 1e3 * 0.05 * 0.05 / min_positive(p.D);
+  for (const std::string m : {"implicit", "cvode"}) expect_transient_reaches_steady(p, c0, m, t_end, 1e-6, "gammadot jump");
+
+  spec.params = step_profile(10.0, 10.0, 0.35, 0.45);
+  const flux::SceneResult tj = flux::build_scene(spec, laws::default_law_set());
+  const solvers::Problem& q = tj.problem;
+  const std::vector<double> pq = face_pe(q);
+  double spike = 0;
+  for (std::size_t j = 0; j < pq.size(); ++j) {
+    const auto& f = tj.faces;
+    if (std::fabs(f.z[j] - 0.025) < 3 * 0.05 / 200.0) {  // within the node interval of the step
+      spike = std::max(spike, std::fabs(pq[j]));
+      continue;
+    }
+    const double mu = f.z[j] < 0.025 ? 0.35 : 0.45;
+    const double formula = pe_formula(spec.grain, F4(mu), G4(mu), mu, f.P[j], -40000.0, -mu * 40000.0, -9.81, dz[j]);
+    EXPECT_NEAR(pq[j], formula, 1e-6 * std::fabs(formula)) << "tau step, face " << j;
+  }
+  EXPECT_GT(spike, 5.0 * std::fabs(pq.front()));  // the step is seen as a large local force
+  const solvers::SteadyResult st = solvers::solve_steady(q, c0);
+  expect_sane(q, st.c, solvers::mass(q, c0), "tau step steady");
+  const double t2 = 1e3 * 0.05 * 0.05 / min_positive(q.D);
+  for (const std::string m : {"implicit", "cvode"}) expect_transient_reaches_steady(q, c0, m, t2, 1e-6, "tau step");
+}
+
+// Very coarse (N = 4) and very fine (N = 1e5) grids of a chute against the
+// analytic face Péclet numbers. N = 4: all five back ends to the steady state
+// (an explicit one may refuse, naming its limit). N = 1e5: the steady state,
+// and the two implicit back ends over 0.05 s (the profile has moved by 4 % by then:
+// checked), which must agree to 100·rtol.
+TEST(ExtremeScene, CoarseAndFineGrids) {
+  for (int n : {4, 100000}) {
+    const std::string what = "chute N = " + std::to_string(n);
+    const flux::SceneSpec spec = chute_spec(0.2, n);
+    const flux::SceneResult r = flux::build_scene(spec, laws::default_law_set());
+    const solvers::Problem& p = r.problem;
+    const std::vector<double> pe = chute_pe_analytic(spec, p), got = face_pe(p);
+    for (std::size_t j = 0; j < pe.size(); ++j) ASSERT_NEAR(got[j], pe[j], 1e-6 * std::fabs(pe[j])) << what << " face " << j;
+    std::vector<double> c0;
+    for (double z : p.centres()) c0.push_back(1.0 + 0.5 * std::cos(200.0 * z));
+    const double m0 = solvers::mass(p, c0);
+    const solvers::SteadyResult s = solvers::solve_steady(p, c0);
+    expect_sane(p, s.c, m0, what + " steady");
+    expect_log_steps(s, pe, 1e-6, what);
+    if (n == 4) {
+      const double t_end = 1e3 * 0.03 * 0.03 / min_positive(p.D);
+      for (const std::string& m : solvers::transient_methods()) {
+        const Outcome o = run(p, c0, m, t_end);
+        if (o.refused) {
+          EXPECT_TRUE(m == "dopri5" || m == "arkode-imex") << what << " " << m << ": " << o.message;
+          EXPECT_TRUE(names_limit(o.message)) << o.message;
+          continue;
+        }
+        expect_sane(p, o.r.c, m0, what + " " + m);
+        EXPECT_LT(rel_l1(p, o.r.c, s.c), 1e-6) << what << " " << m;
+      }
+      continue;
+    }
+    std::vector<std::vector<double>> answers;
+    for (const std::string m : {"implicit", "cvode"}) {
+      const Outcome o = run(p, c0, m, 0.05, 1e-6, 1e-10, 25.0);
+      ASSERT_FALSE(o.refused) << what << " " << m << ": " << o.message;
+      expect_sane(p, o.r.c, m0, what + " " + m);
+      answers.push_back(o.r.c);
+    }
+    EXPECT_LT(rel_l1(p, answers[0], answers[1]), 100 * 1e-6) << what;
+    EXPECT_GT(rel_l1(p, answers[0], c0), 1e-2) << what;
+  }
+}
+
+// An explicit method given a stiff scene (chute, 400 cells, run to steady
+// state: Δt ≤ Δz²/(2D) needs ~1e8 steps): it must refuse fast with a message
+// naming the limit and suggesting "implicit", or finish with the right answer.
+TEST(ExtremeScene, ExplicitMethodOnAStiffScene) {
+  const flux::SceneSpec spec = chute_spec(1e-2, 400);
+  const solvers::Problem p = flux::build_scene(spec, laws::default_law_set()).problem;
+  const std::vector<double> c0(p.cells(), 1.0);
+  const double t_end = 1e3 * 0.03 * 0.03 / min_positive(p.D);
+  for (const std::string m : {"dopri5", "arkode-imex"}) {
+    const Outcome o = run(p, c0, m, t_end, 1e-8, 1e-14, 2.0);
+    EXPECT_LT(o.wall_s, 10.0) << m;  // never hangs: max_wall_s = 2 s, projected or extrapolated
+    if (o.refused) {
+      EXPECT_TRUE(names_limit(o.message)) << m << ": " << o.message;
+      continue;
+    }
+    expect_sane(p, o.r.c, solvers::mass(p, c0), m);
+    EXPECT_LT(rel_l1(p, o.r.c, solvers::solve_steady(p, c0).c), 1e-6) << m;
+  }
+}
+
