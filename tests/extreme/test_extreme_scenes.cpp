@@ -20,6 +20,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <iostream>
 #include <limits>
 #include <numbers>
 #include <string>
@@ -497,6 +498,7 @@ TEST(ExtremeScene, HugePecletThroughAScene) {
     for (std::size_t j = 0; j < p.w.size(); ++j) transit += (p.faces[j + 2] - p.faces[j]) / std::fabs(p.w[j]);
     for (const std::string m : {"implicit", "cvode", "dopri5"}) {
       const Outcome o = run(p, c0, m, 50.0 * transit);
+      std::cout << what << ": " << m << (o.refused ? " refused: " + o.message : " finished") << "\n";
       if (o.refused) {  // explicit: allowed to refuse, naming its limit
         EXPECT_EQ(m, "dopri5") << o.message;
         EXPECT_TRUE(names_limit(o.message)) << o.message;
@@ -695,6 +697,8 @@ TEST(ExtremeScene, ExplicitMethodOnAStiffScene) {
   for (const std::string m : {"dopri5", "arkode-imex"}) {
     const Outcome o = run(p, c0, m, t_end, 1e-8, 1e-14, 2.0);
     EXPECT_LT(o.wall_s, 10.0) << m;  // never hangs: max_wall_s = 2 s, projected or extrapolated
+    std::cout << m << (o.refused ? " refused" : " finished") << " after " << o.wall_s << " s" << (o.refused ? ": " : "")
+              << o.message << "\n";
     if (o.refused) {
       EXPECT_TRUE(names_limit(o.message)) << m << ": " << o.message;
       continue;
