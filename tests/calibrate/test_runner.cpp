@@ -192,6 +192,15 @@ TEST(Calibrate, RecoversTheFakeLaws) {
     }
   }
   EXPECT_EQ(incl, 2);
+  // gradients from the momentum balance: the fake's ∂P/∂z = ρφg_z exactly, so the same F
+  FitOptions bal = c.fit;
+  bal.gradients = Gradients::balance;
+  const CalibrationResult rb = calibrate_runs(recs, bal);
+  ASSERT_TRUE(rb.laws.F && rb.laws.G);
+  for (std::size_t j = 0; j < F.values().size(); ++j)
+    EXPECT_NEAR(rb.laws.F->values()[j], F.values()[j], 1e-9 * std::fabs(F.values()[j])) << j;
+  for (std::size_t j = 0; j < G.values().size(); ++j)
+    EXPECT_NEAR(rb.laws.G->values()[j], G.values()[j], 1e-9 * std::fabs(G.values()[j])) << j;
   // outputs
   const fs::path lf = dir / "laws.h5";
   write_outputs(lf, res, recs);

@@ -83,6 +83,7 @@ RunRecord read_run(const fs::path& dir, const std::string& name, const std::stri
     }
     r.ratio = number(cfg->at_path("intruder.diameter_d").node()).value_or(0.0);
     r.d = number(cfg->at_path("material.d").node()).value_or(r.d);
+    r.rho = number(cfg->at_path("material.rho").node()).value_or(r.rho);
     r.P0 = number(cfg->at_path("cell.P0").node()).value_or(NAN);
     r.V = number(cfg->at_path("cell.V").node()).value_or(NAN);
   } else {
@@ -173,9 +174,18 @@ CalibrationResult calibrate_runs(const std::vector<RunRecord>& runs, const FitOp
         continue;
       }
       u.role = k == GravityKind::vertical ? "F" : "G";
-      const double grad = r.get(k == GravityKind::vertical ? "dPdz" : "dtaudz");
+      double grad = r.get(k == GravityKind::vertical ? "dPdz" : "dtaudz");
       double grad_err = r.opt(k == GravityKind::vertical ? "dPdz_err" : "dtaudz_err");
       if (!std::isfinite(grad_err)) grad_err = 0;
+      if (fit.gradients == Gradients::balance) {
+        const double phi = r.get("phi"), phi_err = std::isfinite(r.opt("phi_err")) ? r.opt("phi_err") : 0.0;
+        const double g = k == GravityKind::vertical ? r.gz : std::fabs(r.gx);
+        // vertical: ∂P/∂z = ρφg_z; horizontal: ∂|τ|/∂z = ±ρφ|g_x|, the sign the DEM measured
+        const double s = k == GravityKind::vertical ? 1.0 : (grad < 0 ? -1.0 : 1.0);
+        grad = s * r.rho * phi * g;
+        grad_err = r.rho * std::fabs(g) * phi_err;
+      }
+      u.grad = grad, u.grad_err = grad_err;
       if (!(mu >= mu_c)) {
         u.status = "mu = " + num(mu) + " < mu_c = " + num(mu_c) + ": discarded";
         continue;
@@ -319,7 +329,7 @@ void write_outputs(const fs::path& laws_file, const CalibrationResult& res, cons
   {
     std::ostringstream os;
     os << "run,sweep,experiment,gravity,gx,gz,ratio,P0,V,I,I_err,mu,mu_err,phi,phi_err,F_seg,F_seg_err,dPdz,"
-          "dPdz_err,dtaudz,dtaudz_err,weight,scaled,scaled_err,C_d,C_d_err,a,a_err,wall_s,particles,steady,role,status,dir\n";
+          "dPdz_err,dtaudz,dtaudz_err,weight,grad_used,grad_used_err,scaled,scaled_err,C_d,C_d_err,a,a_err,wall_s,particles,steady,role,status,dir\n";
     for (std::size_t i = 0; i < runs.size(); ++i) {
       const RunRecord& r = runs[i];
       const RunUse& u = res.uses[i];
@@ -329,7 +339,7 @@ void write_outputs(const fs::path& laws_file, const CalibrationResult& res, cons
       for (const char* k : {"I", "I_err", "mu", "mu_err", "phi", "phi_err"}) os << ',' << csv(r.opt(k));
       os << ',' << csv(u.F_seg) << ',' << csv(u.F_seg_err);
       for (const char* k : {"dPdz", "dPdz_err", "dtaudz", "dtaudz_err", "weight"}) os << ',' << csv(r.opt(k));
-      os << ',' << csv(u.scaled) << ',' << csv(u.scaled_err);
+      os << ',' << csv(u.grad) << ',' << csv(u.grad_err) << ',' << csv(u.scaled) << ',' << csv(u.scaled_err);
       for (const char* k : {"C_d", "C_d_err", "a", "a_err", "wall_s", "particles"}) os << ',' << csv(r.opt(k));
       os << ',' << r.steady << ',' << u.role << ',' << quote(u.status) << ',' << quote(r.dir.string()) << '\n';
     }

@@ -129,6 +129,8 @@ Campaign from_document(const common::Document& doc) {
   if (auto f = root.optional_table("fit")) {
     const std::string e = f->choice("estimator", {"spring", "contact", "mean"}, "spring");
     c.fit.estimator = e == "spring" ? Estimator::spring : e == "contact" ? Estimator::contact : Estimator::mean;
+    c.fit.gradients =
+        f->choice("gradients", {"measured", "balance"}, "measured") == "measured" ? Gradients::measured : Gradients::balance;
     c.fit.rheology_form = laws::rheology_form_from_string(f->choice("rheology", {"linear", "jop"}, "linear"));
     const auto r = f->numbers("I_range", 2, {c.fit.I_min, c.fit.I_max});
     if (!(r[0] >= 0 && r[1] > r[0])) f->fail("I_range", "must be [I_min, I_max] with 0 <= I_min < I_max");

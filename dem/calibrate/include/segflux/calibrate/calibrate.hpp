@@ -33,6 +33,7 @@ struct RunRecord {
   double gx = 0, gz = 0;   ///< gravity [m/s²]
   double ratio = 0;        ///< d_c/d (0: no intruder)
   double d = 1.5e-3;       ///< mean diameter [m]
+  double rho = 2500;       ///< grain density [kg/m³]
   double P0 = NAN, V = NAN;
   int steady = -1;         ///< the DEM's steadiness flag: 1, 0, or -1 when absent
   std::map<std::string, double> values;  ///< every number of the summary
@@ -52,6 +53,7 @@ struct RunUse {
   std::string status;  ///< "used" or why not
   double scaled = NAN, scaled_err = NAN;  ///< F or G of this run
   double F_seg = NAN, F_seg_err = NAN;    ///< with the chosen estimator
+  double grad = NAN, grad_err = NAN;      ///< the stress gradient F or G was divided by
 };
 
 struct AdditivityRow {

@@ -20,9 +20,16 @@
 namespace segflux::calibrate {
 
 enum class Estimator { spring, contact, mean };  ///< which F_seg of the DEM summary the fits use
+/// Stress gradients for F and G: as the DEM measured them at the intruder's height
+/// (the paper's way), or from the steady momentum balance ∂P/∂z = ρ φ g_z,
+/// |∂|τ|/∂z| = ρ φ |g_x| (DESIGN.md "Scenes"; sign of ∂|τ|/∂z from the measurement),
+/// with φ the bulk solid fraction of the run — exact for a fully developed flow and
+/// far less noisy than a local linear fit.
+enum class Gradients { measured, balance };
 
 struct FitOptions {
   Estimator estimator = Estimator::spring;
+  Gradients gradients = Gradients::measured;
   laws::RheologyForm rheology_form = laws::RheologyForm::linear;
   /// rheology runs used for μ(I), φ(I): the paper's dense regime 4e-3 < I < 0.25 (§2)
   double I_min = 4e-3, I_max = 0.25;
