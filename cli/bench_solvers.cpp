@@ -16,6 +16,8 @@
 
 #include "../bench/solvers/work_precision.hpp"
 #include "commands.hpp"
+#include "segflux/flux/scene.hpp"
+#include "segflux/laws/law_set.hpp"
 
 namespace segflux::cli {
 
@@ -30,7 +32,31 @@ struct BenchSolversOptions {
   bool verbose = false;
   std::string plot_script;
   std::size_t headline_n = 200;
+  std::string scenes = "flux";
 };
+
+// The flux module's three scene types with their default parameters and the
+// built-in law (R = 4), as bench Scenes: make(N) = build_scene(...).problem.
+std::vector<bench::Scene> flux_scenes() {
+  std::vector<bench::Scene> out;
+  const std::vector<std::pair<std::string, flux::SceneParams>> kinds{
+      {"chute", flux::Chute{}}, {"plane-shear", flux::PlaneShear{}}, {"vertical-chute", flux::VerticalChute{}}};
+  for (const auto& [name, params] : kinds) {
+    bench::Scene sc;
+    sc.name = name;
+    sc.make = [params = params](std::size_t n) {
+      flux::SceneSpec spec;
+      spec.params = params;
+      spec.cells = static_cast<int>(n);
+      return flux::build_scene(spec, laws::default_law_set()).problem;
+    };
+    const double tau = bench::relaxation_time(sc.make(200));
+    sc.t_short = 0.5 * tau;
+    sc.t_long = 50 * tau;
+    out.push_back(sc);
+  }
+  return out;
+}
 
 std::string num(double x) {
   if (std::isnan(x)) return "nan";
@@ -122,10 +148,14 @@ void run_bench_solvers(const BenchSolversOptions& o) {
   if (o.verbose) cfg.log = [](const std::string& s) { std::cout << "  " << s << '\n'; };
   const fs::path dir(o.out);
   fs::create_directories(dir);
-  const auto scenes = bench::synthetic_scenes();
-  std::cout << "segflux bench solvers" << (o.quick ? " --quick" : "") << ": scenes";
-  for (const auto& s : scenes) std::cout << ' ' << s.name;
-  std::cout << " (synthetic w(z), D(z); see bench/solvers/work_precision.hpp)\n";
+  std::vector<bench::Scene> scenes;
+  if (o.scenes == "flux") scenes = flux_scenes();
+  else if (o.scenes == "synthetic") scenes = bench::synthetic_scenes();
+  else throw std::invalid_argument("bench solvers: --scenes " + o.scenes + ": expected flux or synthetic");
+  std::cout << "segflux bench solvers" << (o.quick ? " --quick" : "") << ": " << o.scenes << " scenes";
+  for (const auto& s : scenes) std::cout << ' ' << s.name << " (t_short " << s.t_short << " s, t_long " << s.t_long << " s)";
+  std::cout << (o.scenes == "flux" ? "; flux::build_scene defaults, built-in law R = 4\n"
+                                   : "; synthetic w(z), D(z), see bench/solvers/work_precision.hpp\n");
 
   const auto rows = bench::work_precision(scenes, cfg);
   write_atomic(dir / "work_precision.csv", wp_csv(rows));
@@ -136,8 +166,10 @@ void run_bench_solvers(const BenchSolversOptions& o) {
   const auto conv = bench::convergence(scenes, cfg, ref_err);
   std::ostringstream cc, table;
   cc << "scene,N,steady_error,steady_order,transient_error,transient_order\n";
-  table << "Spatial convergence (relative L1; steady vs the analytic profile, transient at t_short vs N = "
-        << cfg.conv_sizes.back() * cfg.ref_factor << ", cvode rtol 1e-11)\n";
+  table << "Spatial convergence (relative L1; steady vs "
+        << (o.scenes == "synthetic" ? "the analytic profile" : "the SG steady state")
+        << " and transient at t_short vs N = " << cfg.conv_sizes.back() * cfg.ref_factor
+        << " (cvode rtol 1e-11))\n";
   table << "  scene            N      steady_err  order   transient_err  order\n";
   for (const auto& r : conv) {
     cc << r.scene << ',' << r.n << ',' << num(r.steady_error) << ',' << num(r.steady_order) << ','
@@ -193,6 +225,9 @@ void register_bench_solvers(CLI::App& bench) {
   cmd->add_flag("--no-plot", o->no_plot, "do not draw work_precision.png");
   cmd->add_flag("-v,--verbose", o->verbose, "print every run");
   cmd->add_option("--plot-script", o->plot_script, "path to plot_work_precision.py");
+  cmd->add_option("--scenes", o->scenes, "flux (the flux module's scenes, default parameters) or synthetic")
+      ->check(CLI::IsMember({"flux", "synthetic"}))
+      ->capture_default_str();
   cmd->add_option("--headline-n", o->headline_n, "grid size of the headline table and the figure")
       ->capture_default_str();
   cmd->callback([o] { run_bench_solvers(*o); });

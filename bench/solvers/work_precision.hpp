@@ -29,9 +29,13 @@
 //   vertical-chute plug |z − ½| < 0.2 (γ̇ = 0), γ̇ ∝ distance to it outside:
 //                 s = max(0, |z − ½| − 0.2)/0.3, D = s, w = q s sign(z − ½): to the walls
 //                 (w/D = ±q per region: exact steady state as for plane-shear)
-// with q = 10. To bench a real scene, add a Scene whose make(N) returns the
-// flux module's solvers::Problem on N cells (analytic may stay empty: the
-// steady columns then use the N = 2·N_max discrete steady state).
+// with q = 10. Real scenes: cli/bench_solvers.cpp builds Scenes from
+// flux::build_scene (--scenes flux); without an analytic profile the steady
+// convergence column uses the SG steady state on the reference grid.
+//
+// relaxation_time(p): 1/(π² D̄/L² + w̄²/(4D̄)) with D̄, w̄ the face means — the
+// decay time of the slowest mode for constant coefficients, used to set
+// t_short = 0.5 τ and t_long = 50 τ for scenes without hand-chosen times.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -143,6 +147,18 @@ inline std::vector<Scene> synthetic_scenes(double q = 10.0) {
                  return c;
                }});
   return s;
+}
+
+inline double relaxation_time(const Problem& p) {
+  const double L = p.faces.back() - p.faces.front();
+  double Dm = 0, wm = 0;
+  for (std::size_t f = 0; f < p.D.size(); ++f) {
+    Dm += p.D[f];
+    wm += std::fabs(p.w[f]);
+  }
+  Dm /= static_cast<double>(std::max<std::size_t>(1, p.D.size()));
+  wm /= static_cast<double>(std::max<std::size_t>(1, p.w.size()));
+  return 1.0 / (M_PI * M_PI * Dm / (L * L) + wm * wm / (4 * Dm));
 }
 
 inline double rel_l1(const Problem& p, const std::vector<double>& a, const std::vector<double>& b) {
@@ -296,6 +312,9 @@ inline std::vector<ConvRow> convergence(const std::vector<Scene>& scenes, const 
     const auto fine = reference_run(pf, std::vector<double>(nref, 1.0), sc.t_short).c;
     const auto half = reference_run(ph, std::vector<double>(nref / 2, 1.0), sc.t_short).c;
     ref_error.emplace_back(sc.name, rel_l1(ph, restrict_to(fine, nref / 2), half) / 3.0);
+    // Without an analytic profile, the steady reference is the SG steady state on the fine grid.
+    const std::vector<double> steady_fine =
+        sc.analytic ? std::vector<double>{} : solvers::solve_steady(pf, std::vector<double>(nref, 1.0)).c;
     std::vector<ConvRow> rows;
     for (std::size_t n : cfg.conv_sizes) {
       ConvRow r;
@@ -305,6 +324,7 @@ inline std::vector<ConvRow> convergence(const std::vector<Scene>& scenes, const 
       const std::vector<double> c0(n, 1.0);
       const auto steady = solvers::solve_steady(p, c0).c;
       if (sc.analytic) r.steady_error = rel_l1(p, steady, sc.analytic(p));
+      else r.steady_error = rel_l1(p, steady, restrict_to(steady_fine, n));
       const auto tr = reference_run(p, c0, sc.t_short).c;
       r.transient_error = rel_l1(p, tr, restrict_to(fine, n));
       if (!rows.empty()) {
