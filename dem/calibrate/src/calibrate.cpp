@@ -128,7 +128,8 @@ CalibrationResult calibrate_runs(const std::vector<RunRecord>& runs, const FitOp
       u.status = "I = " + num(I) + " outside I_range";
       continue;
     }
-    const double mu_err = r.opt("mu_err"), phi_err = r.opt("phi_err");
+    const char* mu_key = fit.rheology_mu_bulk ? "mu_bulk" : "mu";
+    const double mu_err = r.opt(std::string(mu_key) + "_err"), phi_err = r.opt("phi_err");
     if (!(mu_err > 0) || !(phi_err > 0)) {
       u.status = "no positive mu_err/phi_err";
       res.notes.push_back("run " + r.name + ": rheology point without errors (mu_err = " + num(mu_err) +
@@ -136,7 +137,7 @@ CalibrationResult calibrate_runs(const std::vector<RunRecord>& runs, const FitOp
       continue;
     }
     u.status = "used";
-    rp.push_back({I, r.opt("I_err"), r.get("mu"), mu_err, r.get("phi"), phi_err, r.name});
+    rp.push_back({I, r.opt("I_err"), r.get(mu_key), mu_err, r.get("phi"), phi_err, r.name});
   }
   double mu_c = fit.mu_c_fallback;
   if (!rp.empty()) {

@@ -30,6 +30,9 @@ enum class Gradients { measured, balance };
 struct FitOptions {
   Estimator estimator = Estimator::spring;
   Gradients gradients = Gradients::measured;
+  /// μ of the rheology runs: the summary's `mu` (the DEM's: top-wall |τ|/P) or
+  /// `mu_bulk` (slab profiles over the same bulk region as γ̇, hence I)
+  bool rheology_mu_bulk = false;
   laws::RheologyForm rheology_form = laws::RheologyForm::linear;
   /// rheology runs used for μ(I), φ(I): the paper's dense regime 4e-3 < I < 0.25 (§2)
   double I_min = 4e-3, I_max = 0.25;
