@@ -118,3 +118,24 @@ TEST(Campaign, ErrorsNameFileLineKeyAndValue) {
                 "base.experiment"),
             std::string::npos);
 }
+
+TEST(Campaign, FitOptions) {
+  std::string t = kCampaign;
+  t.replace(t.find("estimator = \"contact\""), 21,
+            "estimator = \"mean\"\ngradients = \"balance\"\nrheology_mu = \"bulk\"\nrheology = \"jop\"\n"
+            "ratio_interpolation = \"log\"\nI_range = [0.01, 0.2]");
+  const Campaign c = parse_campaign(t, "c.toml");
+  EXPECT_EQ(c.fit.estimator, Estimator::mean);
+  EXPECT_EQ(c.fit.gradients, Gradients::balance);
+  EXPECT_TRUE(c.fit.rheology_mu_bulk);
+  EXPECT_EQ(c.fit.rheology_form, segflux::laws::RheologyForm::jop);
+  EXPECT_EQ(c.fit.ratio_interpolation, segflux::laws::RatioInterpolation::log);
+  EXPECT_DOUBLE_EQ(c.fit.I_min, 0.01);
+  EXPECT_DOUBLE_EQ(c.fit.I_max, 0.2);
+  const Campaign d = parse_campaign(kCampaign, "c.toml");  // defaults
+  EXPECT_EQ(d.fit.gradients, Gradients::measured);
+  EXPECT_FALSE(d.fit.rheology_mu_bulk);
+  std::string bad = kCampaign;
+  bad.replace(bad.find("estimator = \"contact\""), 21, "gradients = \"local\"");
+  EXPECT_NE(error_of(bad).find("fit.gradients"), std::string::npos) << error_of(bad);
+}
