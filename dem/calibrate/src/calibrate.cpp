@@ -227,11 +227,21 @@ CalibrationResult calibrate_runs(const std::vector<RunRecord>& runs, const FitOp
   if (unsteady)
     res.notes.push_back(std::to_string(unsteady) + " fitted run(s) were not found steady by the DEM (steady = false)");
   const auto interp = fit.ratio_interpolation;
+  std::vector<std::string> unbuilt;
   auto build = [&](const char* name, const char* xname, const std::vector<TablePoint>& p,
                    const std::vector<double>& edges, BinCentre c, bool indep) -> std::optional<laws::Table> {
     res.table_points[name] = static_cast<int>(p.size());
     if (p.empty()) return std::nullopt;
-    BinnedTable b = bin_table(name, xname, p, edges, c, interp, indep);
+    BinnedTable b;
+    try {
+      b = bin_table(name, xname, p, edges, c, interp, indep);
+    } catch (const std::invalid_argument& e) {
+      // e.g. a partial campaign with runs in one bin: the table is left out, and said so
+      res.notes.push_back(std::string("table ") + name + " left out: " + e.what());
+      unbuilt.push_back(std::string(name) + " absent (" + e.what() + ")");
+      res.table_points[name] = 0;
+      return std::nullopt;
+    }
     if (b.used < static_cast<int>(p.size()))
       res.notes.push_back(std::string("table ") + name + ": " + std::to_string(p.size() - b.used) +
                           " run(s) outside the bin edges, not used");
@@ -247,10 +257,11 @@ CalibrationResult calibrate_runs(const std::vector<RunRecord>& runs, const FitOp
   L.G = build("G", "mu", Gp, fit.mu_edges, BinCentre::arithmetic, false);
   L.drag = build("drag", "I", Cp, fit.I_edges, BinCentre::geometric, false);
   L.diffusivity = build("diffusivity", "I", Ap, fit.I_edges, BinCentre::geometric, true);
-  if (!L.F) provisional.push_back("F absent (no vertical-gravity segregation runs)");
-  if (!L.G) provisional.push_back("G absent (no horizontal-gravity segregation runs)");
-  if (!L.drag) provisional.push_back("drag absent (no drag runs)");
-  if (!L.diffusivity) provisional.push_back("diffusivity absent (no diffusion runs)");
+  if (!L.F && Fp.empty()) provisional.push_back("F absent (no vertical-gravity segregation runs)");
+  if (!L.G && Gp.empty()) provisional.push_back("G absent (no horizontal-gravity segregation runs)");
+  if (!L.drag && Cp.empty()) provisional.push_back("drag absent (no drag runs)");
+  if (!L.diffusivity && Ap.empty()) provisional.push_back("diffusivity absent (no diffusion runs)");
+  provisional.insert(provisional.end(), unbuilt.begin(), unbuilt.end());
   L.provisional = !provisional.empty();
   for (std::size_t i = 0; i < provisional.size(); ++i) L.provisional_parts += (i ? "; " : "") + provisional[i];
   // --- additivity (fig. 5): every segregation run with gravity, against eq. (3.3)

@@ -73,7 +73,7 @@ struct TablePoint {
 enum class BinCentre { arithmetic, geometric };
 
 struct BinnedTable {
-  laws::Table table;
+  laws::Table table;  ///< default-constructed until bin_table fills it
   std::vector<double> measured_mask;  ///< 1 where the node has runs, 0 where filled (row-major)
   int used = 0;                       ///< points that went into a node
 };
