@@ -4,11 +4,12 @@ velocity and stress profiles for g = 0, vertical and horizontal gravity.
 Usage: fig2.py LAWS.h5 [-o fig2.png]"""
 import numpy as np
 
-from figlib import args, finite, mu_of_I, plt, profiles, rheology, runs, save
+from figlib import args, finite, fit_report, mu_of_I, plt, profiles, rheology, runs, save
 
 a = args("fig2", "rheology and profiles")
 rs = runs(a.laws)
 rh = rheology(a.laws)
+mu_col = fit_report(a.laws).get("rheology", {}).get("mu_column", "mu")  # what the μ(I) fit used
 fig, ax = plt.subplots(2, 4, figsize=(15, 7))
 pts = [r for r in rs if r["experiment"] == "rheology" and r["gravity"] == "none" and finite(r["I"], r["mu"])]
 used = [r for r in pts if r["status"] == "used"]
@@ -16,8 +17,8 @@ other = [r for r in pts if r["status"] != "used"]
 for sel, mk, lab in ((used, "o", "fitted"), (other, "x", "not fitted")):
     if sel:
         I = [r["I"] for r in sel]
-        ax[0, 0].errorbar(I, [r["mu"] for r in sel], xerr=[r["I_err"] for r in sel],
-                          yerr=[r["mu_err"] for r in sel], fmt=mk, label=lab)
+        ax[0, 0].errorbar(I, [r[mu_col] for r in sel], xerr=[r["I_err"] for r in sel],
+                          yerr=[r[mu_col + "_err"] for r in sel], fmt=mk, label=f"{lab} ({mu_col})")
         ax[1, 0].errorbar(I, [r["phi"] for r in sel], xerr=[r["I_err"] for r in sel],
                           yerr=[r["phi_err"] for r in sel], fmt=mk, label=lab)
 Imax = max([r["I"] for r in pts] + [0.25])
@@ -55,7 +56,8 @@ for col, (grav, title) in enumerate((("none", "g = 0"), ("vertical", "vertical g
     z = p["z"] - p["z"].min()
     h = z.max() if z.max() > 0 else 1.0
     ax[0, col].errorbar(p["vx"] / r["V"], z / h, xerr=p["vx_err"] / r["V"], fmt=".-")
-    ax[0, col].set(xlabel="$v_x/V$", ylabel="z/h", title=f"({'ceg'[col - 1]}) {title}: {r['run']}"[:60])
+    ax[0, col].set(xlabel="$v_x/V$", ylabel="z/h", title=f"({'ceg'[col - 1]}) {title}")
+    ax[0, col].text(0.02, 0.98, r["run"], transform=ax[0, col].transAxes, fontsize=6, va="top")
     ax[1, col].errorbar(p["P"], z / h, xerr=p["P_err"], fmt=".-", label="P")
     ax[1, col].errorbar(np.abs(p["tau"]), z / h, xerr=p["tau_err"], fmt=".-", label="|τ|")
     ax[1, col].set(xlabel="stress [Pa]", ylabel="z/h", title=f"({'dfh'[col - 1]}) {title}")

@@ -104,6 +104,16 @@ def profiles(run_dir):
         return {k: f["profiles"][k][()] for k in f["profiles"]}
 
 
+def fit_report(laws):
+    """LAWS.fit.toml as a dict ({} when absent)."""
+    import tomllib
+    p = sibling(laws, "fit.toml")
+    if not os.path.exists(p):
+        return {}
+    with open(p, "rb") as f:
+        return tomllib.load(f)
+
+
 def save(fig, path):
     fig.tight_layout()
     fig.savefig(path, dpi=120)

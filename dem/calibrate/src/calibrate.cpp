@@ -139,6 +139,7 @@ CalibrationResult calibrate_runs(const std::vector<RunRecord>& runs, const FitOp
     u.status = "used";
     rp.push_back({I, r.opt("I_err"), r.get(mu_key), mu_err, r.get("phi"), phi_err, r.name});
   }
+  res.rheology_mu_column = fit.rheology_mu_bulk ? "mu_bulk" : "mu";
   double mu_c = fit.mu_c_fallback;
   if (!rp.empty()) {
     res.rheology = fit_rheology(rp, fit.rheology_form);
@@ -340,7 +341,7 @@ void write_outputs(const fs::path& laws_file, const CalibrationResult& res, cons
   laws::write_law_file(laws_file.string(), res.laws);
   {
     std::ostringstream os;
-    os << "run,sweep,experiment,gravity,gx,gz,ratio,P0,V,I,I_err,mu,mu_err,phi,phi_err,F_seg,F_seg_err,dPdz,"
+    os << "run,sweep,experiment,gravity,gx,gz,ratio,P0,V,I,I_err,mu,mu_err,mu_bulk,mu_bulk_err,phi,phi_err,F_seg,F_seg_err,dPdz,"
           "dPdz_err,dtaudz,dtaudz_err,weight,grad_used,grad_used_err,scaled,scaled_err,C_d,C_d_err,a,a_err,wall_s,particles,steady,role,status,dir\n";
     for (std::size_t i = 0; i < runs.size(); ++i) {
       const RunRecord& r = runs[i];
@@ -348,7 +349,8 @@ void write_outputs(const fs::path& laws_file, const CalibrationResult& res, cons
       os << quote(r.name) << ',' << quote(r.sweep) << ',' << r.experiment << ','
          << (u.role == "F" ? "vertical" : u.role == "G" ? "horizontal" : to_string(classify_gravity(r.gx, r.gz, 1e-9))) << ',' << csv(r.gx) << ',' << csv(r.gz) << ','
          << csv(r.ratio) << ',' << csv(r.P0) << ',' << csv(r.V);
-      for (const char* k : {"I", "I_err", "mu", "mu_err", "phi", "phi_err"}) os << ',' << csv(r.opt(k));
+      for (const char* k : {"I", "I_err", "mu", "mu_err", "mu_bulk", "mu_bulk_err", "phi", "phi_err"})
+        os << ',' << csv(r.opt(k));
       os << ',' << csv(u.F_seg) << ',' << csv(u.F_seg_err);
       for (const char* k : {"dPdz", "dPdz_err", "dtaudz", "dtaudz_err", "weight"}) os << ',' << csv(r.opt(k));
       os << ',' << csv(u.grad) << ',' << csv(u.grad_err) << ',' << csv(u.scaled) << ',' << csv(u.scaled_err);
@@ -378,6 +380,7 @@ void write_outputs(const fs::path& laws_file, const CalibrationResult& res, cons
                                        {"date", res.laws.provenance.date}});
     const laws::Rheology& R = res.laws.rheology;
     toml::table rh{{"form", laws::to_string(R.form)}, {"calibrated", res.rheology.has_value()},
+                   {"mu_column", res.rheology_mu_column},
                    {"mu_c", R.mu_c}, {"mu_c_err", R.mu_c_err}, {"phi_c", R.phi_c}, {"phi_c_err", R.phi_c_err},
                    {"a_phi", R.a_phi}, {"a_phi_err", R.a_phi_err}};
     if (R.form == laws::RheologyForm::linear)

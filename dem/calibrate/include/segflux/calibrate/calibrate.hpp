@@ -64,6 +64,7 @@ struct AdditivityRow {
 struct CalibrationResult {
   laws::LawSet laws;
   std::optional<RheologyFit> rheology;
+  std::string rheology_mu_column = "mu";  ///< summary key the μ(I) fit used (mu | mu_bulk)
   std::vector<RunUse> uses;  ///< parallel to the runs given
   std::vector<AdditivityRow> additivity;
   std::map<std::string, int> table_points;  ///< runs behind each table
