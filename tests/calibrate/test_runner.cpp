@@ -171,8 +171,17 @@ TEST(Calibrate, RecoversTheFakeLaws) {
   }
   EXPECT_GE(checked, 3);
   const auto& G = *res.laws.G;
-  for (std::size_t i = 0; i < G.x().size(); ++i)
-    if (G.counts()[i] == 1) EXPECT_LT(G.values()[i], 0);  // G < 0: sinks along +∂|τ|/∂z
+  ASSERT_EQ(G.ratios().size(), 1u);
+  int checked_g = 0;
+  for (double z0 : {0.5, 0.6, 0.7}) {  // one run per node: the node is that run's G (< 0: sinks)
+    const double mu = mu_b + 0.3 * (z0 - 0.5);
+    for (std::size_t i = 0; i < G.x().size(); ++i)
+      if (std::fabs(G.x()[i] - mu) <= 0.01 + 1e-12 && G.counts()[i] == 1) {
+        EXPECT_NEAR(G.values()[i], G4(mu), 1e-6 * std::fabs(G4(mu)));
+        ++checked_g;
+      }
+  }
+  EXPECT_GE(checked_g, 2);
   // R = 2 and 6 rows: the fake's s(R) = 0.5 + R/8 relative to R = 4 at the measured node
   const double mu6 = mu_b + 0.3 * 0.1;
   EXPECT_NEAR(F(mu6, 6.0, segflux::laws::OutOfRange::clamp) / F(mu6, 4.0, segflux::laws::OutOfRange::clamp),
