@@ -78,8 +78,10 @@ ExperimentConfig from_document(const common::Document& doc) {
     if (in) {
       c.cell.dc_d = in->positive("diameter_d", 4.0);
       if (c.cell.dc_d >= c.cell.width_d / 2) in->fail("diameter_d", "must be below half the cell width");
-      c.z0_frac = in->positive("z0", c.z0_frac);
-      if (c.z0_frac >= 1) in->fail("z0", "must be in (0, 1): a fraction of the gap");
+      // a fraction of the gap; a soft trap may need its centre outside the cell (−1..2)
+      // so that the intruder's equilibrium k(z̄ − z0) = F_seg − weight lies inside it
+      c.z0_frac = in->number("z0", c.z0_frac);
+      if (c.z0_frac < -1 || c.z0_frac > 2) in->fail("z0", "must be in [-1, 2] (a fraction of the gap)");
     }
     if (c.kind == ExperimentKind::drag) {
       c.intruder_mode = IntruderMode::force;

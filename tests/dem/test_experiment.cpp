@@ -114,7 +114,7 @@ TEST(Experiment, BadFilesNameFileLineAndKey) {
   expect_error("experiment = \"drag\"\n", "intruder");                               // drag needs a force
   expect_error("experiment = \"rheology\"\n[cell]\ngravity = [1.0]\n", "gravity");  // two components
   expect_error("experiment = \"rheology\"\n[numerics]\ndt_fraction = 0.5\n", "dt_fraction");
-  expect_error("experiment = \"segregation\"\n[intruder]\nz0 = 1.5\n", "z0");
+  expect_error("experiment = \"segregation\"\n[intruder]\nz0 = 2.5\n", "z0");
 }
 
 TEST(Experiment, BlowUpSaysWhatWhereWhenAndSavesTheState) {

@@ -100,9 +100,14 @@ TEST(DemValidation, SegregationForceVanishesWithoutGravity) {
 #if SEGFLUX_DEM_FULL
 namespace {
 std::string fig1c(double k, int seed) {
-  // V = 4 m/s puts μ ≈ 0.39 at the intruder (V = 2.5 m/s gives μ ≈ 0.36 there)
+  // V = 4 m/s puts μ ≈ 0.4 at the intruder (V = 2.5 m/s gives μ ≈ 0.36 there). The trap
+  // centre is placed so that, if F_seg = 2 m_c g (the paper), the intruder's equilibrium
+  // k (z̄ − z0) = F_seg − m_c g sits at 0.76 h: z0/h = 0.76 − m_c g / (k h), h ≈ 43 d.
+  const double weight = 2500 * 3.14159265 * 36e-6 / 4 * 7.5, h = 43 * 1.5e-3;
+  const double z0 = 0.76 - weight / (k * h);
   return "experiment = \"segregation\"\nseed = " + std::to_string(seed) + "\n" + cell(40, 1700, 1900, 4.0, 0, -7.5) +
-         run_table(40, 80) + "[intruder]\ndiameter_d = 4\nz0 = 0.76\nk = " + std::to_string(k) + "\n";
+         run_table(40, 80) + "[intruder]\ndiameter_d = 4\nz0 = " + std::to_string(z0) + "\nk = " + std::to_string(k) +
+         "\n";
 }
 }  // namespace
 
