@@ -4,6 +4,7 @@
 // (`segflux dem RUN.toml -o RUNDIR`), skipping finished runs, then fits the laws
 // (dem/calibrate) and writes LAWS.h5 with LAWS.runs.csv, LAWS.additivity.csv and
 // LAWS.fit.toml beside it. Campaign format and outputs: dem/calibrate/README.md.
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -78,14 +79,25 @@ void register_calibrate(CLI::App& app) {
     }
     if (o->dry_run) {
       int done = 0;
+      double done_cost = 0, done_wall = 0, todo_cost = 0;
       for (const auto& r : c.runs) {
         const bool fin = calibrate::run_finished(runs_dir, r);
         done += fin;
+        if (fin) {
+          const double w = calibrate::read_run(runs_dir / r.name, r.name, r.sweep).opt("wall_s");
+          if (std::isfinite(w)) done_cost += calibrate::relative_cost(r), done_wall += w;
+        } else {
+          todo_cost += calibrate::relative_cost(r);
+        }
         std::printf("%-8s %-12s %s\n", fin ? "done" : "pending", r.experiment.c_str(), r.name.c_str());
       }
       std::printf("campaign %s: %zu runs (%d done, %zu pending) in %s; %d jobs x %d threads\n", c.name.c_str(),
                   c.runs.size(), done, c.runs.size() - static_cast<std::size_t>(done), runs_dir.string().c_str(),
                   jobs, threads);
+      if (done_cost > 0)
+        std::printf("estimated remaining: %.0f s of wall time (from the %.0f s of the finished runs, scaled by "
+                    "particles x strain / V)\n",
+                    todo_cost * done_wall / done_cost / jobs, done_wall);
       return;
     }
     calibrate::RunnerOptions ro;

@@ -39,6 +39,18 @@ int available_cores() {
 
 bool run_finished(const fs::path& runs_dir, const RunSpec& r) { return fs::exists(runs_dir / r.name / "summary.toml"); }
 
+// Relative cost of a run for the ETA: particle-steps ∝ particles × strain / V at a
+// fixed gap and time step (steps per unit strain ∝ h/(V Δt)). Defaults are the DEM's.
+double relative_cost(const RunSpec& r) {
+  const toml::table& t = r.table;
+  const double n = t.at_path("cell.particles").value<double>().value_or(1700.0);
+  const double V = t.at_path("cell.V").value<double>().value_or(2.5);
+  const double strain = t.at_path("run.steady_min").value<double>().value_or(2.0) +
+                        t.at_path("run.measure_strain").value<double>().value_or(10.0) + 1.0;  // + compaction
+  return n * strain / std::max(V, 1e-3);
+}
+
+
 namespace {
 
 std::string fmt_duration(double s) {
@@ -60,17 +72,6 @@ std::string last_line(const fs::path& log) {
   while (std::getline(f, line))
     if (!line.empty()) last = line;
   return last;
-}
-
-// Relative cost of a run for the ETA: particle-steps ∝ particles × strain / V at a
-// fixed gap and time step (steps per unit strain ∝ h/(V Δt)). Defaults are the DEM's.
-double relative_cost(const RunSpec& r) {
-  const toml::table& t = r.table;
-  const double n = t.at_path("cell.particles").value<double>().value_or(1700.0);
-  const double V = t.at_path("cell.V").value<double>().value_or(2.5);
-  const double strain = t.at_path("run.steady_min").value<double>().value_or(2.0) +
-                        t.at_path("run.measure_strain").value<double>().value_or(10.0) + 1.0;  // + compaction
-  return n * strain / std::max(V, 1e-3);
 }
 
 struct Child {

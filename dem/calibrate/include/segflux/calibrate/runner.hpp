@@ -41,6 +41,10 @@ std::string dem_executable();
 
 bool run_finished(const std::filesystem::path& runs_dir, const RunSpec& r);
 
+/// Relative cost of a run (for ETAs): particles × (steady_min + measure_strain + 1) / V,
+/// since the steps per unit strain scale as h/(V Δt); DEM defaults where a key is absent.
+double relative_cost(const RunSpec& r);
+
 /// Write the experiment files and run the unfinished runs. Throws
 /// std::runtime_error when a child cannot be started; a run that fails is
 /// reported (its log kept), the others go on.
