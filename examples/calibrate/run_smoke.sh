@@ -7,10 +7,10 @@ set -eu
 exe=$1 src=$2 out=$3
 rm -rf "$out"
 mkdir -p "$out"
-"$exe" calibrate "$src/smoke.toml" -o "$out/laws.h5" --jobs 2
+"$exe" calibrate "$src/smoke.toml" -o "$out/laws.h5"
 "$exe" predict "$src/smoke_scene.toml" --laws "$out/laws.h5" -o "$out/predict"
 test -s "$out/predict/summary.toml" || test -n "$(ls "$out/predict")"
 # resumable: nothing is run again
-"$exe" calibrate "$src/smoke.toml" -o "$out/laws.h5" --jobs 2 2>"$out/second.err"
+"$exe" calibrate "$src/smoke.toml" -o "$out/laws.h5" 2>"$out/second.err"
 grep -q "17 runs: 17 already done, 0 to run" "$out/second.err"
 echo "smoke chain OK"
