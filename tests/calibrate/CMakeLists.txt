@@ -22,7 +22,7 @@ if(TARGET segflux)
   add_test(NAME calibrate_cli_fake
            COMMAND ${CMAKE_COMMAND} -E env SEGFLUX_CALIBRATE_DEM=$<TARGET_FILE:fake_dem>
                    $<TARGET_FILE:segflux> calibrate ${CMAKE_CURRENT_SOURCE_DIR}/fake_campaign.toml
-                   -o ${_fake_out}/laws.h5 --runs-dir ${_fake_out}/runs --jobs 2)
+                   -o ${_fake_out}/laws.h5 --runs-dir ${_fake_out}/runs)
   set_tests_properties(calibrate_cli_fake PROPERTIES LABELS unit FIXTURES_SETUP calibrate_fake
                        PASS_REGULAR_EXPRESSION "provisional: no" FIXTURES_REQUIRED calibrate_fake_clean)
   add_test(NAME calibrate_cli_fake_laws COMMAND check_calibrated_laws ${_fake_out}/laws.h5 F G drag diffusivity)
