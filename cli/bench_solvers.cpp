@@ -52,7 +52,7 @@ std::vector<bench::Scene> flux_scenes() {
     };
     const double tau = bench::relaxation_time(sc.make(200));
     sc.t_short = 0.5 * tau;
-    sc.t_long = 50 * tau;
+    sc.t_long = 200 * tau;  // 50 τ left a 1e-9 plateau: 1/τ overestimates the slowest decay rate ~2.5×
     out.push_back(sc);
   }
   return out;

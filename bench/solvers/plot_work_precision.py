@@ -24,6 +24,7 @@ except ImportError as e:  # the CLI turns the exit status into an error message
 
 METHODS = ["implicit", "cvode", "arkode-imex", "dopri5", "rosenbrock4"]
 MARKERS = dict(zip(METHODS, "osD^v"))
+COLORS = dict(zip(METHODS, ["C0", "C1", "C2", "C3", "C4"]))  # fixed, even when a method has no points
 
 
 def main():
@@ -50,7 +51,7 @@ def main():
                               and r["method"] == m), reverse=True)
                 pts = [(t, w, max(e, 1e-17)) for t, w, e in pts if math.isfinite(e) and w > 0]
                 if pts:
-                    ax.loglog([p[1] for p in pts], [p[2] for p in pts], marker=MARKERS[m], label=m)
+                    ax.loglog([p[1] for p in pts], [p[2] for p in pts], marker=MARKERS[m], color=COLORS[m], label=m)
             ax.set_title("%s, N = %d — %s" % (scene, a.n, title), fontsize=9)
             ax.set_xlabel("wall time [s]")
             ax.set_ylabel("relative L1 error")

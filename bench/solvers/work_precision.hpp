@@ -35,7 +35,7 @@
 //
 // relaxation_time(p): 1/(π² D̄/L² + w̄²/(4D̄)) with D̄, w̄ the face means — the
 // decay time of the slowest mode for constant coefficients, used to set
-// t_short = 0.5 τ and t_long = 50 τ for scenes without hand-chosen times.
+// t_short = 0.5 τ and t_long = 200 τ for scenes without hand-chosen times.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
