@@ -398,8 +398,15 @@ void Driver::loop() {
   const long steps0 = sys.steps();
   const std::filesystem::path ckpt = opt.out_dir / "checkpoint.bin";
   const double total_strain = c.steady_max + c.measure_strain;
+  double strain0 = sys.strain(), shear_el0 = 0;
+  bool shear_seen = phase != kCompact;
   auto progress = [&](bool force) {
     const auto now = clock::now();
+    if (!shear_seen && phase != kCompact) {  // the shear just started: time the strain from here
+      shear_seen = true;
+      strain0 = sys.strain();
+      shear_el0 = std::chrono::duration<double>(now - t0).count();
+    }
     if (!opt.progress || (!force && now - last_print < std::chrono::seconds(2))) return;
     last_print = now;
     const double el = std::chrono::duration<double>(now - t0).count();
@@ -408,11 +415,13 @@ void Driver::loop() {
     double planned = phase == kMeasure ? meas_start + c.measure_strain
                      : steady            ? sys.strain() + c.measure_strain
                                          : total_strain;
-    const double rate = el > 0 ? (sys.strain() - 0) / el : 0;
-    (void)rate;
-    const double strain_rate_wall = el > 0 && sys.steps() > steps0 ? (c.V / std::max(sys.gap(), 1e-12)) * sys.params().dt *
-                                                                         static_cast<double>(sys.steps() - steps0) / el
-                                                                   : 0;
+    // strain per wall second: measured since shearing started in this session, else
+    // predicted from V/h and the step rate (compaction has no strain)
+    const double sheared = sys.strain() - strain0;
+    const double step_rate = el > 0 ? static_cast<double>(sys.steps() - steps0) / el : 0;
+    const double strain_rate_wall = sheared > 0 && el > shear_el0
+                                        ? sheared / (el - shear_el0)
+                                        : c.V / std::max(sys.gap(), 1e-12) * sys.params().dt * step_rate;
     const double eta = strain_rate_wall > 0 ? (planned - sys.strain()) / strain_rate_wall : 0;
     std::fprintf(stderr, "segflux dem: %-22s step %ld  strain %.3f / %.3f  %.3g particle-steps/s  ETA %.0f s\n",
                  names[phase], sys.steps(), sys.strain(), planned, ps, std::max(eta, 0.0));
