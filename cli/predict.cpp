@@ -1,6 +1,6 @@
 // `segflux predict [SCENE.toml] [-o DIR] [--transient T] [--method NAME] [--laws FILE] [--plot]`
 //
-// Reads a scene (TOML, schema in flux/README.md; without SCENE the built-in
+// Reads a scene (TOML, schema in README.md; without SCENE the built-in
 // default below: the paper's shear cell), builds its fields with
 // flux::build_scene, solves the steady state (always) and, with --transient T
 // or [solve] t_end, the transient from the initial profile, and writes
@@ -41,8 +41,13 @@ namespace fs = std::filesystem;
 using common::Section;
 
 /// The transient back end when neither --method nor [solve] method names one.
-/// One constant: the lead sets it from the solver benchmark.
-constexpr const char* kDefaultTransientMethod = "implicit";
+/// Chosen from `segflux bench solvers` (bench/solvers/results, README "Accuracy
+/// and cost"): at the promised rtol = 1e-6, CVODE is the fastest back end whose
+/// measured error stays within the tolerance on short and long horizons of the
+/// three scene types and that never refuses. `implicit` (TR-BDF2) is faster to
+/// the steady state but its global error at rtol 1e-6 is ≈ 8× rtol; dopri5 is
+/// faster on short horizons but refuses stiff (long, fine-grid) problems.
+constexpr const char* kDefaultTransientMethod = "cvode";
 
 /// The built-in default scene: the paper's shear cell (GFP 2016 §2, fig. 2e,f):
 /// vertical gravity 7.5 m/s², P₀ = 1600 Pa, V = 2.5 m/s, h = 40 d, d = 1.5 mm,
@@ -541,7 +546,7 @@ void register_predict(CLI::App& app) {
   auto o = std::make_shared<PredictOptions>();
   CLI::App* sub = app.add_subcommand(
       "predict", "Predict the steady (and transient) concentration profile of dilute large grains in a scene");
-  sub->add_option("scene", o->scene, "Scene file (TOML; see flux/README.md). Default: the built-in paper cell");
+  sub->add_option("scene", o->scene, "Scene file (TOML; see README.md). Default: the built-in paper cell");
   sub->add_option("-o,--output", o->out, "Output directory")->capture_default_str();
   sub->add_option("--transient", o->transient, "Also integrate the transient from the initial profile to T [s]");
   sub->add_option("--method", o->method,

@@ -1,6 +1,6 @@
 // The mechanical fields of the analytic scenes (plane shear, chute, vertical
 // chute): momentum balance dP/dz = ρφ g_z, dτ/dz = −ρφ g_x with φ = φ(I(|τ|/P))
-// (conventions and formulas in scene.hpp and flux/README.md).
+// (conventions and formulas in scene.hpp and README.md).
 //
 // Why RK4 on a fine sub-grid rather than the closed forms: φ depends on I and
 // hence on the local stress ratio, so P and τ are linear only when a_φ = 0; the

@@ -1,6 +1,6 @@
 // Law file: one LawSet in HDF5 (C++ API, H5Cpp.h).
 //
-// Schema, format_version 1 (also in laws/README.md, "Law file"):
+// Schema, format_version 1 (also in README.md, "Law file"):
 //   /                      attributes
 //     format               string  "segflux-laws"
 //     format_version       int     1

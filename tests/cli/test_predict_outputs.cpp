@@ -1,5 +1,5 @@
 // What `segflux predict` writes: runs the built binary on a scene and reads
-// profile.csv, profile.h5 and summary.toml back (flux/README.md "Outputs").
+// profile.csv, profile.h5 and summary.toml back (README.md, segflux predict).
 #include <gtest/gtest.h>
 
 #include <sys/wait.h>

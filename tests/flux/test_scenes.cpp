@@ -1,4 +1,4 @@
-// Each scene's fields against formulas derived by hand here (flux/README.md),
+// Each scene's fields against formulas derived by hand here (README.md),
 // sign conventions (scene.hpp), and "a scene needs only what it uses".
 //
 // Most checks use the built-in law set with a_phi = 0 (φ = φ_c constant), for

@@ -16,7 +16,7 @@
 //   * F_seg, w > 0 point towards +z; ∂|τ|/∂z = sgn(τ) ∂τ/∂z.
 // φ = φ(I(|τ|/P)) everywhere (self-consistent), from the LawSet's rheology.
 //
-// The scenes (formulas derived in flux/README.md):
+// The scenes (formulas derived in README.md):
 //   plane_shear     plates at z = 0 (fixed) and h (velocity V > 0, pressure P₀), any g
 //                   in the x–z plane. (P, τ, u) integrated from z = h downwards (RK4),
 //                   τ_h = τ(h) found by a bracketing root finder (TOMS 748) from
