@@ -76,7 +76,7 @@ std::string segregation_text(bool quick) {
     << "[intruder]\ndiameter_d = 4\nmode = \"trap\"\nk = 70\nz0 = " << (quick ? "0.6" : "0.76") << "\n"
     << "[run]\n"
     << (quick ? "steady_window = 0.5\nsteady_min = 1\nsteady_max = 3\nmeasure_strain = 20\nsample_strain = 0.01\n"
-              : "steady_min = 3\nsteady_max = 40\nmeasure_strain = 60\nsample_strain = 0.02\n");
+              : "steady_min = 3\nsteady_max = 40\nmeasure_strain = 400\nsample_strain = 0.02\n");
   return t.str();
 }
 
@@ -87,7 +87,7 @@ std::string rheology_text(bool quick) {
     << (quick ? "width_d = 12\nparticles = 150\n" : "width_d = 40\nparticles = 1700\n")
     << "P0 = 1600\nV = 2.5\n[run]\n"
     << (quick ? "steady_window = 0.5\nsteady_min = 1\nsteady_max = 3\nmeasure_strain = 20\nsample_strain = 0.01\n"
-              : "steady_min = 2\nsteady_max = 20\nmeasure_strain = 20\nsample_strain = 0.02\n");
+              : "steady_min = 2\nsteady_max = 40\nmeasure_strain = 100\nsample_strain = 0.02\n");
   return t.str();
 }
 
