@@ -610,11 +610,16 @@ void Driver::loop() {
 
 struct Stat {
   double mean, err;
+  bool reliable = false;  ///< both estimators judged the series long enough
+  double tau_int = NAN;   ///< in samples
 };
+// The larger of the two error estimates (blocking and Sokal's windowed τ_int): in
+// runs only a few correlation times long both tend to underestimate.
 Stat stat(const std::vector<double>& v) {
-  if (v.size() < 2) return {v.empty() ? NAN : v[0], NAN};
-  const MeanError m = block_average(v);
-  return {m.mean, m.stderr_};
+  if (v.size() < 2) return {v.empty() ? NAN : v[0], NAN, false, NAN};
+  const MeanError b = block_average(v);
+  const MeanError s = autocorrelation_mean(v);
+  return {b.mean, std::max(b.stderr_, s.stderr_), b.reliable && s.reliable, std::max(b.tau_int, s.tau_int)};
 }
 
 RunResult Driver::finish() {
@@ -648,9 +653,12 @@ RunResult Driver::finish() {
     mw.mean = tabs / static_cast<double>(s_tau_top.size()) / Pt.mean;
     std::vector<double> q(s_P_top.size());
     for (std::size_t k = 0; k < q.size(); ++k) q[k] = std::fabs(s_tau_top[k]) - mw.mean * s_P_top[k];
-    mw.err = stat(q).err / Pt.mean;
+    const Stat sq = stat(q);
+    mw.err = sq.err / Pt.mean;
+    mw.reliable = sq.reliable;
   }
   V["mu_wall"] = mw.mean, V["mu_wall_err"] = mw.err;
+  r.flags["mu_wall_err_reliable"] = mw.reliable;
   // bulk region of the profile
   const SlabProfile pr = prof->result();
   const double zlo = prof_lo + c.wall_skip_d * d, zhi = prof_hi - c.wall_skip_d * d;
@@ -701,6 +709,10 @@ RunResult Driver::finish() {
     V["F_seg_spring"] = c.trap_k * (zm.mean - z0) - laws::intruder_weight_z(c.cell.rho, 2 * rc, gz);
     V["F_seg_spring_err"] = c.trap_k * zm.err;
     V["F_seg_contact"] = fc.mean, V["F_seg_contact_err"] = fc.err;
+    // false: the run is too short for the errors to be trusted (few correlation times)
+    r.flags["F_seg_spring_err_reliable"] = zm.reliable;
+    r.flags["F_seg_contact_err_reliable"] = fc.reliable;
+    V["intruder_tau_int_strain"] = zm.tau_int * c.sample_strain;
     V["weight"] = -laws::intruder_weight_z(c.cell.rho, 2 * rc, gz);  // m_c g_z of the paper (> 0 for g downward)
     V["m_c"] = m_c;
     V["dc"] = 2 * rc;
@@ -728,6 +740,7 @@ RunResult Driver::finish() {
     const double xi = c.pull_force / v.mean;
     const double xi_err = std::fabs(xi) * v.err / std::fabs(v.mean);
     V["v_rel"] = v.mean, V["v_rel_err"] = v.err;
+    r.flags["v_rel_err_reliable"] = v.reliable;
     V["xi"] = xi, V["xi_err"] = xi_err;
     const double Cd = xi * gdot / (mw.mean * Pt.mean);
     V["C_d"] = Cd;
@@ -758,6 +771,7 @@ RunResult Driver::finish() {
     }
     const Stat D = stat(Dk);
     V["D"] = D.mean, V["D_err"] = D.err;
+    r.flags["D_err_reliable"] = D.reliable;
     const double a = D.mean / (gdot * d * d);
     V["a"] = a;
     V["a_err"] = std::fabs(a) * std::hypot(D.err / D.mean, gdot_err / gdot);
