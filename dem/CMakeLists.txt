@@ -9,4 +9,6 @@ target_include_directories(segflux_dem PUBLIC
 target_link_libraries(segflux_dem PUBLIC segflux::laws PRIVATE OpenMP::OpenMP_CXX HDF5::HDF5 tomlplusplus::tomlplusplus segflux_warnings
   # TOML/HDF5 helpers of the CLI, for the experiment driver (build tree only; not installed)
   $<BUILD_INTERFACE:segflux::common>)
-install(TARGETS segflux_dem EXPORT segfluxTargets)
+# Not installed: the DEM is used through `segflux dem` / `segflux calibrate`; the
+# installed package is the embeddable laws (segflux::laws, segflux::flux, segflux::capi).
+# Its experiment driver needs the CLI-side segflux::common, which is not installed either.
