@@ -9,6 +9,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -36,8 +37,20 @@ int main(int argc, char** argv) {
   p.max_overlap = 0.3;
   p.plate_vmax = 0.25;
   System s(p, std::move(P), 1);
+  // DEM_BENCH_STATE=FILE: reuse the prepared state from FILE (written on the first use),
+  // to time many builds quickly; the timing itself is unchanged
+  const char* cache = std::getenv("DEM_BENCH_STATE");
+  bool cached = false;
+  if (cache) {
+    std::ifstream in(cache, std::ios::binary);
+    if (in) {
+      s.load(in);
+      cached = true;
+    }
+  }
   // compaction, then 1 strain of shear with V ramped up over 0.2 strain
   double last = s.gap();
+  if (!cached) {
   for (int k = 0; k < 400; ++k) {
     s.run(500);
     if (std::fabs(s.gap() - last) < 1e-3 * spec.d) break;
@@ -50,8 +63,13 @@ int main(int argc, char** argv) {
     s.mutable_params().V = 2.5 * std::min(1.0, std::max(1e-3, (s.time() - t0) / ramp));
     s.step();
   }
+  }
   std::ostringstream state(std::ios::binary);
   s.save(state);
+  if (cache && !cached) {
+    std::ofstream o(cache, std::ios::binary);
+    o << state.str();
+  }
   const std::size_t n = s.particles().size();
   std::printf("cell: %zu disks (%ld free), Lx = %.4g m, gap = %.4g m (%.1f d), dt = %.4g s\n", n,
               static_cast<long>(spec.particles), p.Lx, s.gap(), s.gap() / spec.d, p.dt);

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <exception>
 #include <istream>
 #include <limits>
 #include <numbers>
@@ -76,6 +77,29 @@ void System::set_threads(int t) {
   tfx_.assign(t, std::vector<double>(P_.size()));
   tfz_.assign(t, std::vector<double>(P_.size()));
   ttq_.assign(t, std::vector<double>(P_.size()));
+  tls_.assign(t, PerThread{});
+  bottom_idx_.clear();
+  for (std::size_t i = 0; i < P_.size(); ++i)
+    if (P_.kind[i] == Kind::bottom) bottom_idx_.push_back(static_cast<int>(i));
+  if (!first_.empty()) partition();
+}
+
+void System::partition() {
+  const int n = static_cast<int>(P_.size());
+  const int T = threads_;
+  const int* first = first_.data();
+  const long npairs = first[n];
+  part_.assign(T + 1, n);
+  part_[0] = 0;
+  // rows split by pair count, so that the threads get equal force work
+  for (int t = 1; t < T; ++t)
+    part_[t] = static_cast<int>(std::lower_bound(first, first + n, static_cast<int>(npairs * t / T)) - first);
+  bnd_hi_.assign(T, 0);
+  for (int t = 0; t < T; ++t) {
+    int hi = part_[t + 1];
+    for (int k = first[part_[t]]; k < first[part_[t + 1]]; ++k) hi = std::max(hi, nbr_[k] + 1);
+    bnd_hi_[t] = hi;
+  }
 }
 
 double System::top_surface() const { return top_ref_surface_ + plate_z_; }
@@ -194,6 +218,7 @@ void System::build_neighbours() {
   xb_ = P_.x;
   zb_ = P_.z;
   ++rebuilds_;
+  partition();
 }
 
 namespace {
@@ -254,7 +279,140 @@ inline Worst pair_rows(int i0, int i1, const double* x, const double* z, const d
   }
   return worst;
 }
+
+// The step's pair loop (springs advanced) over rows [i0, i1): forces on i and on
+// j < jsplit go to fx/fz/tq, those on j >= jsplit to bx/bz/bt (Split only).
+// Same arithmetic, in the same order, as pair_rows.
+template <bool Split>
+inline Worst pair_rows_step(int i0, int i1, const double* __restrict x, const double* __restrict z,
+                            const double* __restrict vx, const double* __restrict vz, const double* __restrict w,
+                            const double* __restrict r, const int* __restrict first, const int* __restrict nbr,
+                            const double* __restrict shift, double* __restrict spring, const ContactParams& cp,
+                            double dt, double* fx, double* fz, double* tq, double* bx, double* bz, double* bt,
+                            int jsplit) {
+  Worst worst;
+  for (int i = i0; i < i1; ++i) {
+    const double xi = x[i], zi = z[i], ri = r[i], vxi = vx[i], vzi = vz[i], wri = r[i] * w[i];
+    double fxi = 0, fzi = 0, tqi = 0;
+    const int ke = first[i + 1];
+    for (int k = first[i]; k < ke; ++k) {
+      const int j = nbr[k];
+      const double dx = xi - (x[j] + shift[k]);
+      const double dz = zi - z[j];
+      const double rj = r[j];
+      const double rs = ri + rj;
+      const double rsq = dx * dx + dz * dz;
+      if (rsq >= rs * rs) {
+        spring[k] = 0.0;
+        continue;
+      }
+      const double dist = std::sqrt(rsq);
+      const double inv = 1.0 / dist;
+      const double nx = dx * inv, nz = dz * inv;
+      const double delta = rs - dist;
+      const double dvx = vxi - vx[j], dvz = vzi - vz[j];
+      const double vn = dvx * nx + dvz * nz;
+      const double vt = -dvx * nz + dvz * nx - (wri + rj * w[j]);
+      double sp = spring[k];
+      const ContactForce f = hooke_history(cp, delta, vn, vt, dt, sp);
+      spring[k] = sp;
+      const double Fx = f.fn * nx - f.ft * nz;
+      const double Fz = f.fn * nz + f.ft * nx;
+      fxi += Fx;
+      fzi += Fz;
+      tqi -= ri * f.ft;
+      if constexpr (Split) {
+        const bool out = j >= jsplit;
+        double* gx = out ? bx : fx;
+        double* gz = out ? bz : fz;
+        double* gt = out ? bt : tq;
+        gx[j] -= Fx;
+        gz[j] -= Fz;
+        gt[j] -= rj * f.ft;
+      } else {
+        fx[j] -= Fx;
+        fz[j] -= Fz;
+        tq[j] -= rj * f.ft;
+      }
+      const double rmin = ri < rj ? ri : rj;
+      if (delta > 2.0 * rmin * worst.ratio) {
+        worst.ratio = delta / (2.0 * rmin);
+        worst.i = i;
+        worst.j = j;
+      }
+    }
+    fx[i] += fxi;
+    fz[i] += fzi;
+    tq[i] += tqi;
+  }
+  return worst;
+}
 }  // namespace
+
+void System::forces_part(int t) {
+  const int i0 = part_[t], i1 = part_[t + 1], hi = bnd_hi_[t];
+  std::fill(P_.fx.begin() + i0, P_.fx.begin() + i1, 0.0);
+  std::fill(P_.fz.begin() + i0, P_.fz.begin() + i1, 0.0);
+  std::fill(P_.tq.begin() + i0, P_.tq.begin() + i1, 0.0);
+  const ContactParams cp = p_.contact;
+  Worst wr;
+  if (hi > i1) {
+    double* bx = tfx_[t].data();
+    double* bz = tfz_[t].data();
+    double* bt = ttq_[t].data();
+    std::fill(bx + i1, bx + hi, 0.0);
+    std::fill(bz + i1, bz + hi, 0.0);
+    std::fill(bt + i1, bt + hi, 0.0);
+    wr = pair_rows_step<true>(i0, i1, P_.x.data(), P_.z.data(), P_.vx.data(), P_.vz.data(), P_.w.data(),
+                              P_.r.data(), first_.data(), nbr_.data(), shift_.data(), spring_.data(), cp, p_.dt,
+                              P_.fx.data(), P_.fz.data(), P_.tq.data(), bx, bz, bt, i1);
+  } else {
+    wr = pair_rows_step<false>(i0, i1, P_.x.data(), P_.z.data(), P_.vx.data(), P_.vz.data(), P_.w.data(),
+                               P_.r.data(), first_.data(), nbr_.data(), shift_.data(), spring_.data(), cp, p_.dt,
+                               P_.fx.data(), P_.fz.data(), P_.tq.data(), nullptr, nullptr, nullptr, i1);
+  }
+  tls_[t].worst = wr.ratio;
+  tls_[t].wi = wr.i;
+  tls_[t].wj = wr.j;
+}
+
+void System::finish_part(int t) {
+  const int i0 = part_[t], i1 = part_[t + 1];
+  double* __restrict fx = P_.fx.data();
+  double* __restrict fz = P_.fz.data();
+  double* __restrict tq = P_.tq.data();
+  // contributions of earlier threads' rows to this thread's disks, in thread order
+  for (int u = 0; u < t; ++u) {
+    const int a = std::max(i0, part_[u + 1]), b = std::min(i1, bnd_hi_[u]);
+    const double* bx = tfx_[u].data();
+    const double* bz = tfz_[u].data();
+    const double* bt = ttq_[u].data();
+    for (int i = a; i < b; ++i) {
+      fx[i] += bx[i];
+      fz[i] += bz[i];
+      tq[i] += bt[i];
+    }
+  }
+  const double half = 0.5 * p_.dt;
+  const double gx = p_.gx, gz = p_.gz;
+  for (int i = i0; i < i1; ++i) {
+    const Kind k = P_.kind[i];
+    if (!is_free(k)) continue;
+    if (k == Kind::intruder) {
+      intruder_fx_ = fx[i];
+      intruder_fz_ = fz[i];
+      if (p_.intruder_mode == IntruderMode::trap) fz[i] += -p_.trap_k * (P_.z[i] - p_.trap_z0);
+      else if (p_.intruder_mode == IntruderMode::force) fz[i] += p_.pull_fz;
+    }
+    const double m = P_.m[i];
+    fx[i] += m * gx;
+    fz[i] += m * gz;
+    const double im = 1.0 / m;
+    P_.vx[i] += fx[i] * im * half;
+    P_.vz[i] += fz[i] * im * half;
+    P_.w[i] += tq[i] / P_.inertia[i] * half;
+  }
+}
 
 void System::compute_forces(bool advance) {
   const int n = static_cast<int>(P_.size());
@@ -379,7 +537,6 @@ void System::check_state() const {
 
 void System::step() {
   const double dt = p_.dt, half = 0.5 * dt;
-  const std::size_t n = P_.size();
   Particles& P = P_;
   if (!top_idx_.empty()) {
     plate_vz_ += (top_fz_ - p_.P0 * p_.Lx) / plate_mass_ * half;
@@ -397,36 +554,123 @@ void System::step() {
   time_ += dt;
   const double h = gap();
   if (h > 0 && !top_idx_.empty()) strain_ += p_.V / h * dt;
-  // One pass: first half kick and drift of the free disks, the sanity checks
-  // (finite, inside the cell) and the largest displacement since the last build.
+  // Drift of thread t's disks: first half kick and drift of the free disks, the
+  // sanity checks (finite, inside the cell) and the largest displacement since the
+  // last build.
   const bool walls = !top_idx_.empty();
   const double lo = bottom_surface_ - 4 * r_small_max_, hi = top_surface() + 4 * r_small_max_;
-  double maxd2 = 0;
-  bool suspicious = false;
-  for (std::size_t i = 0; i < n; ++i) {
-    if (is_free(P.kind[i])) {
-      const double im = 1.0 / P.m[i];
-      P.vx[i] += P.fx[i] * im * half;
-      P.vz[i] += P.fz[i] * im * half;
-      P.w[i] += P.tq[i] / P.inertia[i] * half;
-      P.x[i] += P.vx[i] * dt;
-      P.z[i] += P.vz[i] * dt;
-      // the sum is non-finite if any term is (the detailed check follows)
-      if (!std::isfinite(P.x[i] + P.z[i] + P.vx[i] + P.vz[i] + P.w[i]) || (walls && (P.z[i] < lo || P.z[i] > hi)))
-        suspicious = true;
+  auto drift = [&, dt, half](int t) {
+    double maxd2 = 0;
+    bool suspicious = false;
+    for (int i = part_[t]; i < part_[t + 1]; ++i) {
+      if (is_free(P.kind[i])) {
+        const double im = 1.0 / P.m[i];
+        P.vx[i] += P.fx[i] * im * half;
+        P.vz[i] += P.fz[i] * im * half;
+        P.w[i] += P.tq[i] / P.inertia[i] * half;
+        P.x[i] += P.vx[i] * dt;
+        P.z[i] += P.vz[i] * dt;
+        // the sum is non-finite if any term is (the detailed check follows)
+        if (!std::isfinite(P.x[i] + P.z[i] + P.vx[i] + P.vz[i] + P.w[i]) ||
+            (walls && (P.z[i] < lo || P.z[i] > hi)))
+          suspicious = true;
+      }
+      const double dx = P.x[i] - xb_[i], dz = P.z[i] - zb_[i];
+      maxd2 = std::max(maxd2, dx * dx + dz * dz);
     }
-    const double dx = P.x[i] - xb_[i], dz = P.z[i] - zb_[i];
-    maxd2 = std::max(maxd2, dx * dx + dz * dz);
+    tls_[t].maxd2 = maxd2;
+    tls_[t].suspicious = suspicious;
+  };
+  const double lim = 0.25 * p_.skin * p_.skin;
+  const int T = threads_;
+  // every thread evaluates these on the same shared values, so they agree
+  auto suspicious = [&] {
+    bool s = !std::isfinite(plate_z_);
+    for (int u = 0; u < T; ++u) s = s || tls_[u].suspicious;
+    return s;
+  };
+  auto rebuild = [&] {
+    double m = 0;
+    for (int u = 0; u < T; ++u) m = std::max(m, tls_[u].maxd2);
+    return m > lim;
+  };
+  bool done = false;
+  if (T == 1) {
+    drift(0);
+    if (suspicious()) check_state();  // throws with the details
+    if (rebuild()) build_neighbours();
+    forces_part(0);
+    finish_part(0);
+    done = true;
+  } else {
+    // One parallel region per step: drift | barrier | [rebuild] | forces | barrier |
+    // boundary sums + kick. Exceptions must not leave the region: a suspicious state
+    // falls back to the serial checks below, a failed rebuild is rethrown after it.
+    std::exception_ptr err;
+    bool bad = false;
+#pragma omp parallel num_threads(T)
+    {
+      const int t = omp_get_thread_num();
+      drift(t);
+#pragma omp barrier
+      if (suspicious()) {
+        if (t == 0) bad = true;
+      } else {
+        if (rebuild()) {
+#pragma omp single
+          {
+            try {
+              build_neighbours();
+            } catch (...) {
+              err = std::current_exception();
+            }
+          }  // implicit barrier: the new list and partition are seen by all
+        }
+        if (!err) {
+          forces_part(t);
+#pragma omp barrier
+          finish_part(t);
+        }
+      }
+    }
+    if (err) std::rethrow_exception(err);
+    if (!bad) done = true;
+    else {
+      check_state();  // throws with the details (or the state was fine after all)
+      if (rebuild()) build_neighbours();
+    }
   }
-  if (suspicious || !std::isfinite(plate_z_)) check_state();  // throws with the details
-  if (maxd2 > 0.25 * p_.skin * p_.skin) build_neighbours();
-  compute_forces(true);
-  for (std::size_t i = 0; i < n; ++i) {
-    if (!is_free(P.kind[i])) continue;
-    const double im = 1.0 / P.m[i];
-    P.vx[i] += P.fx[i] * im * half;
-    P.vz[i] += P.fz[i] * im * half;
-    P.w[i] += P.tq[i] / P.inertia[i] * half;
+  if (!done) {
+#pragma omp parallel num_threads(T)
+    {
+      const int t = omp_get_thread_num();
+      forces_part(t);
+#pragma omp barrier
+      finish_part(t);
+    }
+  }
+  worst_ratio_ = 0;
+  for (int t = 0; t < T; ++t)
+    if (tls_[t].worst > worst_ratio_) {
+      worst_ratio_ = tls_[t].worst;
+      worst_pair_i_ = tls_[t].wi;
+      worst_pair_j_ = tls_[t].wj;
+    }
+  max_overlap_seen_ = std::max(max_overlap_seen_, worst_ratio_);
+  top_fx_ = top_fz_ = bottom_fx_ = bottom_fz_ = 0;
+  for (int i : top_idx_) {
+    top_fx_ += P.fx[i];
+    top_fz_ += P.fz[i];
+  }
+  for (int i : bottom_idx_) {
+    bottom_fx_ += P.fx[i];
+    bottom_fz_ += P.fz[i];
+  }
+  if (p_.max_overlap > 0 && worst_ratio_ > p_.max_overlap) {
+    std::ostringstream os;
+    os << "overlap/d = " << worst_ratio_ << " above the threshold " << p_.max_overlap << " between disks "
+       << worst_pair_i_ << " and " << worst_pair_j_ << " (velocities after the second half kick)";
+    blow_up(os.str(), worst_pair_i_);
   }
   if (!top_idx_.empty()) {
     plate_vz_ += (top_fz_ - p_.P0 * p_.Lx) / plate_mass_ * half;

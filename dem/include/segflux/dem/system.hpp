@@ -124,6 +124,9 @@ class System {
 
  private:
   void build_neighbours();
+  void partition();       // row ranges per thread and their boundary spans (after each build)
+  void forces_part(int t);  // pair loop of thread t's rows (step path, springs advanced)
+  void finish_part(int t);  // boundary sums, external forces and the second half kick of t's disks
   bool need_rebuild() const;
   void compute_forces(bool advance_springs);
   void check_state() const;
@@ -152,6 +155,17 @@ class System {
 
   // per-thread force buffers
   std::vector<std::vector<double>> tfx_, tfz_, ttq_;
+  // Step path: thread t owns rows and disks [part_[t], part_[t+1]) and writes their forces
+  // directly; a pair (i, j) of its rows with j >= part_[t+1] goes to its buffer, whose
+  // touched span is [part_[t+1], bnd_hi_[t]) (fixed between builds since j > i).
+  std::vector<int> part_, bnd_hi_;
+  std::vector<int> bottom_idx_;
+  struct alignas(64) PerThread {  // one cache line each: no false sharing
+    double maxd2 = 0, worst = 0;
+    int wi = -1, wj = -1;
+    bool suspicious = false;
+  };
+  std::vector<PerThread> tls_;
   double top_fx_ = 0, top_fz_ = 0, bottom_fx_ = 0, bottom_fz_ = 0;
   double intruder_fx_ = 0, intruder_fz_ = 0;
   double max_overlap_seen_ = 0;
