@@ -81,7 +81,20 @@ void System::set_threads(int t) {
   bottom_idx_.clear();
   for (std::size_t i = 0; i < P_.size(); ++i)
     if (P_.kind[i] == Kind::bottom) bottom_idx_.push_back(static_cast<int>(i));
-  if (!first_.empty()) partition();
+  if (!first_.empty()) {
+    inverse_masses();
+    partition();
+  }
+}
+
+// 1/m of each disk, so that the kicks divide once less per disk; the same value
+// as the former 1.0 / m[i] in the loop, so trajectories are unchanged to the bit
+// (recomputed at every neighbour build and by refresh_forces, which a change of
+// masses through mutable_particles/mutable_params must be followed by).
+void System::inverse_masses() {
+  const std::size_t n = P_.size();
+  im_.resize(n);
+  for (std::size_t i = 0; i < n; ++i) im_[i] = 1.0 / P_.m[i];
 }
 
 void System::partition() {
@@ -115,6 +128,14 @@ bool System::need_rebuild() const {
 }
 
 void System::build_neighbours() {
+  build_begin();
+  build_rows(0, 0, static_cast<int>(P_.size()));
+  build_end(1);
+}
+
+// Build, part 1 (serial): wrap x into [0, L) and bin the disks into cells of side
+// >= the cut-off 2 r_max + skin; larger disks (the intruder) are kept apart.
+void System::build_begin() {
   const std::size_t n = P_.size();
   const double L = p_.Lx;
   for (std::size_t i = 0; i < n; ++i) {
@@ -134,83 +155,124 @@ void System::build_neighbours() {
     zmax = std::max(zmax, P_.z[i]);
   }
   const int ncz = static_cast<int>(std::floor((zmax - zmin) / cut)) + 1;
-  std::vector<int> head(static_cast<std::size_t>(ncx) * ncz, -1), next(n, -1), cell(n, -1);
-  std::vector<int> large;
+  ncx_ = ncx;
+  ncz_ = ncz;
+  head_.assign(static_cast<std::size_t>(ncx) * ncz, -1);
+  next_.assign(n, -1);
+  cell_.assign(n, -1);
+  large_.clear();
   for (std::size_t i = 0; i < n; ++i) {
     if (P_.kind[i] == Kind::intruder && P_.r[i] > r_small_max_) {
-      large.push_back(static_cast<int>(i));
+      large_.push_back(static_cast<int>(i));
       continue;
     }
     const int ix = std::min(ncx - 1, static_cast<int>(P_.x[i] / cx));
     const int iz = std::min(ncz - 1, static_cast<int>((P_.z[i] - zmin) / cut));
     const int c = iz * ncx + ix;
-    cell[i] = c;
-    // insert so that each cell's chain is in increasing index order (deterministic rows)
-    next[i] = head[c];
-    head[c] = static_cast<int>(i);
+    cell_[i] = c;
+    next_[i] = head_[c];
+    head_[c] = static_cast<int>(i);
   }
-  std::vector<int> nfirst(n + 1, 0), nnbr;
-  std::vector<double> nshift;
-  nnbr.reserve(nbr_.size() + 16);
-  nshift.reserve(nbr_.size() + 16);
-  auto consider = [&](std::size_t i, int j) {
+  if (rows_.size() < static_cast<std::size_t>(threads_)) rows_.resize(threads_);
+}
+
+// Build, part 2: rows [i0, i1) of the new half list into rows_[t], each row sorted
+// by j, with the tangential springs carried over from the old list by the pair
+// (i, j). Rows are independent, so threads may build disjoint ranges at once.
+void System::build_rows(int t, int i0, int i1) {
+  const double L = p_.Lx;
+  const int ncx = ncx_, ncz = ncz_;
+  Rows& out = rows_[t];
+  out.len.assign(static_cast<std::size_t>(i1 - i0), 0);
+  out.nbr.clear();
+  out.shift.clear();
+  out.spring.clear();
+  const double* x = P_.x.data();
+  const double* z = P_.z.data();
+  const double* r = P_.r.data();
+  const double skin = p_.skin;
+  auto consider = [&](int i, int j) {
     if (is_wall(P_.kind[i]) && is_wall(P_.kind[j])) return;
-    double dx = P_.x[j] - P_.x[i];
+    double dx = x[j] - x[i];
     double s = 0;
     if (dx > 0.5 * L) s = -L;
     else if (dx < -0.5 * L) s = L;
     dx += s;
-    const double dz = P_.z[j] - P_.z[i];
-    const double rc = P_.r[i] + P_.r[j] + p_.skin;
+    const double dz = z[j] - z[i];
+    const double rc = r[i] + r[j] + skin;
     if (dx * dx + dz * dz < rc * rc) {
-      nnbr.push_back(j);
-      nshift.push_back(s);
+      out.nbr.push_back(j);
+      out.shift.push_back(s);
     }
   };
-  for (std::size_t i = 0; i < n; ++i) {
-    const std::size_t row0 = nnbr.size();
-    if (cell[i] < 0) {  // a large disk: against all later disks
-      for (std::size_t j = i + 1; j < n; ++j) consider(i, static_cast<int>(j));
+  const int n = static_cast<int>(P_.size());
+  const bool carry = !first_.empty();
+  for (int i = i0; i < i1; ++i) {
+    const std::size_t row0 = out.nbr.size();
+    if (cell_[i] < 0) {  // a large disk: against all later disks
+      for (int j = i + 1; j < n; ++j) consider(i, j);
     } else {
-      const int ix = cell[i] % ncx, iz = cell[i] / ncx;
+      const int ix = cell_[i] % ncx, iz = cell_[i] / ncx;
       for (int oz = -1; oz <= 1; ++oz) {
         const int jz = iz + oz;
         if (jz < 0 || jz >= ncz) continue;
         for (int ox = -1; ox <= 1; ++ox) {
           const int jx = (ix + ox + ncx) % ncx;
-          for (int j = head[jz * ncx + jx]; j >= 0; j = next[j])
-            if (j > static_cast<int>(i)) consider(i, j);
+          for (int j = head_[jz * ncx + jx]; j >= 0; j = next_[j])
+            if (j > i) consider(i, j);
         }
       }
-      for (int l : large)
-        if (l > static_cast<int>(i)) consider(i, l);
+      for (int l : large_)
+        if (l > i) consider(i, l);
     }
     // sort the row by j (rows are short): fixed order, and a merge key for the springs
-    for (std::size_t a = row0 + 1; a < nnbr.size(); ++a) {
-      const int jv = nnbr[a];
-      const double sv = nshift[a];
+    for (std::size_t a = row0 + 1; a < out.nbr.size(); ++a) {
+      const int jv = out.nbr[a];
+      const double sv = out.shift[a];
       std::size_t b = a;
-      while (b > row0 && nnbr[b - 1] > jv) {
-        nnbr[b] = nnbr[b - 1];
-        nshift[b] = nshift[b - 1];
+      while (b > row0 && out.nbr[b - 1] > jv) {
+        out.nbr[b] = out.nbr[b - 1];
+        out.shift[b] = out.shift[b - 1];
         --b;
       }
-      nnbr[b] = jv;
-      nshift[b] = sv;
+      out.nbr[b] = jv;
+      out.shift[b] = sv;
     }
-    nfirst[i + 1] = static_cast<int>(nnbr.size());
-  }
-  // carry the tangential springs over, keyed by the pair (i, j)
-  std::vector<double> nspring(nnbr.size(), 0.0);
-  if (!first_.empty()) {
-    for (std::size_t i = 0; i < n; ++i) {
-      int a = first_[i], ae = first_[i + 1];
-      for (int b = nfirst[i]; b < nfirst[i + 1] && a < ae; ++b) {
-        while (a < ae && nbr_[a] < nnbr[b]) ++a;
-        if (a < ae && nbr_[a] == nnbr[b]) nspring[b] = spring_[a];
+    out.len[i - i0] = static_cast<int>(out.nbr.size() - row0);
+    out.spring.resize(out.nbr.size(), 0.0);
+    if (carry) {
+      int a = first_[i];
+      const int ae = first_[i + 1];
+      for (std::size_t b = row0; b < out.nbr.size() && a < ae; ++b) {
+        while (a < ae && nbr_[a] < out.nbr[b]) ++a;
+        if (a < ae && nbr_[a] == out.nbr[b]) out.spring[b] = spring_[a];
       }
     }
   }
+}
+
+// Build, part 3 (serial): concatenate the rows of parts 0..parts-1 (rows_[t] holds
+// the consecutive range starting where rows_[t-1] ended) into the CSR list.
+void System::build_end(int parts) {
+  const std::size_t n = P_.size();
+  std::size_t total = 0;
+  for (int t = 0; t < parts; ++t) total += rows_[t].nbr.size();
+  std::vector<int> nfirst(n + 1, 0), nnbr(total);
+  std::vector<double> nshift(total), nspring(total);
+  std::size_t row = 0, at = 0;
+  for (int t = 0; t < parts; ++t) {
+    const Rows& q = rows_[t];
+    for (int len : q.len) {
+      nfirst[row + 1] = nfirst[row] + len;
+      ++row;
+    }
+    std::copy(q.nbr.begin(), q.nbr.end(), nnbr.begin() + at);
+    std::copy(q.shift.begin(), q.shift.end(), nshift.begin() + at);
+    std::copy(q.spring.begin(), q.spring.end(), nspring.begin() + at);
+    at += q.nbr.size();
+  }
+  if (row != n) throw std::logic_error("dem: neighbour build covered " + std::to_string(row) + " of " +
+                                       std::to_string(n) + " rows");
   first_ = std::move(nfirst);
   nbr_ = std::move(nnbr);
   shift_ = std::move(nshift);
@@ -218,6 +280,7 @@ void System::build_neighbours() {
   xb_ = P_.x;
   zb_ = P_.z;
   ++rebuilds_;
+  inverse_masses();
   partition();
 }
 
@@ -407,9 +470,8 @@ void System::finish_part(int t) {
     const double m = P_.m[i];
     fx[i] += m * gx;
     fz[i] += m * gz;
-    const double im = 1.0 / m;
-    P_.vx[i] += fx[i] * im * half;
-    P_.vz[i] += fz[i] * im * half;
+    P_.vx[i] += fx[i] * im_[i] * half;
+    P_.vz[i] += fz[i] * im_[i] * half;
     P_.w[i] += tq[i] / P_.inertia[i] * half;
   }
 }
@@ -507,7 +569,10 @@ void System::compute_forces(bool advance) {
   }
 }
 
-void System::refresh_forces() { compute_forces(false); }
+void System::refresh_forces() {
+  inverse_masses();
+  compute_forces(false);
+}
 
 void System::blow_up(const std::string& what, int i) const {
   std::ostringstream os;
@@ -564,9 +629,8 @@ void System::step() {
     bool suspicious = false;
     for (int i = part_[t]; i < part_[t + 1]; ++i) {
       if (is_free(P.kind[i])) {
-        const double im = 1.0 / P.m[i];
-        P.vx[i] += P.fx[i] * im * half;
-        P.vz[i] += P.fz[i] * im * half;
+        P.vx[i] += P.fx[i] * im_[i] * half;
+        P.vz[i] += P.fz[i] * im_[i] * half;
         P.w[i] += P.tq[i] / P.inertia[i] * half;
         P.x[i] += P.vx[i] * dt;
         P.z[i] += P.vz[i] * dt;
@@ -617,14 +681,27 @@ void System::step() {
         if (t == 0) bad = true;
       } else {
         if (rebuild()) {
+          // binning (serial), rows of each thread's old range (parallel), concatenation (serial)
 #pragma omp single
           {
             try {
-              build_neighbours();
+              build_begin();
             } catch (...) {
               err = std::current_exception();
             }
-          }  // implicit barrier: the new list and partition are seen by all
+          }  // implicit barrier
+          if (!err) {
+            build_rows(t, part_[t], part_[t + 1]);
+#pragma omp barrier
+#pragma omp single
+            {
+              try {
+                build_end(T);
+              } catch (...) {
+                err = std::current_exception();
+              }
+            }  // implicit barrier: the new list and partition are seen by all
+          }
         }
         if (!err) {
           forces_part(t);

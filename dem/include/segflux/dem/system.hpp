@@ -123,7 +123,11 @@ class System {
   void load(std::istream& in);
 
  private:
-  void build_neighbours();
+  void build_neighbours();  // = build_begin, build_rows over all rows, build_end
+  void build_begin();
+  void build_rows(int t, int i0, int i1);
+  void build_end(int parts);
+  void inverse_masses();
   void partition();       // row ranges per thread and their boundary spans (after each build)
   void forces_part(int t);  // pair loop of thread t's rows (step path, springs advanced)
   void finish_part(int t);  // boundary sums, external forces and the second half kick of t's disks
@@ -160,12 +164,22 @@ class System {
   // touched span is [part_[t+1], bnd_hi_[t]) (fixed between builds since j > i).
   std::vector<int> part_, bnd_hi_;
   std::vector<int> bottom_idx_;
+  std::vector<double> im_;  // 1/m
   struct alignas(64) PerThread {  // one cache line each: no false sharing
     double maxd2 = 0, worst = 0;
     int wi = -1, wj = -1;
     bool suspicious = false;
   };
   std::vector<PerThread> tls_;
+  // neighbour build scratch: cell chains (next_ keeps each chain in decreasing index
+  // order), and the rows built by each thread
+  int ncx_ = 0, ncz_ = 0;
+  std::vector<int> head_, next_, cell_, large_;
+  struct Rows {
+    std::vector<int> len, nbr;
+    std::vector<double> shift, spring;
+  };
+  std::vector<Rows> rows_;
   double top_fx_ = 0, top_fz_ = 0, bottom_fx_ = 0, bottom_fz_ = 0;
   double intruder_fx_ = 0, intruder_fz_ = 0;
   double max_overlap_seen_ = 0;
