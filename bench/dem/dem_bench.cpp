@@ -115,6 +115,8 @@ int main(int argc, char** argv) {
   double best[3] = {1e300, 1e300, 1e300};
   for (int rep = 0; rep < repeats; ++rep)
     for (int threads : {1, 2}) {
+      // DEM_BENCH_ONLY=N: time only N threads (profiling)
+      if (const char* only = std::getenv("DEM_BENCH_ONLY"); only && std::atoi(only) != threads) continue;
       System t;
       {
         std::istringstream in(state.str(), std::ios::binary);
@@ -129,6 +131,7 @@ int main(int argc, char** argv) {
       best[threads] = std::min(best[threads], el);
     }
   for (int threads : {1, 2})
+    if (best[threads] < 1e300)
     std::printf("segflux threads=%d steps=%ld wall_s=%.3f particle_steps_per_s=%.4g\n", threads, steps,
                 best[threads], static_cast<double>(steps) * static_cast<double>(n) / best[threads]);
   return 0;

@@ -104,9 +104,18 @@ void System::partition() {
   const long npairs = first[n];
   part_.assign(T + 1, n);
   part_[0] = 0;
-  // rows split by pair count, so that the threads get equal force work
-  for (int t = 1; t < T; ++t)
-    part_[t] = static_cast<int>(std::lower_bound(first, first + n, static_cast<int>(npairs * t / T)) - first);
+  // rows split by pairs + disks (the force loop costs per pair, the kick per disk),
+  // so that the threads get equal work: first[i] + i is increasing in i
+  for (int t = 1; t < T; ++t) {
+    const long target = (npairs + n) * t / T;
+    int lo = 0, hi = n;
+    while (lo < hi) {
+      const int mid = lo + (hi - lo) / 2;
+      if (static_cast<long>(first[mid]) + mid < target) lo = mid + 1;
+      else hi = mid;
+    }
+    part_[t] = lo;
+  }
   bnd_hi_.assign(T, 0);
   for (int t = 0; t < T; ++t) {
     int hi = part_[t + 1];
@@ -218,8 +227,8 @@ void System::build_rows(int t, int i0, int i1) {
         if (jz < 0 || jz >= ncz) continue;
         for (int ox = -1; ox <= 1; ++ox) {
           const int jx = (ix + ox + ncx) % ncx;
-          for (int j = head_[jz * ncx + jx]; j >= 0; j = next_[j])
-            if (j > i) consider(i, j);
+          // chains run in decreasing index order: stop at the first j <= i
+          for (int j = head_[jz * ncx + jx]; j > i; j = next_[j]) consider(i, j);
         }
       }
       for (int l : large_)
@@ -624,10 +633,14 @@ void System::step() {
   // last build.
   const bool walls = !top_idx_.empty();
   const double lo = bottom_surface_ - 4 * r_small_max_, hi = top_surface() + 4 * r_small_max_;
+  const int T = threads_;
   auto drift = [&, dt, half](int t) {
     double maxd2 = 0;
     bool suspicious = false;
-    for (int i = part_[t]; i < part_[t + 1]; ++i) {
+    // per-disk work: an even split by disk count (a barrier follows)
+    const int n = static_cast<int>(P.size());
+    const int i0 = static_cast<int>(static_cast<long>(n) * t / T), i1 = static_cast<int>(static_cast<long>(n) * (t + 1) / T);
+    for (int i = i0; i < i1; ++i) {
       if (is_free(P.kind[i])) {
         P.vx[i] += P.fx[i] * im_[i] * half;
         P.vz[i] += P.fz[i] * im_[i] * half;
@@ -646,7 +659,6 @@ void System::step() {
     tls_[t].suspicious = suspicious;
   };
   const double lim = 0.25 * p_.skin * p_.skin;
-  const int T = threads_;
   // every thread evaluates these on the same shared values, so they agree
   auto suspicious = [&] {
     bool s = !std::isfinite(plate_z_);
@@ -691,7 +703,9 @@ void System::step() {
             }
           }  // implicit barrier
           if (!err) {
-            build_rows(t, part_[t], part_[t + 1]);
+            const int n = static_cast<int>(P.size());
+            build_rows(t, static_cast<int>(static_cast<long>(n) * t / T),
+                       static_cast<int>(static_cast<long>(n) * (t + 1) / T));
 #pragma omp barrier
 #pragma omp single
             {
