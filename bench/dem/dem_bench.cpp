@@ -6,6 +6,7 @@
 // (pair_style gran/hooke/history) on exactly the same cell as the baseline.
 //
 // usage: dem_bench OUTDIR [steps] [repeats]   (best of `repeats`, default 3)
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -113,6 +114,7 @@ int main(int argc, char** argv) {
   // alternating 1 and 2 threads so both see the same background load
   const int repeats = argc > 3 ? std::stoi(argv[3]) : 3;
   double best[3] = {1e300, 1e300, 1e300};
+  double rebuild_every = 0;
   for (int rep = 0; rep < repeats; ++rep)
     for (int threads : {1, 2}) {
       // DEM_BENCH_ONLY=N: time only N threads (profiling)
@@ -125,8 +127,10 @@ int main(int argc, char** argv) {
         t.set_threads(threads);
       }
       t.run(200);  // warm-up
+      const long rb0 = t.rebuilds();
       const auto a = std::chrono::steady_clock::now();
       t.run(steps);
+      rebuild_every = static_cast<double>(steps) / static_cast<double>(std::max(1L, t.rebuilds() - rb0));
       const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - a).count();
       best[threads] = std::min(best[threads], el);
     }
@@ -134,5 +138,6 @@ int main(int argc, char** argv) {
     if (best[threads] < 1e300)
     std::printf("segflux threads=%d steps=%ld wall_s=%.3f particle_steps_per_s=%.4g\n", threads, steps,
                 best[threads], static_cast<double>(steps) * static_cast<double>(n) / best[threads]);
+  std::printf("neighbour list rebuilt every %.1f steps\n", rebuild_every);
   return 0;
 }
