@@ -52,18 +52,18 @@ int main(int argc, char** argv) {
   // compaction, then 1 strain of shear with V ramped up over 0.2 strain
   double last = s.gap();
   if (!cached) {
-  for (int k = 0; k < 400; ++k) {
-    s.run(500);
-    if (std::fabs(s.gap() - last) < 1e-3 * spec.d) break;
-    last = s.gap();
-  }
-  s.mutable_params().plate_vmax = 0;
-  const double t0 = s.time();
-  while (s.strain() < 1.0) {
-    const double ramp = 0.2 * s.gap() / 2.5;
-    s.mutable_params().V = 2.5 * std::min(1.0, std::max(1e-3, (s.time() - t0) / ramp));
-    s.step();
-  }
+    for (int k = 0; k < 400; ++k) {
+      s.run(500);
+      if (std::fabs(s.gap() - last) < 1e-3 * spec.d) break;
+      last = s.gap();
+    }
+    s.mutable_params().plate_vmax = 0;
+    const double t0 = s.time();
+    while (s.strain() < 1.0) {
+      const double ramp = 0.2 * s.gap() / 2.5;
+      s.mutable_params().V = 2.5 * std::min(1.0, std::max(1e-3, (s.time() - t0) / ramp));
+      s.step();
+    }
   }
   std::ostringstream state(std::ios::binary);
   s.save(state);
@@ -136,8 +136,8 @@ int main(int argc, char** argv) {
     }
   for (int threads : {1, 2})
     if (best[threads] < 1e300)
-    std::printf("segflux threads=%d steps=%ld wall_s=%.3f particle_steps_per_s=%.4g\n", threads, steps,
-                best[threads], static_cast<double>(steps) * static_cast<double>(n) / best[threads]);
+      std::printf("segflux threads=%d steps=%ld wall_s=%.3f particle_steps_per_s=%.4g\n", threads, steps,
+                  best[threads], static_cast<double>(steps) * static_cast<double>(n) / best[threads]);
   std::printf("neighbour list rebuilt every %.1f steps\n", rebuild_every);
   return 0;
 }

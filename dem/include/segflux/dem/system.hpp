@@ -15,9 +15,14 @@
 // x shift) built from cell lists with a Verlet skin; the list is rebuilt when a
 // disk has moved more than skin/2 since the last build. The tangential spring of
 // every contact is stored beside its pair and carried over at rebuilds by the
-// pair (i, j), so it survives them. The force loop runs over rows with OpenMP
-// (static schedule) into one force buffer per thread, summed in thread order:
-// no races and the result is deterministic for a given thread count.
+// pair (i, j), so it survives them.
+// Threads (one OpenMP region per step: drift | barrier | [rebuild] | forces |
+// barrier | boundary sums and kick): thread t owns the rows and disks
+// [part_t, part_t+1), balanced on pairs + disks at each build. It writes the forces
+// of its own disks directly; a pair (i, j) of its rows with j beyond its range (j > i
+// always) goes to its own buffer, which the owner of j adds after the barrier, in
+// thread order. No races, no full-size reduction, and the result is deterministic
+// for a given thread count; with one thread it is the plain serial loop.
 #include <cstdint>
 #include <random>
 #include <stdexcept>
