@@ -637,9 +637,8 @@ void System::step() {
   auto drift = [&, dt, half](int t) {
     double maxd2 = 0;
     bool suspicious = false;
-    // per-disk work: an even split by disk count (a barrier follows)
-    const int n = static_cast<int>(P.size());
-    const int i0 = static_cast<int>(static_cast<long>(n) * t / T), i1 = static_cast<int>(static_cast<long>(n) * (t + 1) / T);
+    // the disks the thread owns in the force phase: their data stays in its cache
+    const int i0 = part_[t], i1 = part_[t + 1];
     for (int i = i0; i < i1; ++i) {
       if (is_free(P.kind[i])) {
         P.vx[i] += P.fx[i] * im_[i] * half;
