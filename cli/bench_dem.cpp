@@ -8,8 +8,8 @@
 //   rheology     one g = 0 point of μ(I): the dense reference cell, P0 = 1600 Pa, V = 2.5 m/s.
 // From each run's measurement time series (DIR/<name>/run.h5, /series), for
 // growing prefixes of n = n_min·2^(j/2) samples, the mean and its standard
-// error by block averaging (dem/stats.hpp block_average, Flyvbjerg–Petersen
-// with Jonsson's plateau test) of
+// error — the same estimator as the DEM summary, dem/stats.hpp conservative_mean:
+// the larger of Flyvbjerg–Petersen blocking (Jonsson's plateau) and Sokal's τ_int — of
 //   F_seg_spring   k (z_k − z0) − m_c g_z          (the DEM's F_seg_spring, dem/README.md)
 //   F_seg_contact  Σ contact F_z on the intruder
 //   mu             ⟨|τ_top|⟩/⟨P_top⟩, error of the mean of q_k = |τ_k| − μ P_k over ⟨P⟩
@@ -198,9 +198,9 @@ void add_rows(const Run& run, std::size_t n_min, std::vector<Row>& rows) {
     std::vector<double> spring(n);
     for (std::size_t i = 0; i < n; ++i) spring[i] = run.cfg.trap_k * (z[i] - z0) + weight;  // weight = −m_c g_z
     for (std::size_t k : prefixes(n, n_min)) {
-      const dem::MeanError a = dem::block_average(std::span<const double>(spring.data(), k));
+      const dem::MeanError a = dem::conservative_mean(std::span<const double>(spring.data(), k));
       emit("F_seg_spring", k, a, a.mean, a.stderr_);
-      const dem::MeanError b = dem::block_average(std::span<const double>(fz.data(), k));
+      const dem::MeanError b = dem::conservative_mean(std::span<const double>(fz.data(), k));
       emit("F_seg_contact", k, b, b.mean, b.stderr_);
     }
   } else {
@@ -214,7 +214,7 @@ void add_rows(const Run& run, std::size_t n_min, std::vector<Row>& rows) {
       const double mu = ta / pa;
       std::vector<double> q(k);
       for (std::size_t i = 0; i < k; ++i) q[i] = std::fabs(tau[i]) - mu * P[i];
-      const dem::MeanError m = dem::block_average(q);
+      const dem::MeanError m = dem::conservative_mean(q);
       emit("mu", k, m, mu, m.stderr_ / (pa / static_cast<double>(k)));
     }
   }

@@ -613,13 +613,11 @@ struct Stat {
   bool reliable = false;  ///< both estimators judged the series long enough
   double tau_int = NAN;   ///< in samples
 };
-// The larger of the two error estimates (blocking and Sokal's windowed τ_int): in
-// runs only a few correlation times long both tend to underestimate.
+// The conservative error of stats.hpp (larger of blocking and Sokal).
 Stat stat(const std::vector<double>& v) {
   if (v.size() < 2) return {v.empty() ? NAN : v[0], NAN, false, NAN};
-  const MeanError b = block_average(v);
-  const MeanError s = autocorrelation_mean(v);
-  return {b.mean, std::max(b.stderr_, s.stderr_), b.reliable && s.reliable, std::max(b.tau_int, s.tau_int)};
+  const MeanError m = conservative_mean(v);
+  return {m.mean, m.stderr_, m.reliable, m.tau_int};
 }
 
 RunResult Driver::finish() {

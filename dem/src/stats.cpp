@@ -155,6 +155,17 @@ MeanError block_average(std::span<const double> x) {
 
 MeanError autocorrelation_mean(std::span<const double> x) { return autocorrelation_mean(x, 6.0); }
 
+MeanError conservative_mean(std::span<const double> x) {
+  MeanError b = block_average(x);
+  if (x.size() < 2) return b;
+  const MeanError s = autocorrelation_mean(x);
+  b.stderr_ = std::max(b.stderr_, s.stderr_);
+  b.tau_int = std::max(b.tau_int, s.tau_int);
+  b.n_eff = b.tau_int > 0 ? static_cast<double>(b.n) / (2.0 * b.tau_int) : b.n_eff;
+  b.reliable = b.reliable && s.reliable;
+  return b;
+}
+
 MeanError autocorrelation_mean(std::span<const double> x, double c) {
   if (x.empty()) throw std::invalid_argument("autocorrelation_mean: empty series");
   if (!(c > 0)) throw std::invalid_argument("autocorrelation_mean: window factor c = " +

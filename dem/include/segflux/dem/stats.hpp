@@ -71,6 +71,12 @@ MeanError block_average(std::span<const double> x);
 MeanError autocorrelation_mean(std::span<const double> x);
 MeanError autocorrelation_mean(std::span<const double> x, double c);
 
+// The error every DEM summary reports: the larger of the blocking and the Sokal
+// estimates (in runs only a few correlation times long both tend to
+// underestimate). mean and blocks from block_average; tau_int the larger of the
+// two; reliable only when both are.
+MeanError conservative_mean(std::span<const double> x);
+
 // Straight line y = intercept + slope x by (weighted) least squares.
 //   weights w_i = 1/sigma_i^2; xbar = sum w x / sum w; Sxx = sum w (x - xbar)^2
 //   slope = sum w (x - xbar) y / Sxx, intercept = ybar - slope xbar
