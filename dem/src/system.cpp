@@ -298,70 +298,18 @@ struct Worst {
   double ratio = 0;
   int i = -1, j = -1;
 };
-// The pair loop over rows [i0, i1) of the half list, accumulating into fx, fz, tq.
-// One row belongs to one caller, so the springs of a row are written by one thread.
-inline Worst pair_rows(int i0, int i1, const double* x, const double* z, const double* vx, const double* vz,
-                       const double* w, const double* r, const int* first, const int* nbr, const double* shift,
-                       double* spring, const ContactParams& cp, double dt, bool advance, double* fx, double* fz,
-                       double* tq) {
-  Worst worst;
-  for (int i = i0; i < i1; ++i) {
-    const double xi = x[i], zi = z[i], ri = r[i], vxi = vx[i], vzi = vz[i], wri = r[i] * w[i];
-    double fxi = 0, fzi = 0, tqi = 0;
-    for (int k = first[i]; k < first[i + 1]; ++k) {
-      const int j = nbr[k];
-      const double dx = xi - (x[j] + shift[k]);
-      const double dz = zi - z[j];
-      const double rj = r[j];
-      const double rs = ri + rj;
-      const double rsq = dx * dx + dz * dz;
-      if (rsq >= rs * rs) {
-        if (advance && spring[k] != 0.0) spring[k] = 0.0;
-        continue;
-      }
-      const double dist = std::sqrt(rsq);
-      const double inv = 1.0 / dist;
-      const double nx = dx * inv, nz = dz * inv;
-      const double delta = rs - dist;
-      const double dvx = vxi - vx[j], dvz = vzi - vz[j];
-      const double vn = dvx * nx + dvz * nz;
-      const double vt = -dvx * nz + dvz * nx - (wri + rj * w[j]);
-      double sp = spring[k];
-      const ContactForce f = hooke_history(cp, delta, vn, vt, dt, sp);
-      if (advance) spring[k] = sp;
-      const double Fx = f.fn * nx - f.ft * nz;
-      const double Fz = f.fn * nz + f.ft * nx;
-      fxi += Fx;
-      fzi += Fz;
-      tqi -= ri * f.ft;
-      fx[j] -= Fx;
-      fz[j] -= Fz;
-      tq[j] -= rj * f.ft;
-      // overlap relative to the smaller diameter, compared without a division
-      const double rmin = ri < rj ? ri : rj;
-      if (delta > 2.0 * rmin * worst.ratio) {
-        worst.ratio = delta / (2.0 * rmin);
-        worst.i = i;
-        worst.j = j;
-      }
-    }
-    fx[i] += fxi;
-    fz[i] += fzi;
-    tq[i] += tqi;
-  }
-  return worst;
-}
-
-// The step's pair loop (springs advanced) over rows [i0, i1): forces on i and on
-// j < jsplit go to fx/fz/tq, those on j >= jsplit to bx/bz/bt (Split only).
-// Same arithmetic, in the same order, as pair_rows.
-template <bool Split>
-inline Worst pair_rows_step(int i0, int i1, const double* __restrict x, const double* __restrict z,
-                            const double* __restrict vx, const double* __restrict vz, const double* __restrict w,
-                            const double* __restrict r, const int* __restrict first, const int* __restrict nbr,
-                            const double* __restrict shift, double* __restrict spring, const ContactParams& cp,
-                            double dt, double* fx, double* fz, double* tq, double* bx, double* bz, double* bt,
-                            int jsplit) {
+// The pair loop over rows [i0, i1) of the half list. One row belongs to one
+// caller, so the springs of a row are written by one thread. Advance: store the
+// updated tangential springs (false: forces only, springs untouched). Split:
+// forces on i and on j < jsplit go to fx/fz/tq, those on j >= jsplit to
+// bx/bz/bt (the threaded step's boundary buffer); otherwise all go to fx/fz/tq.
+template <bool Advance, bool Split>
+inline Worst pair_rows_t(int i0, int i1, const double* __restrict x, const double* __restrict z,
+                         const double* __restrict vx, const double* __restrict vz, const double* __restrict w,
+                         const double* __restrict r, const int* __restrict first, const int* __restrict nbr,
+                         const double* __restrict shift, double* __restrict spring, const ContactParams& cp,
+                         double dt, double* fx, double* fz, double* tq, double* bx, double* bz, double* bt,
+                         int jsplit) {
   Worst worst;
   for (int i = i0; i < i1; ++i) {
     const double xi = x[i], zi = z[i], ri = r[i], vxi = vx[i], vzi = vz[i], wri = r[i] * w[i];
@@ -375,7 +323,7 @@ inline Worst pair_rows_step(int i0, int i1, const double* __restrict x, const do
       const double rs = ri + rj;
       const double rsq = dx * dx + dz * dz;
       if (rsq >= rs * rs) {
-        spring[k] = 0.0;
+        if constexpr (Advance) spring[k] = 0.0;
         continue;
       }
       const double dist = std::sqrt(rsq);
@@ -387,7 +335,7 @@ inline Worst pair_rows_step(int i0, int i1, const double* __restrict x, const do
       const double vt = -dvx * nz + dvz * nx - (wri + rj * w[j]);
       double sp = spring[k];
       const ContactForce f = hooke_history(cp, delta, vn, vt, dt, sp);
-      spring[k] = sp;
+      if constexpr (Advance) spring[k] = sp;
       const double Fx = f.fn * nx - f.ft * nz;
       const double Fz = f.fn * nz + f.ft * nx;
       fxi += Fx;
@@ -419,6 +367,16 @@ inline Worst pair_rows_step(int i0, int i1, const double* __restrict x, const do
   }
   return worst;
 }
+
+inline Worst pair_rows(int i0, int i1, const double* x, const double* z, const double* vx, const double* vz,
+                       const double* w, const double* r, const int* first, const int* nbr, const double* shift,
+                       double* spring, const ContactParams& cp, double dt, bool advance, double* fx, double* fz,
+                       double* tq) {
+  return advance ? pair_rows_t<true, false>(i0, i1, x, z, vx, vz, w, r, first, nbr, shift, spring, cp, dt, fx, fz,
+                                            tq, nullptr, nullptr, nullptr, i1)
+                 : pair_rows_t<false, false>(i0, i1, x, z, vx, vz, w, r, first, nbr, shift, spring, cp, dt, fx, fz,
+                                             tq, nullptr, nullptr, nullptr, i1);
+}
 }  // namespace
 
 void System::forces_part(int t) {
@@ -435,11 +393,11 @@ void System::forces_part(int t) {
     std::fill(bx + i1, bx + hi, 0.0);
     std::fill(bz + i1, bz + hi, 0.0);
     std::fill(bt + i1, bt + hi, 0.0);
-    wr = pair_rows_step<true>(i0, i1, P_.x.data(), P_.z.data(), P_.vx.data(), P_.vz.data(), P_.w.data(),
+    wr = pair_rows_t<true, true>(i0, i1, P_.x.data(), P_.z.data(), P_.vx.data(), P_.vz.data(), P_.w.data(),
                               P_.r.data(), first_.data(), nbr_.data(), shift_.data(), spring_.data(), cp, p_.dt,
                               P_.fx.data(), P_.fz.data(), P_.tq.data(), bx, bz, bt, i1);
   } else {
-    wr = pair_rows_step<false>(i0, i1, P_.x.data(), P_.z.data(), P_.vx.data(), P_.vz.data(), P_.w.data(),
+    wr = pair_rows_t<true, false>(i0, i1, P_.x.data(), P_.z.data(), P_.vx.data(), P_.vz.data(), P_.w.data(),
                                P_.r.data(), first_.data(), nbr_.data(), shift_.data(), spring_.data(), cp, p_.dt,
                                P_.fx.data(), P_.fz.data(), P_.tq.data(), nullptr, nullptr, nullptr, i1);
   }
