@@ -54,6 +54,12 @@ void register_dem(CLI::App& app) {
                   "dP/dz = %.4g, d|tau|/dz = %.4g Pa/m\n",
                   val("F_seg_spring"), val("F_seg_spring_err"), val("F_seg_contact"), val("F_seg_contact_err"),
                   val("weight"), val("dPdz"), val("dtaudz"));
+    if (cfg.kind == dem::ExperimentKind::segregation && !r.flags.at("intruder_settled"))
+      std::fprintf(stderr,
+                   "segflux dem: warning: the intruder drifted: k × (second-half − first-half mean height) = %.3g ± "
+                   "%.2g N; the trap relaxes over ≈ C_d μ P / k strains (intruder_tau_int_strain = %.3g): measure "
+                   "longer or use a stiffer trap\n",
+                   val("F_seg_halves_diff"), val("F_seg_halves_diff_err"), val("intruder_tau_int_strain"));
     if (cfg.kind == dem::ExperimentKind::drag) std::printf("  C_d = %.4g ± %.2g\n", val("C_d"), val("C_d_err"));
     if (cfg.kind == dem::ExperimentKind::diffusion) std::printf("  a = %.4g ± %.2g\n", val("a"), val("a_err"));
     std::printf("  outputs: %s/run.h5, %s/summary.toml\n", o->out.c_str(), o->out.c_str());

@@ -711,6 +711,18 @@ RunResult Driver::finish() {
     r.flags["F_seg_spring_err_reliable"] = zm.reliable;
     r.flags["F_seg_contact_err_reliable"] = fc.reliable;
     V["intruder_tau_int_strain"] = zm.tau_int * c.sample_strain;
+    // Drift check: the trap relaxes over ≈ C_d μ P / k strains (the intruder's drag
+    // against the spring; ≈ 50 with k = 70 N/m at P = 1900 Pa). A run that starts
+    // before the intruder has settled, or is not much longer than that time, shows it
+    // as a difference between the mean heights of its two halves.
+    {
+      const std::size_t h = s_iz.size() / 2;
+      const Stat a = stat(std::vector<double>(s_iz.begin(), s_iz.begin() + static_cast<long>(h)));
+      const Stat b = stat(std::vector<double>(s_iz.begin() + static_cast<long>(h), s_iz.end()));
+      const double dz = b.mean - a.mean, dz_err = std::hypot(a.err, b.err);
+      V["F_seg_halves_diff"] = c.trap_k * dz, V["F_seg_halves_diff_err"] = c.trap_k * dz_err;
+      r.flags["intruder_settled"] = std::isfinite(dz_err) && std::fabs(dz) <= 3 * dz_err;
+    }
     V["weight"] = -laws::intruder_weight_z(c.cell.rho, 2 * rc, gz);  // m_c g_z of the paper (> 0 for g downward)
     V["m_c"] = m_c;
     V["dc"] = 2 * rc;

@@ -5,12 +5,17 @@ segflux_add_gtest(test_dem_engine unit SOURCES test_engine.cpp LIBS segflux::dem
 # Experiment driver: checkpoint/resume bit for bit, bad files, blow-ups.
 segflux_add_gtest(test_dem_experiment unit SOURCES test_experiment.cpp LIBS segflux::dem segflux::common)
 # Physics validation: a smoke version in CI (label validation, < 60 s) and the
-# full one (labels validation;slow; registered as one ctest test so the list
-# of labels survives).
+# full one (labels validation;slow), one ctest test per case so that
+# `ctest -L slow -j2` runs them side by side (the trap-stiffness case is the
+# longest, ≈ 25 min on one core).
 segflux_add_gtest(test_dem_validation validation SOURCES test_validation.cpp LIBS segflux::dem)
 add_executable(test_dem_validation_full test_validation.cpp)
 target_link_libraries(test_dem_validation_full PRIVATE segflux::dem GTest::gtest_main segflux_warnings)
 target_compile_definitions(test_dem_validation_full PRIVATE SEGFLUX_DEM_FULL=1
   SEGFLUX_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SEGFLUX_BINARY_DIR="${PROJECT_BINARY_DIR}")
-add_test(NAME dem_validation_full COMMAND test_dem_validation_full)
-set_tests_properties(dem_validation_full PROPERTIES LABELS "validation;slow" TIMEOUT 7200)
+foreach(case SegregationForceDoesNotDependOnTrapStiffness Fig1cPointGivesAboutTwiceTheWeightByBothEstimators
+        SegregationForceVanishesWithoutGravity PlaneShearAtZeroGravityHasLinearVelocityAndUniformStress
+        ProfilesOfPlaneShearAreLinearAndUniformInTheBulk)
+  add_test(NAME dem_validation_full.${case} COMMAND test_dem_validation_full --gtest_filter=DemValidation.${case})
+  set_tests_properties(dem_validation_full.${case} PROPERTIES LABELS "validation;slow" TIMEOUT 7200)
+endforeach()

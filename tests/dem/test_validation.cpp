@@ -7,6 +7,8 @@
 #include <cmath>
 #include <filesystem>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "segflux/dem/experiment.hpp"
 #include "segflux/dem/profiles.hpp"
@@ -84,52 +86,86 @@ TEST(DemValidation, ProfilesOfPlaneShearAreLinearAndUniformInTheBulk) {
 }
 
 TEST(DemValidation, SegregationForceVanishesWithoutGravity) {
-  const std::string text = "experiment = \"segregation\"\nseed = 11\n" +
-                           (kFull ? cell(40, 1700, 1600, 2.5, 0, 0) + run_table(25, 100)
-                                  : cell(20, 420, 1600, 1.25, 0, 0) + run_table(6, 12)) +
-                           "[intruder]\ndiameter_d = " + (kFull ? "4" : "3") + "\nz0 = 0.5\n";
-  const RunResult r = run("segregation_g0", text);
-  const double fs_ = r.values.at("F_seg_spring"), es = r.values.at("F_seg_spring_err");
-  const double fc = r.values.at("F_seg_contact"), ec = r.values.at("F_seg_contact_err");
-  std::printf("F_seg_spring = %.4g ± %.2g N, F_seg_contact = %.4g ± %.2g N\n", fs_, es, fc, ec);
-  ASSERT_TRUE(std::isfinite(es) && es > 0);
-  EXPECT_LT(std::fabs(fs_), 2 * es);
-  EXPECT_LT(std::fabs(fc), 2 * ec);
+  // The trap is stiff (k/k_n = 1e-3, inside fig. 1c's k-independent range) so that it
+  // relaxes in about a strain (≈ C_d μ P / k). The force on the intruder still wanders
+  // on longer times (the two halves of one run differ by several of its own standard
+  // errors), so the error of the mean comes from independent seeds: the ensemble's
+  // standard error s/√n, not the runs' own error bars.
+  const int n = kFull ? 3 : 6;
+  std::vector<double> fs_, fc;
+  for (int seed = 1; seed <= n; ++seed) {
+    const std::string text = "experiment = \"segregation\"\nseed = " + std::to_string(seed) + "\n" +
+                             (kFull ? cell(40, 1700, 1600, 2.5, 0, 0) + run_table(15, 100)
+                                    : cell(20, 420, 1600, 1.25, 0, 0) + run_table(6, 12)) +
+                             "[intruder]\ndiameter_d = " + (kFull ? "4" : "3") + "\nz0 = 0.5\nk = 810\n";
+    const RunResult r = run("segregation_g0_seed" + std::to_string(seed), text);
+    fs_.push_back(r.values.at("F_seg_spring"));
+    fc.push_back(r.values.at("F_seg_contact"));
+    std::printf("seed %d: F_seg_spring = %.4g ± %.2g N, F_seg_contact = %.4g ± %.2g N (own errors)\n", seed, fs_.back(),
+                r.values.at("F_seg_spring_err"), fc.back(), r.values.at("F_seg_contact_err"));
+  }
+  auto mean_se = [](const std::vector<double>& v) {
+    double m = 0, s2 = 0;
+    for (double x : v) m += x / static_cast<double>(v.size());
+    for (double x : v) s2 += (x - m) * (x - m) / static_cast<double>(v.size() - 1);
+    return std::pair{m, std::sqrt(s2 / static_cast<double>(v.size()))};
+  };
+  const auto [ms, ss] = mean_se(fs_);
+  const auto [mc, sc] = mean_se(fc);
+  std::printf("ensemble of %d seeds: F_seg_spring = %.4g ± %.2g N, F_seg_contact = %.4g ± %.2g N\n", n, ms, ss, mc, sc);
+  ASSERT_TRUE(std::isfinite(ss) && ss > 0);
+  EXPECT_LT(std::fabs(ms), 2 * ss);
+  EXPECT_LT(std::fabs(mc), 2 * sc);
 }
 
 #if SEGFLUX_DEM_FULL
 namespace {
-std::string fig1c(double k, int seed) {
-  // V = 4 m/s puts μ ≈ 0.4 at the intruder (V = 2.5 m/s gives μ ≈ 0.36 there). The trap
-  // centre is placed so that, if F_seg = 2 m_c g (the paper), the intruder's equilibrium
-  // k (z̄ − z0) = F_seg − m_c g sits at 0.76 h: z0/h = 0.76 − m_c g / (k h), h ≈ 43 d.
+// The paper's fig. 1c point: P0 = 1900 Pa, g = 7.5 m/s² down, d_c = 4 d. V = 4 m/s puts
+// μ ≈ 0.4 at the intruder. The trap centre is placed so that, if F_seg = 2 m_c g (the
+// paper), the intruder's equilibrium k (z̄ − z0) = F_seg − m_c g sits at 0.76 h:
+// z0/h = 0.76 − m_c g / (k h), h ≈ 43 d. The trap relaxes over ≈ C_d μ P / k ≈ 4·850/k
+// strains (measured: intruder_tau_int_strain = 2.4 at k = 810 N/m), so the steady phase
+// lasts ≥ 3 and the measurement ≥ 12 relaxation times.
+std::string fig1c(double k, int seed, double steady, double measure) {
   const double weight = 2500 * 3.14159265 * 36e-6 / 4 * 7.5, h = 43 * 1.5e-3;
   const double z0 = 0.76 - weight / (k * h);
   return "experiment = \"segregation\"\nseed = " + std::to_string(seed) + "\n" + cell(40, 1700, 1900, 4.0, 0, -7.5) +
-         run_table(40, 80) + "[intruder]\ndiameter_d = 4\nz0 = " + std::to_string(z0) + "\nk = " + std::to_string(k) +
-         "\n";
+         "[run]\nsteady_min = " + std::to_string(steady) + "\nsteady_max = " + std::to_string(steady + 40) +
+         "\nmeasure_strain = " + std::to_string(measure) + "\nsample_strain = 0.02\n" +
+         "[intruder]\ndiameter_d = 4\nz0 = " + std::to_string(z0) + "\nk = " + std::to_string(k) + "\n";
 }
 }  // namespace
 
 TEST(DemValidation, Fig1cPointGivesAboutTwiceTheWeightByBothEstimators) {
-  const RunResult r = run("fig1c", fig1c(70, 1));
+  const RunResult r = run("fig1c", fig1c(70, 1, 150, 600));  // the paper's k = 70 N/m
   const double W = r.values.at("weight");
   const double fs_ = r.values.at("F_seg_spring"), es = r.values.at("F_seg_spring_err");
   const double fc = r.values.at("F_seg_contact"), ec = r.values.at("F_seg_contact_err");
-  std::printf("fig1c: F_spring/W = %.3f ± %.3f, F_contact/W = %.3f ± %.3f, mu = %.3f\n", fs_ / W, es / W, fc / W,
-              ec / W, r.values.at("mu"));
+  std::printf("fig1c: F_spring/W = %.3f ± %.3f, F_contact/W = %.3f ± %.3f, mu = %.3f, z/h = %.3f, tau_int(z) = %.3g\n",
+              fs_ / W, es / W, fc / W, ec / W, r.values.at("mu"), r.values.at("z_mean_over_h"),
+              r.values.at("intruder_tau_int_strain"));
   EXPECT_GT(fs_ / W, 1.5);
   EXPECT_LT(fs_ / W, 2.5);
   EXPECT_LT(std::fabs(fs_ - fc), 2 * std::hypot(es, ec));
+  EXPECT_TRUE(r.flags.at("intruder_settled"));
 }
 
 TEST(DemValidation, SegregationForceDoesNotDependOnTrapStiffness) {
+  // k/k_n = 1e-5 would relax over ≈ 400 strains and need ≈ 10⁴ strains (≈ 1 h on one
+  // core); the softest trap tested is 3e-5 (≈ 140 strains, 2 000 measured).
   const double kn = 8.1e5;
+  struct Case {
+    double ratio, steady, measure;
+  };
   std::vector<std::pair<double, double>> f;
-  for (double ratio : {1e-5, 1e-4, 1e-3}) {
-    const RunResult r = run("k" + std::to_string(ratio), fig1c(ratio * kn, 2));
+  for (const Case& k : {Case{1e-3, 15, 150}, Case{1e-4, 120, 800}, Case{3e-5, 400, 2000}}) {
+    const RunResult r = run("k" + std::to_string(k.ratio), fig1c(k.ratio * kn, 2, k.steady, k.measure));
     f.emplace_back(r.values.at("F_seg_spring"), r.values.at("F_seg_spring_err"));
-    std::printf("k/kn = %g: F_seg = %.4g ± %.2g N\n", ratio, f.back().first, f.back().second);
+    std::printf("k/kn = %g: F_seg = %.4g ± %.2g N (contact %.4g ± %.2g), z/h = %.3f, mu = %.3f, tau_int(z) = %.3g\n",
+                k.ratio, f.back().first, f.back().second, r.values.at("F_seg_contact"),
+                r.values.at("F_seg_contact_err"), r.values.at("z_mean_over_h"), r.values.at("mu"),
+                r.values.at("intruder_tau_int_strain"));
+    EXPECT_TRUE(r.flags.at("intruder_settled")) << k.ratio;
   }
   for (std::size_t a = 0; a < f.size(); ++a)
     for (std::size_t b = a + 1; b < f.size(); ++b)
