@@ -255,7 +255,6 @@ struct Driver {
   std::vector<int> bulk_idx;
   std::vector<double> zsnap;  // samples × bulk_idx.size()
   double prof_lo = 0, prof_hi = 0;
-  long prof_resumed_at = 0;
   double next_ckpt = 0;
   double wall_s = 0;           // accumulated over resumed sessions
   long steps_this_session = 0;
@@ -304,7 +303,7 @@ void Driver::setup() {
 
 void Driver::save(const std::filesystem::path& path) const {
   std::ostringstream o(std::ios::binary);
-  o.write("SFDEMCK1", 8);
+  o.write("SFDEMCK2", 8);
   wr(o, source);
   wr(o, opt.threads);
   std::ostringstream rs;
@@ -318,6 +317,8 @@ void Driver::save(const std::filesystem::path& path) const {
                   &s_ivz, &s_bvz})
     wr(o, *v);
   wr(o, bulk_idx); wr(o, zsnap); wr(o, prof_lo); wr(o, prof_hi); wr(o, next_ckpt); wr(o, wall_s);
+  wr(o, static_cast<bool>(prof));
+  if (prof) prof->save(o);
   sys.save(o);
   std::ofstream f;
   const std::filesystem::path tmp = path.string() + ".tmp";
@@ -334,7 +335,7 @@ void Driver::load(const std::filesystem::path& path) {
   if (!in) throw std::runtime_error("dem: --resume: no checkpoint at " + path.string());
   char magic[8];
   in.read(magic, 8);
-  if (!in || std::string(magic, 8) != "SFDEMCK1") throw std::runtime_error("dem: " + path.string() + " is not a segflux DEM checkpoint");
+  if (!in || std::string(magic, 8) != "SFDEMCK2") throw std::runtime_error("dem: " + path.string() + " is not a segflux DEM checkpoint");
   std::string src;
   rd(in, src);
   if (src != source)
@@ -356,17 +357,19 @@ void Driver::load(const std::filesystem::path& path) {
                   &s_ivz, &s_bvz})
     rd(in, *v);
   rd(in, bulk_idx); rd(in, zsnap); rd(in, prof_lo); rd(in, prof_hi); rd(in, next_ckpt); rd(in, wall_s);
+  bool have_prof = false;
+  rd(in, have_prof);
+  if (have_prof) {
+    const double dd = c.cell.d;
+    prof = std::make_unique<SlabAverager>(prof_lo, prof_hi, c.bin_width_d * dd, c.cell.width_d * dd, dd, c.cell.rho);
+    prof->load(in);
+  }
   sys.load(in);
   sys.set_threads(opt.threads);
   d = c.cell.d;
   Lx = c.cell.width_d * d;
   rc = 0.5 * c.cell.dc_d * d;
   m_c = c.cell.rho * std::numbers::pi * rc * rc;
-  if (phase == kMeasure) {
-    // The slab averager's snapshots are not in the checkpoint: profiles restart here.
-    prof = std::make_unique<SlabAverager>(prof_lo, prof_hi, c.bin_width_d * d, Lx, d, c.cell.rho);
-    prof_resumed_at = samples;
-  }
 }
 
 void accumulate(Accum& a, const System& s, double Lx, int bulk_count) {
@@ -825,7 +828,6 @@ void Driver::write_outputs(const RunResult& r) {
     H5::Group pg = f.createGroup("profiles");
     const SlabProfile p = prof->result();
     common::h5::attr(pg, "snapshots", static_cast<long>(prof->snapshots()));
-    common::h5::attr(pg, "first_sample", prof_resumed_at);
     const std::pair<const char*, const std::vector<double>*> cols[] = {
         {"z", &p.z},         {"phi", &p.phi},       {"vx", &p.vx},       {"vz", &p.vz},         {"sxx_c", &p.sxx_c},
         {"sxz_c", &p.sxz_c}, {"szz_c", &p.szz_c},   {"sxx_k", &p.sxx_k}, {"sxz_k", &p.sxz_k},   {"szz_k", &p.szz_k},

@@ -3,7 +3,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
+#include <istream>
+#include <ostream>
 #include <numbers>
 #include <stdexcept>
 #include <string>
@@ -76,6 +79,44 @@ void SlabAverager::clear() {
     std::fill(v->begin(), v->end(), 0.0);
   std::fill(nvel_.begin(), nvel_.end(), 0L);
   for (auto* v : {&h_phi_, &h_vx_, &h_P_, &h_tau_}) v->clear();
+}
+
+namespace {
+void put_vec(std::ostream& o, const auto& v) {
+  const std::uint64_t n = v.size();
+  o.write(reinterpret_cast<const char*>(&n), sizeof n);
+  o.write(reinterpret_cast<const char*>(v.data()), static_cast<std::streamsize>(n * sizeof(v[0])));
+}
+void get_vec(std::istream& in, auto& v, std::size_t expect, const char* what) {
+  std::uint64_t n = 0;
+  in.read(reinterpret_cast<char*>(&n), sizeof n);
+  if (!in || (expect != SIZE_MAX && n != expect))
+    throw std::runtime_error(std::string("slab averager checkpoint: bad length of ") + what);
+  v.resize(n);
+  in.read(reinterpret_cast<char*>(v.data()), static_cast<std::streamsize>(n * sizeof(v[0])));
+  if (!in) throw std::runtime_error(std::string("slab averager checkpoint: truncated in ") + what);
+}
+}  // namespace
+
+void SlabAverager::save(std::ostream& o) const {
+  const std::uint64_t ns = nsnap_;
+  o.write(reinterpret_cast<const char*>(&ns), sizeof ns);
+  for (const auto* v : {&vref_x_, &vref_z_, &sum_phi_, &sum_vx_, &sum_vz_, &sum_cxx_, &sum_cxz_, &sum_czz_,
+                        &sum_kxx_, &sum_kxz_, &sum_kzz_, &h_phi_, &h_vx_, &h_P_, &h_tau_})
+    put_vec(o, *v);
+  put_vec(o, nvel_);
+}
+
+void SlabAverager::load(std::istream& in) {
+  std::uint64_t ns = 0;
+  in.read(reinterpret_cast<char*>(&ns), sizeof ns);
+  if (!in) throw std::runtime_error("slab averager checkpoint: truncated");
+  nsnap_ = ns;
+  for (auto* v : {&vref_x_, &vref_z_, &sum_phi_, &sum_vx_, &sum_vz_, &sum_cxx_, &sum_cxz_, &sum_czz_, &sum_kxx_,
+                  &sum_kxz_, &sum_kzz_})
+    get_vec(in, *v, n_, "the running sums");
+  for (auto* v : {&h_phi_, &h_vx_, &h_P_, &h_tau_}) get_vec(in, *v, nsnap_ * n_, "the snapshot history");
+  get_vec(in, nvel_, n_, "the velocity counts");
 }
 
 void SlabAverager::reset_snapshot() {

@@ -75,6 +75,10 @@ TEST(Experiment, ResumedRunContinuesTheSameTrajectoryBitForBit) {
     EXPECT_EQ(rb.values.at("F_seg_spring"), ra.values.at("F_seg_spring"));
     EXPECT_EQ(rb.values.at("F_seg_contact"), ra.values.at("F_seg_contact"));
     EXPECT_EQ(rb.values.at("mu_wall"), ra.values.at("mu_wall"));
+    // and so are those from the slab profiles (the averager is in the checkpoint)
+    EXPECT_EQ(rb.values.at("profile_snapshots"), ra.values.at("profile_snapshots"));
+    for (const char* k : {"phi", "phi_err", "P", "dPdz", "dPdz_err", "dtaudz", "gamma_dot", "mu_bulk"})
+      EXPECT_EQ(rb.values.at(k), ra.values.at(k)) << k;
     EXPECT_TRUE(fs::exists(b.out_dir / "run.h5"));
     EXPECT_TRUE(fs::exists(b.out_dir / "summary.toml"));
   }

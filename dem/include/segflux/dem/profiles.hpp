@@ -53,6 +53,7 @@
 // Cost: add() is O(N r/h + contacts |b_z|/h) with no allocation except the
 // amortised growth of the per-snapshot history (4 doubles per bin per snapshot).
 #include <cstddef>
+#include <iosfwd>
 #include <limits>
 #include <span>
 #include <vector>
@@ -106,6 +107,11 @@ class SlabAverager {
   double z_hi() const { return z_hi_; }
   void reserve(std::size_t snapshots);  // pre-size the per-snapshot history
   void clear();                          // forget all snapshots
+  // The running sums and per-snapshot history, binary, for checkpoints: a loaded
+  // averager continues exactly as the saved one would have. load throws
+  // std::runtime_error if the stream is short or was saved with another bin layout.
+  void save(std::ostream& o) const;
+  void load(std::istream& in);
 
  private:
   void reset_snapshot();
