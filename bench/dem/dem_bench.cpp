@@ -11,11 +11,14 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "segflux/dem/build.hpp"
+#include "segflux/dem/experiment.hpp"
 #include "segflux/dem/system.hpp"
 
 using namespace segflux::dem;
@@ -109,6 +112,127 @@ int main(int argc, char** argv) {
     for (std::size_t i = 0; i < n; ++i) ntop += q.kind[i] == Kind::top;
     v << "variable fy equal " << -p.P0 * p.Lx / ntop << "\nvariable V equal 2.5\n";
     v << "variable steps equal " << steps << "\n";
+  }
+  // DEM_BENCH_CHECK=N: no timing; from the prepared state, N steps with 1 and 2 threads,
+  // once by run(N) and once by N calls of step(), each followed by the state checksum
+  // (the one of summary.toml): run(N) must equal the steps, and 1 thread must not change
+  if (const char* chk = std::getenv("DEM_BENCH_CHECK")) {
+    const long nck = std::atol(chk);
+    for (int threads : {1, 2})
+      for (int by_run : {1, 0}) {
+        std::istringstream in(state.str(), std::ios::binary);
+        System t(p, s.particles(), 1);
+        t.load(in);
+        t.set_threads(threads);
+        const long rb0 = t.rebuilds();
+        if (by_run) t.run(nck);
+        else
+          for (long k = 0; k < nck; ++k) t.step();
+        std::printf("check threads=%d %s steps=%ld rebuilds=%ld state_checksum=%s top_fz=%.17g max_overlap=%.17g\n",
+                    threads, by_run ? "run(N)" : "step()xN", nck, t.rebuilds() - rb0, state_checksum(t).c_str(),
+                    t.top_fz(), t.max_overlap_ratio());
+      }
+    // run(n, stop, records) in chunks ending at strain marks, against step() and the accessors
+    for (int threads : {1, 2}) {
+      std::vector<StepRecord> got, want;
+      std::string ck[2];
+      long calls = 0;
+      for (int by_run : {1, 0}) {
+        std::istringstream in(state.str(), std::ios::binary);
+        System t(p, s.particles(), 1);
+        t.load(in);
+        t.set_threads(threads);
+        if (by_run) {
+          long left = nck;
+          while (left > 0) {
+            const double base = t.strain();
+            left -= t.run(std::min(left, 700L), [base](double strain, double, long) { return strain - base >= 0.01; },
+                          &got);
+            ++calls;
+          }
+        } else {
+          for (long k = 0; k < nck; ++k) {
+            t.step();
+            const int c = t.intruder();
+            want.push_back({t.time(), t.strain(), t.gap(), t.top_fx(), t.top_fz(), t.bottom_fx(), t.bottom_fz(),
+                            c >= 0 ? t.particles().z[c] : 0.0, c >= 0 ? t.particles().vz[c] : 0.0,
+                            c >= 0 ? t.intruder_contact_fx() : 0.0, c >= 0 ? t.intruder_contact_fz() : 0.0});
+          }
+        }
+        ck[by_run] = state_checksum(t);
+      }
+      const bool same = got.size() == want.size() &&
+                        std::memcmp(got.data(), want.data(), got.size() * sizeof(StepRecord)) == 0;
+      std::printf("check threads=%d run(n, stop, records) in %ld calls: records %s (%zu), state_checksum %s %s\n",
+                  threads, calls, same ? "identical" : "DIFFER", got.size(), ck[1].c_str(),
+                  ck[1] == ck[0] ? "identical" : "DIFFERS");
+    }
+    // a small cell with an intruder in a trap, under gravity, from the loose grid
+    {
+      CellSpec sp;
+      sp.width_d = 12;
+      sp.particles = 300;
+      sp.dc_d = 3;
+      std::mt19937_64 rg(5);
+      Particles Q = build_cell(sp, rg);
+      SystemParams q;
+      q.Lx = sp.width_d * sp.d;
+      q.dt = 0.02 * collision_time(q.contact, lightest_pair_meff(sp));
+      q.skin = 0.3 * sp.d;
+      q.P0 = 1600;
+      q.V = 1;
+      q.gz = -7.5;
+      q.max_overlap = 0.3;
+      q.plate_vmax = 0.25;
+      q.intruder_mode = IntruderMode::trap;
+      q.trap_z0 = 0.5 * sp.particles / sp.width_d * sp.d;
+      for (int threads : {1, 2}) {
+        std::vector<StepRecord> got, want;
+        std::string ck[2];
+        for (int by_run : {1, 0}) {
+          System t(q, Q, threads);
+          if (by_run) {
+            long left = nck;
+            while (left > 0) {
+              const double t0 = t.time();
+              left -= t.run(std::min(left, 500L), [t0](double, double time, long) { return time - t0 > 1e-4; }, &got);
+            }
+          } else {
+            for (long k = 0; k < nck; ++k) {
+              t.step();
+              const int c = t.intruder();
+              want.push_back({t.time(), t.strain(), t.gap(), t.top_fx(), t.top_fz(), t.bottom_fx(), t.bottom_fz(),
+                              t.particles().z[c], t.particles().vz[c], t.intruder_contact_fx(),
+                              t.intruder_contact_fz()});
+            }
+          }
+          ck[by_run] = state_checksum(t);
+        }
+        const bool same = got.size() == want.size() &&
+                          std::memcmp(got.data(), want.data(), got.size() * sizeof(StepRecord)) == 0;
+        long touching = 0;
+        for (const StepRecord& r : got) touching += r.intruder_fz != 0;
+        std::printf("check intruder cell threads=%d: records %s (%zu, %ld with intruder contacts), state_checksum %s %s\n",
+                    threads, same ? "identical" : "DIFFER", got.size(), touching, ck[1].c_str(),
+                    ck[1] == ck[0] ? "identical" : "DIFFERS");
+      }
+      // blow-ups leave the parallel region and throw the serial message
+      for (int kind : {0, 1})
+        for (int threads : {1, 2}) {
+          SystemParams b = q;
+          if (kind == 1) b.max_overlap = 1e-4;
+          Particles R = Q;
+          if (kind == 0) R.vz[R.size() / 2] = 1e5;  // leaves the cell in one step
+          System t(b, R, threads);
+          try {
+            t.run(nck);
+            std::printf("check blow-up %d threads=%d: NOT THROWN\n", kind, threads);
+          } catch (const BlowUp& e) {
+            std::printf("check blow-up %d threads=%d: %s\n", kind, threads, e.what());
+          }
+        }
+    }
+    return 0;
   }
   // best of `repeats` (the machine is shared: the fastest repeat is the least disturbed),
   // alternating 1 and 2 threads so both see the same background load

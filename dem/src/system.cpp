@@ -78,6 +78,8 @@ void System::set_threads(int t) {
   tfz_.assign(t, std::vector<double>(P_.size()));
   ttq_.assign(t, std::vector<double>(P_.size()));
   tls_.assign(t, PerThread{});
+  if (!std::is_sorted(top_idx_.begin(), top_idx_.end()))
+    throw std::logic_error("dem: top wall disks out of index order");  // top_range needs it
   bottom_idx_.clear();
   for (std::size_t i = 0; i < P_.size(); ++i)
     if (P_.kind[i] == Kind::bottom) bottom_idx_.push_back(static_cast<int>(i));
@@ -404,6 +406,30 @@ void System::forces_part(int t) {
   tls_[t].worst = wr.ratio;
   tls_[t].wi = wr.i;
   tls_[t].wj = wr.j;
+  // This thread's share of the contact forces on the walls: its own wall disks' forces
+  // so far (from its rows only) plus what its buffer holds for later disks. Summed over
+  // the threads in thread order (reduce_step) this is the wall force, available right
+  // after the force barrier. With one thread it is the former serial sum, to the bit
+  // (finish_part does not touch wall disks, and 0 + a = a).
+  auto share = [&](const std::vector<int>& idx, double& sx, double& sz) {
+    const double* bx = tfx_[t].data();
+    const double* bz = tfz_[t].data();
+    double ax = 0, az = 0;
+    for (int i : idx) {
+      if (i < i0 || i >= hi) continue;
+      if (i < i1) {
+        ax += P_.fx[i];
+        az += P_.fz[i];
+      } else {
+        ax += bx[i];
+        az += bz[i];
+      }
+    }
+    sx = ax;
+    sz = az;
+  };
+  share(top_idx_, tls_[t].top_fx, tls_[t].top_fz);
+  share(bottom_idx_, tls_[t].bottom_fx, tls_[t].bottom_fz);
 }
 
 void System::finish_part(int t) {
@@ -567,169 +593,329 @@ void System::check_state() const {
   if (!std::isfinite(plate_z_) || !std::isfinite(plate_vz_)) blow_up("non-finite top plate position", -1);
 }
 
-void System::step() {
+// --- time stepping -----------------------------------------------------------
+//
+// One step, for thread t of T (T = 1: the plain serial step):
+//   begin_step   plate first half kick (on the thread's copy of the step scalars),
+//                the thread's top-wall disks, time, strain; drift of its disks
+//   barrier
+//   [rebuild]    binning (one thread), rows (all), concatenation (one thread)
+//   forces_part  its rows; its share of the wall forces
+//   barrier
+//   reduce_step  worst overlap and wall forces from the per-thread shares (every
+//                thread, on the same shared values, in thread order: they agree)
+//   finish_part  boundary sums, external forces, second half kick of its disks
+//   end_step     plate second half kick, its top-wall disks' vz
+// and on to the next step with no barrier: begin_step and finish_part touch only the
+// thread's own disks and its copy of the scalars. With T > 1 all steps of a run()
+// are one parallel region. Every decision that leaves the loop (suspicious state,
+// rebuild error, overlap, stop) is taken by all threads on the same values.
+
+System::Scalars System::scalars() const {
+  Scalars L;
+  L.plate_z = plate_z_;
+  L.plate_vz = plate_vz_;
+  L.time = time_;
+  L.strain = strain_;
+  L.top_fx = top_fx_;
+  L.top_fz = top_fz_;
+  L.bottom_fx = bottom_fx_;
+  L.bottom_fz = bottom_fz_;
+  L.worst = worst_ratio_;
+  L.max_seen = max_overlap_seen_;
+  L.wi = worst_pair_i_;
+  L.wj = worst_pair_j_;
+  L.step = step_;
+  return L;
+}
+
+void System::store(const Scalars& L) {
+  plate_z_ = L.plate_z;
+  plate_vz_ = L.plate_vz;
+  time_ = L.time;
+  strain_ = L.strain;
+  top_fx_ = L.top_fx;
+  top_fz_ = L.top_fz;
+  bottom_fx_ = L.bottom_fx;
+  bottom_fz_ = L.bottom_fz;
+  worst_ratio_ = L.worst;
+  max_overlap_seen_ = L.max_seen;
+  worst_pair_i_ = L.wi;
+  worst_pair_j_ = L.wj;
+  step_ = L.step;
+}
+
+// the top-wall disks among [i0, i1), as a range of top_idx_ (which is sorted)
+std::pair<int, int> System::top_range(int i0, int i1) const {
+  const auto a = std::lower_bound(top_idx_.begin(), top_idx_.end(), i0);
+  const auto b = std::lower_bound(a, top_idx_.end(), i1);
+  return {static_cast<int>(a - top_idx_.begin()), static_cast<int>(b - top_idx_.begin())};
+}
+
+void System::begin_step(int t, Scalars& L) {
   const double dt = p_.dt, half = 0.5 * dt;
   Particles& P = P_;
-  if (!top_idx_.empty()) {
-    plate_vz_ += (top_fz_ - p_.P0 * p_.Lx) / plate_mass_ * half;
-    if (p_.plate_vmax > 0) plate_vz_ = std::clamp(plate_vz_, -p_.plate_vmax, p_.plate_vmax);
-    plate_z_ += plate_vz_ * dt;
-    for (std::size_t k = 0; k < top_idx_.size(); ++k) {
+  const int i0 = part_[t], i1 = part_[t + 1];
+  const bool walls = !top_idx_.empty();
+  if (walls) {
+    L.plate_vz += (L.top_fz - p_.P0 * p_.Lx) / plate_mass_ * half;
+    if (p_.plate_vmax > 0) L.plate_vz = std::clamp(L.plate_vz, -p_.plate_vmax, p_.plate_vmax);
+    L.plate_z += L.plate_vz * dt;
+    const auto [k0, k1] = top_range(i0, i1);
+    for (int k = k0; k < k1; ++k) {
       const int i = top_idx_[k];
       P.x[i] += p_.V * dt;
-      P.z[i] = top_zref_[k] + plate_z_;
+      P.z[i] = top_zref_[k] + L.plate_z;
       P.vx[i] = p_.V;
-      P.vz[i] = plate_vz_;
+      P.vz[i] = L.plate_vz;
       P.w[i] = 0;
     }
   }
-  time_ += dt;
-  const double h = gap();
-  if (h > 0 && !top_idx_.empty()) strain_ += p_.V / h * dt;
-  // Drift of thread t's disks: first half kick and drift of the free disks, the
-  // sanity checks (finite, inside the cell) and the largest displacement since the
-  // last build.
-  const bool walls = !top_idx_.empty();
-  const double lo = bottom_surface_ - 4 * r_small_max_, hi = top_surface() + 4 * r_small_max_;
-  const int T = threads_;
-  auto drift = [&, dt, half](int t) {
-    double maxd2 = 0;
-    bool suspicious = false;
-    // the disks the thread owns in the force phase: their data stays in its cache
-    const int i0 = part_[t], i1 = part_[t + 1];
-    for (int i = i0; i < i1; ++i) {
-      if (is_free(P.kind[i])) {
-        P.vx[i] += P.fx[i] * im_[i] * half;
-        P.vz[i] += P.fz[i] * im_[i] * half;
-        P.w[i] += P.tq[i] / P.inertia[i] * half;
-        P.x[i] += P.vx[i] * dt;
-        P.z[i] += P.vz[i] * dt;
-        // the sum is non-finite if any term is (the detailed check follows)
-        if (!std::isfinite(P.x[i] + P.z[i] + P.vx[i] + P.vz[i] + P.w[i]) ||
-            (walls && (P.z[i] < lo || P.z[i] > hi)))
-          suspicious = true;
-      }
-      const double dx = P.x[i] - xb_[i], dz = P.z[i] - zb_[i];
-      maxd2 = std::max(maxd2, dx * dx + dz * dz);
+  L.time += dt;
+  const double top = top_ref_surface_ + L.plate_z;  // top_surface()
+  const double h = top - bottom_surface_;           // gap()
+  if (h > 0 && walls) L.strain += p_.V / h * dt;
+  // First half kick and drift of the free disks, the sanity checks (finite, inside
+  // the cell) and the largest displacement since the last build, over the disks the
+  // thread owns in the force phase (their data stays in its cache).
+  const double lo = bottom_surface_ - 4 * r_small_max_, hi = top + 4 * r_small_max_;
+  double maxd2 = 0;
+  bool suspicious = false;
+  for (int i = i0; i < i1; ++i) {
+    if (is_free(P.kind[i])) {
+      P.vx[i] += P.fx[i] * im_[i] * half;
+      P.vz[i] += P.fz[i] * im_[i] * half;
+      P.w[i] += P.tq[i] / P.inertia[i] * half;
+      P.x[i] += P.vx[i] * dt;
+      P.z[i] += P.vz[i] * dt;
+      // the sum is non-finite if any term is (the detailed check follows)
+      if (!std::isfinite(P.x[i] + P.z[i] + P.vx[i] + P.vz[i] + P.w[i]) || (walls && (P.z[i] < lo || P.z[i] > hi)))
+        suspicious = true;
     }
-    tls_[t].maxd2 = maxd2;
-    tls_[t].suspicious = suspicious;
-  };
-  const double lim = 0.25 * p_.skin * p_.skin;
-  // every thread evaluates these on the same shared values, so they agree
-  auto suspicious = [&] {
-    bool s = !std::isfinite(plate_z_);
-    for (int u = 0; u < T; ++u) s = s || tls_[u].suspicious;
-    return s;
-  };
-  auto rebuild = [&] {
-    double m = 0;
-    for (int u = 0; u < T; ++u) m = std::max(m, tls_[u].maxd2);
-    return m > lim;
-  };
-  bool done = false;
-  if (T == 1) {
-    drift(0);
-    if (suspicious()) check_state();  // throws with the details
-    if (rebuild()) build_neighbours();
-    forces_part(0);
-    finish_part(0);
-    done = true;
-  } else {
-    // One parallel region per step: drift | barrier | [rebuild] | forces | barrier |
-    // boundary sums + kick. Exceptions must not leave the region: a suspicious state
-    // falls back to the serial checks below, a failed rebuild is rethrown after it.
-    std::exception_ptr err;
-    bool bad = false;
-#pragma omp parallel num_threads(T)
-    {
-      const int t = omp_get_thread_num();
-      drift(t);
-#pragma omp barrier
-      if (suspicious()) {
-        if (t == 0) bad = true;
-      } else {
-        if (rebuild()) {
-          // binning (serial), rows of each thread's old range (parallel), concatenation (serial)
-#pragma omp single
-          {
-            try {
-              build_begin();
-            } catch (...) {
-              err = std::current_exception();
-            }
-          }  // implicit barrier
-          if (!err) {
-            const int n = static_cast<int>(P.size());
-            build_rows(t, static_cast<int>(static_cast<long>(n) * t / T),
-                       static_cast<int>(static_cast<long>(n) * (t + 1) / T));
-#pragma omp barrier
-#pragma omp single
-            {
-              try {
-                build_end(T);
-              } catch (...) {
-                err = std::current_exception();
-              }
-            }  // implicit barrier: the new list and partition are seen by all
-          }
-        }
-        if (!err) {
-          forces_part(t);
-#pragma omp barrier
-          finish_part(t);
-        }
-      }
-    }
-    if (err) std::rethrow_exception(err);
-    if (!bad) done = true;
-    else {
-      check_state();  // throws with the details (or the state was fine after all)
-      if (rebuild()) build_neighbours();
-    }
+    const double dx = P.x[i] - xb_[i], dz = P.z[i] - zb_[i];
+    maxd2 = std::max(maxd2, dx * dx + dz * dz);
   }
-  if (!done) {
-#pragma omp parallel num_threads(T)
-    {
-      const int t = omp_get_thread_num();
-      forces_part(t);
-#pragma omp barrier
-      finish_part(t);
-    }
-  }
-  worst_ratio_ = 0;
-  for (int t = 0; t < T; ++t)
-    if (tls_[t].worst > worst_ratio_) {
-      worst_ratio_ = tls_[t].worst;
-      worst_pair_i_ = tls_[t].wi;
-      worst_pair_j_ = tls_[t].wj;
-    }
-  max_overlap_seen_ = std::max(max_overlap_seen_, worst_ratio_);
-  top_fx_ = top_fz_ = bottom_fx_ = bottom_fz_ = 0;
-  for (int i : top_idx_) {
-    top_fx_ += P.fx[i];
-    top_fz_ += P.fz[i];
-  }
-  for (int i : bottom_idx_) {
-    bottom_fx_ += P.fx[i];
-    bottom_fz_ += P.fz[i];
-  }
-  if (p_.max_overlap > 0 && worst_ratio_ > p_.max_overlap) {
-    std::ostringstream os;
-    os << "overlap/d = " << worst_ratio_ << " above the threshold " << p_.max_overlap << " between disks "
-       << worst_pair_i_ << " and " << worst_pair_j_ << " (velocities after the second half kick)";
-    blow_up(os.str(), worst_pair_i_);
-  }
-  if (!top_idx_.empty()) {
-    plate_vz_ += (top_fz_ - p_.P0 * p_.Lx) / plate_mass_ * half;
-    if (p_.plate_vmax > 0) plate_vz_ = std::clamp(plate_vz_, -p_.plate_vmax, p_.plate_vmax);
-    for (int i : top_idx_) P.vz[i] = plate_vz_;
-  }
-  ++step_;
+  tls_[t].maxd2 = maxd2;
+  tls_[t].suspicious = suspicious;
 }
 
-void System::run(long nsteps) {
-  for (long s = 0; s < nsteps; ++s) step();
+bool System::any_suspicious(const Scalars& L) const {
+  bool s = !std::isfinite(L.plate_z);
+  for (int u = 0; u < threads_; ++u) s = s || tls_[u].suspicious;
+  return s;
+}
+
+bool System::rebuild_due() const {
+  double m = 0;
+  for (int u = 0; u < threads_; ++u) m = std::max(m, tls_[u].maxd2);
+  return m > 0.25 * p_.skin * p_.skin;  // (skin/2)²
+}
+
+// Called by every thread of the team (or outside any parallel region, T = 1) with its
+// (identical) scalars L.
+// Binning (one thread), rows of each thread's share (all), concatenation (one thread);
+// false if it failed (err holds why; every thread sees it after the implicit barrier).
+bool System::rebuild_team(int t, const Scalars& L, std::exception_ptr& err) {
+#pragma omp single
+  {
+    try {
+      store(L);  // for the messages of a failed build (all threads' L are the same)
+      build_begin();
+    } catch (...) {
+      err = std::current_exception();
+    }
+  }  // implicit barrier
+  if (err) return false;
+  const int n = static_cast<int>(P_.size());
+  const int T = threads_;
+  build_rows(t, static_cast<int>(static_cast<long>(n) * t / T), static_cast<int>(static_cast<long>(n) * (t + 1) / T));
+#pragma omp barrier
+#pragma omp single
+  {
+    try {
+      build_end(T);
+    } catch (...) {
+      err = std::current_exception();
+    }
+  }  // implicit barrier: the new list and partition are seen by all
+  return !err;
+}
+
+void System::reduce_step(Scalars& L) const {
+  L.worst = 0;
+  for (int u = 0; u < threads_; ++u)
+    if (tls_[u].worst > L.worst) {
+      L.worst = tls_[u].worst;
+      L.wi = tls_[u].wi;
+      L.wj = tls_[u].wj;
+    }
+  L.max_seen = std::max(L.max_seen, L.worst);
+  L.top_fx = L.top_fz = L.bottom_fx = L.bottom_fz = 0;
+  for (int u = 0; u < threads_; ++u) {
+    L.top_fx += tls_[u].top_fx;
+    L.top_fz += tls_[u].top_fz;
+    L.bottom_fx += tls_[u].bottom_fx;
+    L.bottom_fz += tls_[u].bottom_fz;
+  }
+}
+
+bool System::overlap_exceeded(const Scalars& L) const { return p_.max_overlap > 0 && L.worst > p_.max_overlap; }
+
+void System::overlap_blow_up() const {
+  std::ostringstream os;
+  os << "overlap/d = " << worst_ratio_ << " above the threshold " << p_.max_overlap << " between disks "
+     << worst_pair_i_ << " and " << worst_pair_j_ << " (velocities after the second half kick)";
+  blow_up(os.str(), worst_pair_i_);
+}
+
+// second half kick of the plate (on L), then the vz of thread t's top-wall disks
+void System::end_plate(Scalars& L) const {
+  if (top_idx_.empty()) return;
+  const double half = 0.5 * p_.dt;
+  L.plate_vz += (L.top_fz - p_.P0 * p_.Lx) / plate_mass_ * half;
+  if (p_.plate_vmax > 0) L.plate_vz = std::clamp(L.plate_vz, -p_.plate_vmax, p_.plate_vmax);
+}
+
+void System::end_top(int t, double vz) {
+  const auto [k0, k1] = top_range(part_[t], part_[t + 1]);
+  for (int k = k0; k < k1; ++k) P_.vz[top_idx_[k]] = vz;
+}
+
+void System::end_step(int t, Scalars& L) {
+  end_plate(L);
+  end_top(t, L.plate_vz);
+  ++L.step;
+}
+
+// the record of the step just ended: the scalars by thread 0, the intruder by its owner
+void System::record_step(int t, const Scalars& L, StepRecord& r) const {
+  if (t == 0) {
+    r.time = L.time;
+    r.strain = L.strain;
+    r.gap = (top_ref_surface_ + L.plate_z) - bottom_surface_;
+    r.top_fx = L.top_fx;
+    r.top_fz = L.top_fz;
+    r.bottom_fx = L.bottom_fx;
+    r.bottom_fz = L.bottom_fz;
+    if (intruder_ < 0) r.intruder_z = r.intruder_vz = r.intruder_fx = r.intruder_fz = 0;
+  }
+  if (intruder_ >= 0 && part_[t] <= intruder_ && intruder_ < part_[t + 1]) {
+    r.intruder_z = P_.z[intruder_];
+    r.intruder_vz = P_.vz[intruder_];
+    r.intruder_fx = intruder_fx_;
+    r.intruder_fz = intruder_fz_;
+  }
+}
+
+void System::step() { run(1); }
+
+void System::run(long nsteps) { run(nsteps, StopFn{}, nullptr); }
+
+long System::run(long nsteps, const StopFn& stop, std::vector<StepRecord>* records) {
+  const int T = threads_;
+  long done = 0;
+  const std::size_t rec0 = records ? records->size() : 0;
+  StepRecord* rec = nullptr;
+  enum class Exit { none, suspicious, error, overlap, stopped };
+  try {
+    while (done < nsteps) {
+      const Scalars s0 = scalars();
+      // with records, at most 2^16 steps per region: the records of a region are sized
+      // before it (a region per 2^16 steps costs nothing)
+      const long todo = records ? std::min(nsteps - done, 65536L) : nsteps - done;
+      if (records) {
+        records->resize(rec0 + static_cast<std::size_t>(done + todo));
+        rec = records->data() + rec0;
+      }
+      Scalars out = s0;
+      Exit exit_why = Exit::none;
+      long steps = 0;
+      std::exception_ptr err;
+      // the steps, as thread t (T > 1: one thread of the team; T = 1: outside any
+      // parallel region, where the barriers and singles are no-ops)
+      auto loop = [&](int t) {
+        Scalars L = s0;
+        Exit why = Exit::none;
+        long k = 0;
+        while (k < todo) {
+          begin_step(t, L);
+#pragma omp barrier
+          if (any_suspicious(L)) {
+            why = Exit::suspicious;
+            break;
+          }
+          if (rebuild_due() && !rebuild_team(t, L, err)) {
+            why = Exit::error;
+            break;
+          }
+          forces_part(t);
+#pragma omp barrier
+          reduce_step(L);
+          finish_part(t);
+          if (overlap_exceeded(L)) {
+            why = Exit::overlap;
+            break;
+          }
+          end_step(t, L);
+          if (rec) record_step(t, L, rec[done + k]);
+          ++k;
+          if (stop && stop(L.strain, L.time, L.step)) {
+            why = Exit::stopped;
+            break;
+          }
+        }
+        if (t == 0) {
+          out = L;
+          exit_why = why;
+          steps = k;
+        }
+      };
+      if (T == 1) loop(0);
+      else {
+#pragma omp parallel num_threads(T)
+        {
+          if (omp_get_num_threads() == T) loop(omp_get_thread_num());
+          else if (omp_get_thread_num() == 0) {  // every part needs its thread
+            err = std::make_exception_ptr(std::runtime_error(
+                "dem: OpenMP gave " + std::to_string(omp_get_num_threads()) + " threads of the " +
+                std::to_string(T) + " asked for (nested region, OMP_THREAD_LIMIT or OMP_DYNAMIC?)"));
+            exit_why = Exit::error;
+          }
+        }
+      }
+      store(out);
+      done += steps;
+      if (records) records->resize(rec0 + static_cast<std::size_t>(done + (exit_why == Exit::suspicious)));
+      if (exit_why == Exit::error) std::rethrow_exception(err);
+      if (exit_why == Exit::overlap) overlap_blow_up();
+      if (exit_why == Exit::stopped) break;
+      if (exit_why == Exit::suspicious) {
+        // the step stopped after the drift: check in detail (throws with the details,
+        // or the state was fine after all), then finish it serially, thread part by part
+        check_state();
+        if (rebuild_due()) build_neighbours();
+        for (int t = 0; t < T; ++t) forces_part(t);
+        Scalars L = scalars();
+        reduce_step(L);
+        for (int t = 0; t < T; ++t) finish_part(t);
+        store(L);
+        if (overlap_exceeded(L)) overlap_blow_up();
+        end_plate(L);
+        for (int t = 0; t < T; ++t) end_top(t, L.plate_vz);
+        ++L.step;
+        store(L);
+        if (records)
+          for (int t = 0; t < T; ++t) record_step(t, L, (*records)[rec0 + static_cast<std::size_t>(done)]);
+        ++done;
+        if (stop && stop(L.strain, L.time, L.step)) break;
+      }
+    }
+  } catch (...) {
+    if (records) records->resize(rec0 + static_cast<std::size_t>(done));
+    throw;
+  }
+  if (records) records->resize(rec0 + static_cast<std::size_t>(done));
+  return done;
 }
 
 std::vector<ContactRecord> System::contacts() const {

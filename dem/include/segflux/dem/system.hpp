@@ -16,17 +16,23 @@
 // disk has moved more than skin/2 since the last build. The tangential spring of
 // every contact is stored beside its pair and carried over at rebuilds by the
 // pair (i, j), so it survives them.
-// Threads (one OpenMP region per step: drift | barrier | [rebuild] | forces |
-// barrier | boundary sums and kick): thread t owns the rows and disks
+// Threads (one OpenMP region per run(), not per step; each step: drift | barrier |
+// [rebuild] | forces | barrier | boundary sums and kick, straight on to the next
+// step's drift): thread t owns the rows and disks
 // [part_t, part_t+1), balanced on pairs + disks at each build. It writes the forces
 // of its own disks directly; a pair (i, j) of its rows with j beyond its range (j > i
 // always) goes to its own buffer, which the owner of j adds after the barrier, in
 // thread order. No races, no full-size reduction, and the result is deterministic
-// for a given thread count; with one thread it is the plain serial loop.
+// for a given thread count; with one thread it is the plain serial loop. The wall
+// forces (which the plate needs at once) are summed from per-thread shares, so that
+// no thread waits for a serial sum; with one thread that is the serial sum itself.
 #include <cstdint>
+#include <exception>
+#include <functional>
 #include <random>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "segflux/dem/contact.hpp"
@@ -74,14 +80,35 @@ struct ContactRecord {
   double fx, fz, bx, bz;
 };
 
+/// What the experiment driver accumulates after every step (System::run with records):
+/// the values of time(), strain(), gap(), top_fx() … , particles().z/vz[intruder()],
+/// intruder_contact_fx/fz() right after that step (intruder fields 0 without one).
+struct StepRecord {
+  double time, strain, gap;
+  double top_fx, top_fz, bottom_fx, bottom_fz;
+  double intruder_z, intruder_vz, intruder_fx, intruder_fz;
+};
+
 class System {
  public:
+  /// stop(strain, time, steps) after a step: true ends run() there. With threads it is
+  /// called by every thread on the same values, so it must be a pure function of its
+  /// arguments and of state nobody changes during run() (read-only captures), and must
+  /// not throw.
+  using StopFn = std::function<bool(double strain, double time, long steps)>;
+
   System() = default;
   System(SystemParams p, Particles particles, int threads);
 
-  /// Advance n steps (throws BlowUp).
+  /// Advance n steps (throws BlowUp). With more than one thread the n steps run in
+  /// one OpenMP parallel region. Bit-for-bit the same as n calls of step().
   void run(long n);
-  void step();
+  void step();  ///< run(1)
+  /// Advance at most n steps, ending after the first step for which stop (if set) is
+  /// true; append one StepRecord per step done to *records (if not null). Returns the
+  /// number of steps done. The same trajectory as that many step() calls. (With records
+  /// a region covers at most 2^16 steps, the records being sized before each.)
+  long run(long n, const StopFn& stop, std::vector<StepRecord>* records = nullptr);
 
   const SystemParams& params() const { return p_; }
   SystemParams& mutable_params() { return p_; }
@@ -134,8 +161,31 @@ class System {
   void build_end(int parts);
   void inverse_masses();
   void partition();       // row ranges per thread and their boundary spans (after each build)
-  void forces_part(int t);  // pair loop of thread t's rows (step path, springs advanced)
+  void forces_part(int t);  // pair loop of thread t's rows (step path, springs advanced), its wall-force shares
   void finish_part(int t);  // boundary sums, external forces and the second half kick of t's disks
+  // The scalars of a step that every thread carries its own identical copy of inside run()
+  // (the members are written from it only outside the parallel region, or in a single).
+  struct Scalars {
+    double plate_z, plate_vz, time, strain;
+    double top_fx, top_fz, bottom_fx, bottom_fz;
+    double worst, max_seen;
+    int wi, wj;
+    long step;
+  };
+  Scalars scalars() const;
+  void store(const Scalars& L);
+  std::pair<int, int> top_range(int i0, int i1) const;
+  void begin_step(int t, Scalars& L);  // plate first half kick, t's top disks, time, strain, drift of t's disks
+  bool any_suspicious(const Scalars& L) const;
+  bool rebuild_due() const;
+  bool rebuild_team(int t, const Scalars& L, std::exception_ptr& err);
+  void reduce_step(Scalars& L) const;  // worst overlap and wall forces from the per-thread shares
+  bool overlap_exceeded(const Scalars& L) const;
+  [[noreturn]] void overlap_blow_up() const;
+  void end_plate(Scalars& L) const;  // plate second half kick
+  void end_top(int t, double vz);
+  void end_step(int t, Scalars& L);
+  void record_step(int t, const Scalars& L, StepRecord& r) const;
   bool need_rebuild() const;
   void compute_forces(bool advance_springs);
   void check_state() const;
@@ -172,6 +222,7 @@ class System {
   std::vector<double> im_;  // 1/m
   struct alignas(64) PerThread {  // one cache line each: no false sharing
     double maxd2 = 0, worst = 0;
+    double top_fx = 0, top_fz = 0, bottom_fx = 0, bottom_fz = 0;  // this thread's share of the wall forces
     int wi = -1, wj = -1;
     bool suspicious = false;
   };
