@@ -146,7 +146,7 @@ int main(int argc, char** argv) {
           long left = nck;
           while (left > 0) {
             const double base = t.strain();
-            left -= t.run(std::min(left, 700L), [base](double strain, double, long) { return strain - base >= 0.01; },
+            left -= t.run(std::min(left, 700L), [base](const System::StepInfo& i) { return i.strain - base >= 0.01; },
                           &got);
             ++calls;
           }
@@ -186,24 +186,47 @@ int main(int argc, char** argv) {
       q.plate_vmax = 0.25;
       q.intruder_mode = IntruderMode::trap;
       q.trap_z0 = 0.5 * sp.particles / sp.width_d * sp.d;
+      // as the experiment driver does: V ramped up over 0.05 strain (set before each step
+      // while the ramp lasts), here by step() while it does and run() in between, the
+      // stop test saying when the next step needs the ramp again
+      const double Vt = q.V;
+      auto ramp_time = [Vt](double gap) { return 0.05 * gap / Vt; };
       for (int threads : {1, 2}) {
         std::vector<StepRecord> got, want;
         std::string ck[2];
+        long ramp_steps = 0, calls = 0;
         for (int by_run : {1, 0}) {
           System t(q, Q, threads);
+          auto set_v = [&] {
+            const double tr = ramp_time(t.gap());
+            const bool ramp = t.time() < tr;
+            t.mutable_params().V = ramp ? Vt * std::max(1e-3, t.time() / tr) : Vt;
+            return ramp;
+          };
+          auto push = [&](std::vector<StepRecord>& v) {
+            const int c = t.intruder();
+            v.push_back({t.time(), t.strain(), t.gap(), t.top_fx(), t.top_fz(), t.bottom_fx(), t.bottom_fz(),
+                         t.particles().z[c], t.particles().vz[c], t.intruder_contact_fx(), t.intruder_contact_fz()});
+          };
           if (by_run) {
-            long left = nck;
-            while (left > 0) {
+            while (t.steps() < nck) {
+              if (set_v()) {
+                t.step();
+                push(got);
+                ++ramp_steps;
+                continue;
+              }
               const double t0 = t.time();
-              left -= t.run(std::min(left, 500L), [t0](double, double time, long) { return time - t0 > 1e-4; }, &got);
+              t.run(std::min(nck - t.steps(), 500L),
+                    [t0, ramp_time](const System::StepInfo& i) { return i.time - t0 > 1e-4 || i.time < ramp_time(i.gap); },
+                    &got);
+              ++calls;
             }
           } else {
             for (long k = 0; k < nck; ++k) {
+              set_v();
               t.step();
-              const int c = t.intruder();
-              want.push_back({t.time(), t.strain(), t.gap(), t.top_fx(), t.top_fz(), t.bottom_fx(), t.bottom_fz(),
-                              t.particles().z[c], t.particles().vz[c], t.intruder_contact_fx(),
-                              t.intruder_contact_fz()});
+              push(want);
             }
           }
           ck[by_run] = state_checksum(t);
@@ -212,8 +235,9 @@ int main(int argc, char** argv) {
                           std::memcmp(got.data(), want.data(), got.size() * sizeof(StepRecord)) == 0;
         long touching = 0;
         for (const StepRecord& r : got) touching += r.intruder_fz != 0;
-        std::printf("check intruder cell threads=%d: records %s (%zu, %ld with intruder contacts), state_checksum %s %s\n",
-                    threads, same ? "identical" : "DIFFER", got.size(), touching, ck[1].c_str(),
+        std::printf("check intruder cell, V ramp, threads=%d: %ld ramp steps + %ld run() calls: records %s (%zu, %ld "
+                    "with intruder contacts), state_checksum %s %s\n",
+                    threads, ramp_steps, calls, same ? "identical" : "DIFFER", got.size(), touching, ck[1].c_str(),
                     ck[1] == ck[0] ? "identical" : "DIFFERS");
       }
       // blow-ups leave the parallel region and throw the serial message

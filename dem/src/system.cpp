@@ -807,6 +807,11 @@ void System::record_step(int t, const Scalars& L, StepRecord& r) const {
   }
 }
 
+System::StepInfo System::info(const Scalars& L) const {
+  return {L.step,   L.time,   L.strain,    (top_ref_surface_ + L.plate_z) - bottom_surface_,
+          L.top_fx, L.top_fz, L.bottom_fx, L.bottom_fz};
+}
+
 void System::step() { run(1); }
 
 void System::run(long nsteps) { run(nsteps, StopFn{}, nullptr); }
@@ -859,7 +864,7 @@ long System::run(long nsteps, const StopFn& stop, std::vector<StepRecord>* recor
           end_step(t, L);
           if (rec) record_step(t, L, rec[done + k]);
           ++k;
-          if (stop && stop(L.strain, L.time, L.step)) {
+          if (stop && stop(info(L))) {
             why = Exit::stopped;
             break;
           }
@@ -907,7 +912,7 @@ long System::run(long nsteps, const StopFn& stop, std::vector<StepRecord>* recor
         if (records)
           for (int t = 0; t < T; ++t) record_step(t, L, (*records)[rec0 + static_cast<std::size_t>(done)]);
         ++done;
-        if (stop && stop(L.strain, L.time, L.step)) break;
+        if (stop && stop(info(L))) break;
       }
     }
   } catch (...) {

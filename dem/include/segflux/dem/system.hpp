@@ -91,11 +91,17 @@ struct StepRecord {
 
 class System {
  public:
-  /// stop(strain, time, steps) after a step: true ends run() there. With threads it is
-  /// called by every thread on the same values, so it must be a pure function of its
-  /// arguments and of state nobody changes during run() (read-only captures), and must
-  /// not throw.
-  using StopFn = std::function<bool(double strain, double time, long steps)>;
+  /// What a stop test sees after each step: the values steps(), time(), strain(), gap(),
+  /// top_fx() … would return then.
+  struct StepInfo {
+    long steps;
+    double time, strain, gap;
+    double top_fx, top_fz, bottom_fx, bottom_fz;
+  };
+  /// stop(info) after a step: true ends run() there. With threads it is called by every
+  /// thread on the same values, so it must be a pure function of its argument and of
+  /// state nobody changes during run() (read-only captures), and must not throw.
+  using StopFn = std::function<bool(const StepInfo&)>;
 
   System() = default;
   System(SystemParams p, Particles particles, int threads);
@@ -186,6 +192,7 @@ class System {
   void end_top(int t, double vz);
   void end_step(int t, Scalars& L);
   void record_step(int t, const Scalars& L, StepRecord& r) const;
+  StepInfo info(const Scalars& L) const;
   bool need_rebuild() const;
   void compute_forces(bool advance_springs);
   void check_state() const;
