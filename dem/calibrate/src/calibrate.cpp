@@ -110,7 +110,7 @@ CalibrationResult calibrate_runs(const std::vector<RunRecord>& runs, const FitOp
   CalibrationResult res;
   res.uses.resize(runs.size());
   laws::LawSet& L = res.laws;
-  L.rheology = laws::default_law_set().rheology;
+  L.rheology = laws::paper_law_set().rheology;  // replaced by the fit when there are rheology runs
   std::vector<std::string> provisional;
   // --- rheology
   std::vector<RheologyPoint> rp;
@@ -171,8 +171,14 @@ CalibrationResult calibrate_runs(const std::vector<RunRecord>& runs, const FitOp
                             " N (" + num(std::fabs(u.F_seg) / u.F_seg_err) + " standard errors from 0)");
         continue;
       }
+      // distance of the intruder centre from the nearer wall surface, in d
+      const double zh = r.opt("z_mean_over_h"), gap = r.opt("gap");
+      const double wall_d = std::min(zh, 1.0 - zh) * gap / r.d;
+      const bool near_wall = fit.wall_distance_d > 0 && std::isfinite(wall_d) && wall_d < fit.wall_distance_d;
+      const std::string wall_why =
+          "intruder " + num(wall_d) + " d from a wall (< wall_distance_d = " + num(fit.wall_distance_d) + "): discarded";
       if (k == GravityKind::inclined) {
-        u.role = "additivity", u.status = "check of eq. 3.3";
+        u.role = "additivity", u.status = near_wall ? wall_why : "check of eq. 3.3";
         continue;
       }
       u.role = k == GravityKind::vertical ? "F" : "G";
@@ -188,6 +194,10 @@ CalibrationResult calibrate_runs(const std::vector<RunRecord>& runs, const FitOp
         grad_err = r.rho * std::fabs(g) * phi_err;
       }
       u.grad = grad, u.grad_err = grad_err;
+      if (near_wall) {
+        u.status = wall_why;
+        continue;
+      }
       if (!(mu >= mu_c)) {
         u.status = "mu = " + num(mu) + " < mu_c = " + num(mu_c) + ": discarded";
         continue;
@@ -271,6 +281,7 @@ CalibrationResult calibrate_runs(const std::vector<RunRecord>& runs, const FitOp
     if (r.experiment != "segregation") continue;
     const GravityKind k = classify_gravity(r.gx, r.gz, fit.g_zero);
     if (k == GravityKind::none) continue;
+    if (res.uses[i].status.find("from a wall") != std::string::npos) continue;  // near-wall runs: not a check
     AdditivityRow a{};
     a.run = r.name, a.kind = to_string(k);
     a.g = std::hypot(r.gx, r.gz);

@@ -131,6 +131,7 @@ Campaign from_document(const common::Document& doc) {
     c.fit.estimator = e == "spring" ? Estimator::spring : e == "contact" ? Estimator::contact : Estimator::mean;
     c.fit.gradients =
         f->choice("gradients", {"measured", "balance"}, "measured") == "measured" ? Gradients::measured : Gradients::balance;
+    c.fit.wall_distance_d = f->non_negative("wall_distance_d", c.fit.wall_distance_d);
     c.fit.rheology_mu_bulk = f->choice("rheology_mu", {"summary", "bulk"}, "summary") == "bulk";
     c.fit.rheology_form = laws::rheology_form_from_string(f->choice("rheology", {"linear", "jop"}, "linear"));
     const auto r = f->numbers("I_range", 2, {c.fit.I_min, c.fit.I_max});

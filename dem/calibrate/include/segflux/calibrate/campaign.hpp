@@ -42,6 +42,11 @@ struct FitOptions {
   /// discard F/G runs whose intruder sits where μ < μ_c (as GFP 2016 do); μ_c
   /// from the fitted rheology, or this value when the campaign has no rheology runs
   double mu_c_fallback = 0.28;
+  /// discard segregation runs (F, G and additivity) whose intruder centre sits
+  /// closer than this to a wall surface, in mean diameters d (0: keep all): near a
+  /// rough wall the layering of the grains lowers F_seg (measured: F ≈ 2.7 at
+  /// z̄/h = 0.3–0.6, 0.8–1.6 at 0.85, i.e. 6.5 d from the top plate)
+  double wall_distance_d = 0;
   /// a gravity component below this [m/s²] counts as zero when classifying runs
   double g_zero = 1e-9;
   /// across size ratios: none (only calibrated ratios) or log (linear in ln R)
