@@ -504,9 +504,8 @@ void Driver::loop() {
             const LinearFit fg = weighted_linear_fit(x, yg, {});
             const LinearFit ft = weighted_linear_fit(x, yt, {});
             const LinearFit fi = weighted_linear_fit(x, yi, {});
-            double imb = 0, imb2 = 0;
-            for (std::size_t k = nw - 4; k < nw; ++k) imb += win_imb[k] / 4, imb2 += win_imb[k] * win_imb[k] / 4;
-            const double imb_se = std::sqrt(std::max(0.0, imb2 - imb * imb) / 3.0);  // of the 4-window mean
+            double imb = 0;
+            for (std::size_t k = nw - 4; k < nw; ++k) imb += win_imb[k] / 4;
             const double span = x.back() - x.front();
             double tmean = 0;
             for (double v : yt) tmean += v / 4;
@@ -517,7 +516,13 @@ void Driver::loop() {
             // the intruder has stopped drifting (it relaxes slowly where the flow creeps)
             const bool iz_ok = sys.intruder() < 0 || std::fabs(fi.slope * span) < c.steady_tol_gap_d * d ||
                                std::fabs(fi.slope) < 2 * fi.slope_err;
-            const bool balance_ok = std::fabs(imb) < 2 * c.steady_tol_tau * std::fabs(tmean) || std::fabs(imb) < 2 * imb_se;
+            // The x-momentum balance of the grains must close to 2·steady_tol_tau of the larger
+            // wall stress. No escape through the windows' scatter (imb_se): at high I the walls
+            // disagree by 20 % for ≈ 200 strains while the velocity profile spins up, and the
+            // scatter of 1-strain windows hid it (μ_wall ≠ μ_bulk in 40 d cells at I ≈ 0.17).
+            // Noisy cells may then reach steady_max: they are measured anyway, with a warning.
+            const double tbot = tmean + bulk_mass * c.gx / Lx - imb;
+            const bool balance_ok = std::fabs(imb) < 2 * c.steady_tol_tau * std::max(std::fabs(tmean), std::fabs(tbot));
             if (gap_ok && tau_ok && iz_ok && balance_ok) {
               steady = true;
               steady_strain = sys.strain();
