@@ -43,16 +43,18 @@ std::string cell(double width, long particles, double P0, double V, double gx, d
          std::to_string(gz) + "]\n";
 }
 
-std::string run_table(double steady_max, double measure) {
-  return "[run]\nsteady_min = " + std::to_string(std::min(3.0, steady_max)) + "\nsteady_max = " +
+// steady_min covers the spin-up of the velocity profile: ≈ 25 strains at I ≈ 0.06 in
+// the 40 d cell (measured ≈ 200 at I = 0.17, ∝ I² (h/d)²), a few in the 20 d cell.
+std::string run_table(double steady_min, double steady_max, double measure) {
+  return "[run]\nsteady_min = " + std::to_string(steady_min) + "\nsteady_max = " +
          std::to_string(steady_max) + "\nmeasure_strain = " + std::to_string(measure) + "\nsample_strain = 0.02\n";
 }
 }  // namespace
 
 TEST(DemValidation, PlaneShearAtZeroGravityHasLinearVelocityAndUniformStress) {
   const std::string text = "experiment = \"rheology\"\nseed = 3\n" +
-                           (kFull ? cell(40, 1700, 1600, 2.5, 0, 0) + run_table(20, 30)
-                                  : cell(20, 420, 1600, 1.25, 0, 0) + run_table(6, 6));
+                           (kFull ? cell(40, 1700, 1600, 2.5, 0, 0) + run_table(30, 60, 30)
+                                  : cell(20, 420, 1600, 1.25, 0, 0) + run_table(3, 6, 6));
   const RunResult r = run("shear_g0", text);
   const fs::path h5 = fs::path(SEGFLUX_BINARY_DIR) / "tests" / "dem" / (std::string(kFull ? "full_" : "smoke_") + "shear_g0");
   ASSERT_TRUE(fs::exists(h5 / "run.h5"));
@@ -67,8 +69,8 @@ TEST(DemValidation, PlaneShearAtZeroGravityHasLinearVelocityAndUniformStress) {
 TEST(DemValidation, ProfilesOfPlaneShearAreLinearAndUniformInTheBulk) {
   // Same cell as above, read back from its profiles through the statistics module.
   const std::string text = "experiment = \"rheology\"\nseed = 4\n" +
-                           (kFull ? cell(40, 1700, 1600, 2.5, 0, 0) + run_table(20, 30)
-                                  : cell(20, 420, 1600, 1.25, 0, 0) + run_table(6, 6));
+                           (kFull ? cell(40, 1700, 1600, 2.5, 0, 0) + run_table(30, 60, 30)
+                                  : cell(20, 420, 1600, 1.25, 0, 0) + run_table(3, 6, 6));
   const ExperimentConfig cfg = parse_experiment(text, "profiles.toml");
   RunOptions o;
   o.out_dir = fs::path(SEGFLUX_BINARY_DIR) / "tests" / "dem" / (std::string(kFull ? "full_" : "smoke_") + "profiles_g0");
@@ -95,8 +97,8 @@ TEST(DemValidation, SegregationForceVanishesWithoutGravity) {
   std::vector<double> fs_, fc;
   for (int seed = 1; seed <= n; ++seed) {
     const std::string text = "experiment = \"segregation\"\nseed = " + std::to_string(seed) + "\n" +
-                             (kFull ? cell(40, 1700, 1600, 2.5, 0, 0) + run_table(15, 100)
-                                    : cell(20, 420, 1600, 1.25, 0, 0) + run_table(6, 12)) +
+                             (kFull ? cell(40, 1700, 1600, 2.5, 0, 0) + run_table(30, 60, 100)
+                                    : cell(20, 420, 1600, 1.25, 0, 0) + run_table(3, 6, 12)) +
                              "[intruder]\ndiameter_d = " + (kFull ? "4" : "3") + "\nz0 = 0.5\nk = 810\n";
     const RunResult r = run("segregation_g0_seed" + std::to_string(seed), text);
     fs_.push_back(r.values.at("F_seg_spring"));
@@ -125,7 +127,8 @@ namespace {
 // paper), the intruder's equilibrium k (z̄ − z0) = F_seg − m_c g sits at 0.76 h:
 // z0/h = 0.76 − m_c g / (k h), h ≈ 43 d. The trap relaxes over ≈ C_d μ P / k ≈ 4·850/k
 // strains (measured: intruder_tau_int_strain = 2.4 at k = 810 N/m), so the steady phase
-// lasts ≥ 3 and the measurement ≥ 12 relaxation times.
+// lasts ≥ 3 and the measurement ≥ 12 relaxation times; and ≥ 60 strains, the spin-up of
+// the velocity profile at I ≈ 0.08.
 std::string fig1c(double k, int seed, double steady, double measure) {
   const double weight = 2500 * 3.14159265 * 36e-6 / 4 * 7.5, h = 43 * 1.5e-3;
   const double z0 = 0.76 - weight / (k * h);
@@ -158,7 +161,7 @@ TEST(DemValidation, SegregationForceDoesNotDependOnTrapStiffness) {
     double ratio, steady, measure;
   };
   std::vector<std::pair<double, double>> f;
-  for (const Case& k : {Case{1e-3, 15, 150}, Case{1e-4, 120, 800}, Case{3e-5, 400, 2000}}) {
+  for (const Case& k : {Case{1e-3, 60, 150}, Case{1e-4, 120, 800}, Case{3e-5, 400, 2000}}) {
     const RunResult r = run("k" + std::to_string(k.ratio), fig1c(k.ratio * kn, 2, k.steady, k.measure));
     f.emplace_back(r.values.at("F_seg_spring"), r.values.at("F_seg_spring_err"));
     std::printf("k/kn = %g: F_seg = %.4g ± %.2g N (contact %.4g ± %.2g), z/h = %.3f, mu = %.3f, tau_int(z) = %.3g\n",
