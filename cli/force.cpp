@@ -42,7 +42,7 @@ void force(const ForceOptions& o) {
   check("--dc", o.dc, true, false);
   check("--dpdz", o.dpdz, false, false);
   check("--dtaudz", o.dtaudz, false, false);
-  const laws::LawSet laws = o.laws.empty() ? laws::default_law_set() : laws::read_law_file(o.laws);
+  const laws::LawSet laws = o.laws.empty() ? laws::default_law_set() : laws::load_law_set(o.laws);
   const laws::OutOfRange policy = o.clamp ? laws::OutOfRange::clamp : laws::OutOfRange::error;
   const double F = o.dpdz != 0.0 ? laws.require("F")(o.mu, o.ratio, policy) : 0.0;
   const double G = o.dtaudz != 0.0 ? laws.require("G")(o.mu, o.ratio, policy) : 0.0;
@@ -70,7 +70,7 @@ void register_force(CLI::App& app) {
   sub->add_option("--dc", o->dc, "Intruder diameter d_c [m]")->required();
   sub->add_option("--dpdz", o->dpdz, "Pressure gradient dP/dz [Pa/m]")->required();
   sub->add_option("--dtaudz", o->dtaudz, "Gradient of the shear-stress modulus d|tau|/dz [Pa/m]")->required();
-  sub->add_option("--laws", o->laws, "Law file (HDF5); default: the built-in law set");
+  sub->add_option("--laws", o->laws, "Law file (HDF5) or builtin:default | builtin:paper (GFP 2016 fits); default: builtin:default");
   sub->add_flag("--clamp", o->clamp, "Evaluate outside the calibrated mu range at the nearest edge instead of failing");
   sub->callback([o] { force(*o); });
 }

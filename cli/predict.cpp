@@ -109,7 +109,10 @@ SceneFile read_scene(const common::Document& doc, const fs::path& base_dir, cons
 
   std::string policy = "error";
   if (auto laws = root.optional_table("laws")) {
-    if (laws->has("file")) s.laws_file = resolve(base_dir, laws->string("file")).string();
+    if (laws->has("file")) {
+      const std::string f = laws->string("file");
+      s.laws_file = f.rfind("builtin:", 0) == 0 ? f : resolve(base_dir, f).string();  // builtin:default | builtin:paper
+    }
     policy = laws->choice("out_of_range", {"error", "clamp"}, "error");
   }
   s.spec.policy = laws::out_of_range_from_string(policy);
@@ -448,7 +451,7 @@ void predict(const PredictOptions& o) {
   if (o.has_transient) s.t_end = o.transient;
   finish_used(s);
 
-  const laws::LawSet laws = s.laws_file.empty() ? laws::default_law_set() : laws::read_law_file(s.laws_file);
+  const laws::LawSet laws = s.laws_file.empty() ? laws::default_law_set() : laws::load_law_set(s.laws_file);
   Run r;
   try {
     r.scene = flux::build_scene(s.spec, laws);
@@ -551,7 +554,7 @@ void register_predict(CLI::App& app) {
   sub->add_option("--transient", o->transient, "Also integrate the transient from the initial profile to T [s]");
   sub->add_option("--method", o->method,
                   std::string("Transient back end (default ") + kDefaultTransientMethod + " or [solve] method)");
-  sub->add_option("--laws", o->laws, "Law file (HDF5); overrides [laws] file");
+  sub->add_option("--laws", o->laws, "Law file (HDF5) or builtin:default | builtin:paper (GFP 2016 fits); overrides [laws] file");
   sub->add_flag("--plot", o->plot, "Also draw DIR/profile.png (cli/plot_profile.py, /usr/bin/python3)");
   sub->callback([o, sub] {
     o->has_transient = sub->count("--transient") > 0;

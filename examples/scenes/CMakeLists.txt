@@ -3,7 +3,8 @@
 # and its profile.csv by tests/cli/check_profile (what is checked: see there):
 #   plane_shear_vertical    large grains enriched at the top (R = 4, pressure gradient)
 #   plane_shear_horizontal  enriched at the bottom (towards high |tau|; needs G)
-#   chute                   enriched at the bottom: phi (F + G tan(theta)) = 0.96 < 1 at 22 deg
+#   chute                   enriched at the top: phi (F + G tan(theta)) ≈ 1.4 > 1 at 22 deg (DEM law)
+#   chute_paper             the same with the paper's law: 0.96 < 1, enriched at the bottom
 #   vertical_chute          enriched at both walls over the central plug, symmetric
 #   profile                 enriched at the top (a user profile with vertical gravity)
 # Uses segflux_cli_case() and check_profile from tests/cli (added before examples/).
@@ -21,6 +22,10 @@ segflux_cli_case(example.plane_shear_horizontal regression RC 0
 segflux_cli_case(example.chute regression RC 0
   ARGS predict|${dir}/chute.toml|-o|out
   REGEX "\\(chute\\), 60 cells.*steady: c_bottom = ${num}, c_top = ${num}, regions = 1"
+  THEN ${check}|out/profile.csv|top)
+segflux_cli_case(example.chute_paper regression RC 0
+  ARGS predict|${dir}/chute_paper.toml|-o|out
+  REGEX "\\(chute\\), 60 cells.*GFP 2016.*steady: c_bottom = ${num}, c_top = ${num}, regions = 1"
   THEN ${check}|out/profile.csv|bottom)
 segflux_cli_case(example.vertical_chute regression RC 0
   ARGS predict|${dir}/vertical_chute.toml|-o|out

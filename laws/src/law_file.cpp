@@ -189,8 +189,7 @@ struct Reader {
   }
 };
 
-LawSet read_all(const Reader& rd, std::string& where) {
-  H5::H5File f(rd.file, H5F_ACC_RDONLY);
+LawSet read_all(const Reader& rd, const H5::H5File& f, std::string& where) {
   LawSet s;
   where = "root attributes";
   const std::string format = rd.get_string(f, "/", "format");
@@ -264,9 +263,28 @@ LawSet read_law_file(const std::string& path) {
   if (!std::filesystem::exists(path)) throw std::runtime_error("law file " + path + ": no such file");
   std::string where = "opening the file";
   try {
-    return read_all(Reader{path}, where);
+    const H5::H5File f(path, H5F_ACC_RDONLY);
+    return read_all(Reader{path}, f, where);
   } catch (const H5::Exception& e) {
     throw std::runtime_error("law file " + path + ": " + where + ": HDF5 error in " + e.getFuncName() + ": " +
+                             e.getDetailMsg());
+  }
+}
+
+LawSet read_law_image(const void* data, std::size_t size, const std::string& name) {
+  std::lock_guard<std::mutex> lock(hdf5_mutex());
+  H5::Exception::dontPrint();
+  std::string where = "opening the in-memory image";
+  try {
+    // the core driver over a read-only copy of the image: no file is touched
+    H5::FileAccPropList fapl;
+    fapl.setCore(size > 0 ? size : 1, false);
+    if (H5Pset_file_image(fapl.getId(), const_cast<void*>(data), size) < 0)
+      throw std::runtime_error("law image " + name + ": H5Pset_file_image failed (" + std::to_string(size) + " bytes)");
+    const H5::H5File f(name, H5F_ACC_RDONLY, H5::FileCreatPropList::DEFAULT, fapl);
+    return read_all(Reader{name}, f, where);
+  } catch (const H5::Exception& e) {
+    throw std::runtime_error("law image " + name + ": " + where + ": HDF5 error in " + e.getFuncName() + ": " +
                              e.getDetailMsg());
   }
 }

@@ -1,4 +1,6 @@
-// The built-in LawSet and LawSet::require.
+// The built-in LawSets (default: the embedded DEM calibration; paper: GFP 2016) and LawSet::require.
+//
+// paper_law_set():
 //
 // F and G (GFP 2016, eq. 3.3 and figs. 4, 6):
 //   R = 4: F = 2.4 + 0.73 exp(−(μ − μ_c)/0.051), G = −(2 + 5.5 exp(−(μ − μ_c)/0.076)), μ_c = 0.28
@@ -25,6 +27,7 @@
 #include <stdexcept>
 
 #include "segflux/laws/law_set.hpp"
+#include "default_law_image.hpp"
 
 #ifndef SEGFLUX_VERSION
 #define SEGFLUX_VERSION "unknown"
@@ -46,7 +49,7 @@ std::vector<double> uniform_grid(double a, double b, int n) {
   return g;
 }
 
-LawSet make_default() {
+LawSet make_paper() {
   LawSet s;
   s.rheology = Rheology{};  // linear, μ_c = 0.28, b = 1.1, φ_c = 0.82, a_φ = 0.31 (rheology.hpp)
   s.rheology.validate();
@@ -83,7 +86,7 @@ LawSet make_default() {
       "F, G at R = 4 are the published fits of GFP 2016.";
   s.provenance.source =
       "built-in: GFP 2016 fits at R = 4, exact constraints at R = 1, provisional rheology, drag, diffusivity";
-  s.provenance.command = "segflux::laws::default_law_set()";
+  s.provenance.command = "segflux::laws::paper_law_set()";
   s.provenance.version = SEGFLUX_VERSION;
   s.provenance.date = "";  // built into the library, not produced by a run
   return s;
@@ -105,9 +108,26 @@ const Table& LawSet::require(const std::string& name) const {
   return **t;
 }
 
-const LawSet& default_law_set() {
-  static const LawSet s = make_default();  // thread-safe initialisation (C++11 magic static)
+const LawSet& paper_law_set() {
+  static const LawSet s = make_paper();  // thread-safe initialisation (C++11 magic static)
   return s;
+}
+
+const LawSet& default_law_set() {
+  static const LawSet s = [] {
+    LawSet l = read_law_image(detail::kDefaultLawImage, detail::kDefaultLawImageSize, "built-in default_laws.h5");
+    l.provenance.source = "built-in (laws/data/default_laws.h5): " + l.provenance.source;
+    return l;
+  }();
+  return s;
+}
+
+LawSet load_law_set(const std::string& name) {
+  if (name == "builtin:default") return default_law_set();
+  if (name == "builtin:paper") return paper_law_set();
+  if (name.rfind("builtin:", 0) == 0)
+    throw std::invalid_argument("law set \"" + name + "\": unknown built-in (known: builtin:default, builtin:paper)");
+  return read_law_file(name);
 }
 
 }  // namespace segflux::laws

@@ -41,3 +41,19 @@ if(TARGET segflux)
                    -o ${_fake_out}/j.h5 --jobs 1000 --dry-run)
   set_tests_properties(calibrate_cli_too_many_jobs PROPERTIES LABELS unit PASS_REGULAR_EXPRESSION "exceeds the [0-9]+ cores")
 endif()
+
+# The shipped default law is what `segflux calibrate --fit-only` makes of the run
+# summaries committed beside it (laws/data/default_laws.runs) with the committed
+# campaign file: re-fit here and compare table by table (label regression).
+if(TARGET segflux)
+  set(_refit ${CMAKE_CURRENT_BINARY_DIR}/refit_default)
+  add_test(NAME calibrate_refit_default
+           COMMAND $<TARGET_FILE:segflux> calibrate ${PROJECT_SOURCE_DIR}/examples/calibrate/paper.toml
+                   -o ${_refit}/laws.h5 --runs-dir ${PROJECT_SOURCE_DIR}/laws/data/default_laws.runs --fit-only)
+  set_tests_properties(calibrate_refit_default PROPERTIES LABELS regression FIXTURES_SETUP refit_default
+                       PASS_REGULAR_EXPRESSION "provisional: yes \\(F: constant extrapolation")
+  add_test(NAME calibrate_refit_default_same
+           COMMAND check_calibrated_laws ${_refit}/laws.h5 --same-as ${PROJECT_SOURCE_DIR}/laws/data/default_laws.h5
+                   F G drag diffusivity)
+  set_tests_properties(calibrate_refit_default_same PROPERTIES LABELS regression FIXTURES_REQUIRED refit_default)
+endif()

@@ -37,7 +37,7 @@ set_tests_properties(cli.make_law_file_without_G PROPERTIES LABELS unit FIXTURES
 
 # --- predict: the built-in default scene and the outputs ---------------------
 segflux_cli_case(cli.predict_default unit RC 0 ARGS predict
-  REGEX "scene 'default: paper cell.*\\(plane_shear\\), 200 cells.*PROVISIONAL.*steady: c_bottom = [0-9.e+-]+, c_top = [0-9.e+-]+"
+  REGEX "scene 'default: paper cell.*\\(plane_shear\\), 200 cells.*laws: built-in \\(laws/data/default_laws\\.h5\\): campaign .*paper\\.toml.*steady: c_bottom = [0-9.e+-]+, c_top = [0-9.e+-]+"
   HAS_FILES segflux-out/profile.csv|segflux-out/profile.h5|segflux-out/summary.toml
   THEN $<TARGET_FILE:check_profile>|segflux-out/profile.csv|top)
 segflux_cli_case(cli.predict_transient unit RC 0 ARGS predict|-o|out|--transient|2|--method|implicit
@@ -87,7 +87,7 @@ segflux_cli_case(cli.bad_law_file unit RC nonzero ARGS predict|-o|out|--laws|no_
 # μ = 0.39, R = 4, d_c = 6 mm, dP/dz = −15000 Pa/m: F = 2.4 + 0.73 e^{−0.11/0.051} = 2.48445…,
 # F_seg = (π 0.006²/4)·2.48445·15000 = 1.05369 N (by hand).
 segflux_cli_case(cli.force_pressure unit RC 0
-  ARGS force|--mu|0.39|--ratio|4|--dc|0.006|--dpdz|-15000|--dtaudz|0
+  ARGS force|--mu|0.39|--ratio|4|--dc|0.006|--dpdz|-15000|--dtaudz|0|--laws|builtin:paper
   REGEX "F\\(mu, R\\) = 2\\.48445.*G\\(mu, R\\) not used.*F_seg = 1\\.0536")
 segflux_cli_case(cli.force_without_G_table unit RC 0
   ARGS force|--mu|0.39|--ratio|4|--dc|0.006|--dpdz|-15000|--dtaudz|0|--laws|${NO_G}
@@ -99,7 +99,7 @@ segflux_cli_case(cli.force_out_of_range unit RC nonzero
   ARGS force|--mu|0.2|--ratio|4|--dc|0.006|--dpdz|-15000|--dtaudz|0
   REGEX "mu = 0\\.2 is outside the calibrated range")
 segflux_cli_case(cli.force_clamp unit RC 0
-  ARGS force|--mu|0.2|--ratio|4|--dc|0.006|--dpdz|-15000|--dtaudz|0|--clamp
+  ARGS force|--mu|0.2|--ratio|4|--dc|0.006|--dpdz|-15000|--dtaudz|0|--clamp|--laws|builtin:paper
   REGEX "F\\(mu, R\\) = 3\\.13")
 segflux_cli_case(cli.force_nan unit RC nonzero
   ARGS force|--mu|nan|--ratio|4|--dc|0.006|--dpdz|-15000|--dtaudz|0

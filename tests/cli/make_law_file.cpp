@@ -13,7 +13,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   try {
-    segflux::laws::LawSet l = segflux::laws::default_law_set();
+    segflux::laws::LawSet l = segflux::laws::paper_law_set();
     std::string dropped;
     for (int i = 2; i < argc; ++i) {
       const std::string t = argv[i];

@@ -109,14 +109,15 @@ TEST_F(PredictOutputs, SteadyRunWritesSteadyConcentration) {
 }
 
 TEST_F(PredictOutputs, FailedRunLeavesNoFiles) {
-  // R = 2 is not calibrated: the run fails after the directory exists.
+  // R = 3 is not calibrated (the default law has rows 1, 2, 4, 6 and does not
+  // interpolate between them): the run fails after the directory exists.
   fs::create_directories(dir);
   const fs::path scene = dir / "r2.toml";
   std::ifstream in(kScene);
   std::stringstream text;
   text << in.rdbuf();
   std::string t = text.str();
-  t.replace(t.find("ratio = 4"), 9, "ratio = 2");
+  t.replace(t.find("ratio = 4"), 9, "ratio = 3");
   std::ofstream(scene) << t;
   EXPECT_NE(run(kSegflux + " predict " + scene.string() + " -o " + (dir / "out").string()), 0);
   EXPECT_FALSE(fs::exists(dir / "out" / "profile.csv"));

@@ -207,7 +207,7 @@ TEST(ExtremeScene, ChuteApproachingMuC) {
   for (double eps : {1e-2, 1e-4, 1e-6, 1e-8}) {
     const std::string what = "chute eps = " + std::to_string(eps);
     const flux::SceneSpec spec = chute_spec(eps, 200);
-    const flux::SceneResult r = flux::build_scene(spec, laws::default_law_set());
+    const flux::SceneResult r = flux::build_scene(spec, laws::paper_law_set());
     const solvers::Problem& p = r.problem;
     const std::vector<double> pe = chute_pe_analytic(spec, p), got = face_pe(p);
     for (std::size_t j = 0; j < pe.size(); ++j) EXPECT_NEAR(got[j], pe[j], 1e-6 * std::fabs(pe[j])) << what << " face " << j;
@@ -241,7 +241,7 @@ flux::SceneSpec plane_shear_spec(double V, int cells) {
 TEST(ExtremeScene, PlaneShearBottomApproachingPlug) {
   double lo = 0.5, hi = 2.5;  // plug at lo, none at hi (checked)
   auto plugged = [](double V) {
-    return flux::build_scene(plane_shear_spec(V, 200), laws::default_law_set()).diagnostic("plug_cells") > 0;
+    return flux::build_scene(plane_shear_spec(V, 200), laws::paper_law_set()).diagnostic("plug_cells") > 0;
   };
   ASSERT_TRUE(plugged(lo));
   ASSERT_FALSE(plugged(hi));
@@ -251,7 +251,7 @@ TEST(ExtremeScene, PlaneShearBottomApproachingPlug) {
     const double V = hi * (1.0 + eta);
     const std::string what = "plane shear V = V_c(1 + " + std::to_string(eta) + ")";
     const flux::SceneSpec spec = plane_shear_spec(V, 200);
-    const flux::SceneResult r = flux::build_scene(spec, laws::default_law_set());
+    const flux::SceneResult r = flux::build_scene(spec, laws::paper_law_set());
     const double mu_min = *std::min_element(r.cells.mu.begin(), r.cells.mu.end());
     const solvers::Problem& p = r.problem;
     if (eta > 0) {
@@ -317,7 +317,7 @@ TEST(ExtremeScene, MuBelowMuCUnderEachPolicy) {
   spec.cells = 40;
   spec.policy = laws::OutOfRange::error;
   try {
-    (void)flux::build_scene(spec, laws::default_law_set());
+    (void)flux::build_scene(spec, laws::paper_law_set());
     ADD_FAILURE() << "mu = 0.25 < mu_c accepted under policy 'error'";
   } catch (const laws::OutOfRangeError& e) {
     const std::string msg = e.what();
@@ -326,7 +326,7 @@ TEST(ExtremeScene, MuBelowMuCUnderEachPolicy) {
     EXPECT_NE(msg.find("z = "), std::string::npos) << msg;
   }
   spec.policy = laws::OutOfRange::clamp;
-  const flux::SceneResult r = flux::build_scene(spec, laws::default_law_set());
+  const flux::SceneResult r = flux::build_scene(spec, laws::paper_law_set());
   const double A = area(spec.grain.dc);
   int below = 0, above = 0;
   for (std::size_t i = 0; i < r.cells.size(); ++i) {
@@ -353,7 +353,7 @@ TEST(ExtremeScene, MuBelowMuCUnderEachPolicy) {
     flux::SceneSpec c = chute_spec(-1e-3, 20);
     c.policy = policy;
     try {
-      (void)flux::build_scene(c, laws::default_law_set());
+      (void)flux::build_scene(c, laws::paper_law_set());
       ADD_FAILURE() << "chute with tan(theta) < mu_c accepted";
     } catch (const std::invalid_argument& e) {
       const std::string msg = e.what();
@@ -373,12 +373,12 @@ TEST(ExtremeScene, MuBelowMuCUnderEachPolicy) {
 namespace {
 double s_of(double R) { return std::log(R) / std::log(4.0); }
 double F_syn(double mu, double R) {
-  const double inv_phi = 1.0 / laws::default_law_set().rheology.phi_of_mu(mu);
+  const double inv_phi = 1.0 / laws::paper_law_set().rheology.phi_of_mu(mu);
   return inv_phi + s_of(R) * (F4(mu) - inv_phi);
 }
 
 laws::LawSet synthetic_ratio_laws() {
-  const laws::LawSet& def = laws::default_law_set();
+  const laws::LawSet& def = laws::paper_law_set();
   laws::LawSet s;
   s.rheology = def.rheology;
   const std::vector<double> R{0.5, 1.0, 2.0, 4.0, 10.0};
@@ -453,7 +453,7 @@ TEST(ExtremeScene, SizeRatioEdgesAndReversal) {
 // e^{-1e4}); the transient, after 50 transit times, must agree.
 namespace {
 laws::LawSet with_diffusivity(double a) {
-  laws::LawSet s = laws::default_law_set();
+  laws::LawSet s = laws::paper_law_set();
   const laws::Table& d = *s.diffusivity;
   s.diffusivity = laws::Table("diffusivity", "I", d.x(), {1.0}, std::vector<double>(d.x().size(), a),
                               std::vector<double>(d.x().size(), std::nan("")), std::vector<int>(d.x().size(), 0),
@@ -472,7 +472,7 @@ TEST(ExtremeScene, HugePecletThroughAScene) {
   for (const Case k : {Case{100, 1e6, false}, Case{4, 1e8, true}}) {
     const std::string what = std::string(k.per_cell ? "Pe per cell " : "Pe across ") + std::to_string(k.target);
     const flux::SceneSpec spec = plane_shear_spec(2.5, k.cells);
-    const flux::SceneResult base = flux::build_scene(spec, laws::default_law_set());
+    const flux::SceneResult base = flux::build_scene(spec, laws::paper_law_set());
     const std::vector<double> pe0 = face_pe(base.problem);
     double sum0 = 0;
     for (double v : pe0) sum0 += v;
@@ -519,7 +519,7 @@ TEST(ExtremeScene, VerticalChutePlug) {
   flux::SceneSpec spec;
   spec.params = flux::VerticalChute{};
   spec.cells = 120;
-  const flux::SceneResult r = flux::build_scene(spec, laws::default_law_set());
+  const flux::SceneResult r = flux::build_scene(spec, laws::paper_law_set());
   const auto& vc = std::get<flux::VerticalChute>(spec.params);
   const solvers::Problem& p = r.problem;
   const std::size_t nf = p.w.size();
@@ -599,9 +599,9 @@ TEST(ExtremeScene, CoefficientJumps) {
   flux::SceneSpec spec;
   spec.cells = 150;
   spec.params = step_profile(1.0, 100.0, 0.4, 0.4);
-  const flux::SceneResult jump = flux::build_scene(spec, laws::default_law_set());
+  const flux::SceneResult jump = flux::build_scene(spec, laws::paper_law_set());
   spec.params = step_profile(1.0, 1.0, 0.4, 0.4);
-  const flux::SceneResult flat = flux::build_scene(spec, laws::default_law_set());
+  const flux::SceneResult flat = flux::build_scene(spec, laws::paper_law_set());
   const solvers::Problem& p = jump.problem;
   EXPECT_GT(max_of(p.D), 50.0 * min_positive(p.D));
   const std::vector<double> pe = face_pe(p), pe_flat = face_pe(flat.problem), dz = centre_gaps(p);
@@ -620,7 +620,7 @@ TEST(ExtremeScene, CoefficientJumps) {
   for (const std::string m : {"implicit", "cvode"}) expect_transient_reaches_steady(p, c0, m, t_end, 1e-6, "gammadot jump");
 
   spec.params = step_profile(10.0, 10.0, 0.35, 0.45);
-  const flux::SceneResult tj = flux::build_scene(spec, laws::default_law_set());
+  const flux::SceneResult tj = flux::build_scene(spec, laws::paper_law_set());
   const solvers::Problem& q = tj.problem;
   const std::vector<double> pq = face_pe(q);
   double spike = 0;
@@ -650,7 +650,7 @@ TEST(ExtremeScene, CoarseAndFineGrids) {
   for (int n : {4, 100000}) {
     const std::string what = "chute N = " + std::to_string(n);
     const flux::SceneSpec spec = chute_spec(0.2, n);
-    const flux::SceneResult r = flux::build_scene(spec, laws::default_law_set());
+    const flux::SceneResult r = flux::build_scene(spec, laws::paper_law_set());
     const solvers::Problem& p = r.problem;
     const std::vector<double> pe = chute_pe_analytic(spec, p), got = face_pe(p);
     for (std::size_t j = 0; j < pe.size(); ++j) ASSERT_NEAR(got[j], pe[j], 1e-6 * std::fabs(pe[j])) << what << " face " << j;
@@ -691,7 +691,7 @@ TEST(ExtremeScene, CoarseAndFineGrids) {
 // naming the limit and suggesting "implicit", or finish with the right answer.
 TEST(ExtremeScene, ExplicitMethodOnAStiffScene) {
   const flux::SceneSpec spec = chute_spec(1e-2, 400);
-  const solvers::Problem p = flux::build_scene(spec, laws::default_law_set()).problem;
+  const solvers::Problem p = flux::build_scene(spec, laws::paper_law_set()).problem;
   const std::vector<double> c0(p.cells(), 1.0);
   const double t_end = 1e3 * 0.03 * 0.03 / min_positive(p.D);
   for (const std::string m : {"dopri5", "arkode-imex"}) {

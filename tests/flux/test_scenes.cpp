@@ -29,7 +29,7 @@ namespace fs = std::filesystem;
 constexpr double kPi = std::numbers::pi;
 
 laws::LawSet constant_phi_laws() {
-  laws::LawSet l = laws::default_law_set();
+  laws::LawSet l = laws::paper_law_set();
   l.rheology.a_phi = 0.0;
   return l;
 }
@@ -135,7 +135,7 @@ TEST(FluxPlaneShear, VerticalGravityFieldsMatchHandFormulas) {
 TEST(FluxPlaneShear, VariablePhiIsSelfConsistent) {
   // With a_phi > 0 (built-in rheology) P is not linear; check dP/dz = ρφ(I) g_z
   // at each point against the finite difference of the P the scene returns.
-  const laws::LawSet& L = laws::default_law_set();
+  const laws::LawSet& L = laws::paper_law_set();
   const auto spec = plane_shear_spec(0.0, -7.5, 1600.0, 400);
   const auto r = flux::build_scene(spec, L);
   for (std::size_t i = 1; i + 1 < r.cells.size(); ++i) {
@@ -241,7 +241,7 @@ TEST(FluxSignConventions, MomentumBalanceAndForceDirections) {
 }
 
 TEST(FluxChute, BagnoldProfile) {
-  const laws::LawSet& L = laws::default_law_set();
+  const laws::LawSet& L = laws::paper_law_set();
   flux::SceneSpec s;
   flux::Chute c;
   c.h = 0.03;
@@ -279,7 +279,7 @@ TEST(FluxChute, BagnoldProfile) {
 
 TEST(FluxVerticalChute, SymmetryPlugWidthAndLinearShearStress) {
   for (const double a_phi : {0.0, 0.31}) {
-    laws::LawSet L = laws::default_law_set();
+    laws::LawSet L = laws::paper_law_set();
     L.rheology.a_phi = a_phi;
     flux::SceneSpec s;
     flux::VerticalChute v;
@@ -327,9 +327,9 @@ TEST(FluxVerticalChute, SymmetryPlugWidthAndLinearShearStress) {
 }
 
 TEST(FluxTables, SceneNeedsOnlyWhatItUses) {
-  laws::LawSet noG = laws::default_law_set();
+  laws::LawSet noG = laws::paper_law_set();
   noG.G.reset();
-  laws::LawSet noF = laws::default_law_set();
+  laws::LawSet noF = laws::paper_law_set();
   noF.F.reset();
   // Vertical gravity: no shear-stress gradient, so no G is needed.
   EXPECT_NO_THROW(flux::build_scene(plane_shear_spec(0.0, -7.5, 1600.0), noG));
@@ -357,15 +357,15 @@ TEST(FluxErrors, OutOfRangeNamesThePoint) {
   auto spec = plane_shear_spec(0.0, -7.5, 1600.0);
   spec.grain.dc = 2.0 * spec.grain.d;
   try {
-    flux::build_scene(spec, laws::default_law_set());
+    flux::build_scene(spec, laws::paper_law_set());
     ADD_FAILURE() << "expected OutOfRangeError";
   } catch (const laws::OutOfRangeError& e) {
     EXPECT_NE(std::string(e.what()).find("at z = "), std::string::npos) << e.what();
   }
   auto bad = plane_shear_spec(0.0, -7.5, -3.0);
-  EXPECT_THROW(flux::build_scene(bad, laws::default_law_set()), std::invalid_argument);
+  EXPECT_THROW(flux::build_scene(bad, laws::paper_law_set()), std::invalid_argument);
   auto lift = plane_shear_spec(0.0, 7.5, 100.0);  // gravity to the top plate outweighs P₀
-  EXPECT_THROW(flux::build_scene(lift, laws::default_law_set()), std::invalid_argument);
+  EXPECT_THROW(flux::build_scene(lift, laws::paper_law_set()), std::invalid_argument);
 }
 
 class FluxProfileCsv : public ::testing::Test {
@@ -411,7 +411,7 @@ TEST_F(FluxProfileCsv, QuadraticProfileOnNonUniformNodes) {
   s.params = up;
   s.cells = 50;
   s.policy = laws::OutOfRange::clamp;  // the test profile is not a flow curve: μ may leave the table
-  const auto r = flux::build_scene(s, laws::default_law_set());
+  const auto r = flux::build_scene(s, laws::paper_law_set());
   for (std::size_t i = 0; i < r.cells.size(); ++i) {
     const double z = r.cells.z[i];
     expect_rel(r.cells.dPdz[i], -1.5e4 + 8e4 * z, 1e-9, "dP/dz");

@@ -18,7 +18,8 @@ namespace {
 
 struct Handle {
   segflux_laws* h = nullptr;
-  Handle() { EXPECT_EQ(segflux_laws_load_default(&h), SEGFLUX_OK) << segflux_last_error(); }
+  // the paper's law (analytic numbers); the default is checked in DefaultLawIsTheEmbeddedCalibration
+  Handle() { EXPECT_EQ(segflux_laws_load_file("builtin:paper", &h), SEGFLUX_OK) << segflux_last_error(); }
   explicit Handle(const std::string& path) { st = segflux_laws_load_file(path.c_str(), &h); }
   ~Handle() { segflux_laws_free(h); }
   segflux_status st = SEGFLUX_OK;
@@ -60,7 +61,7 @@ TEST(CApi, OnePointMatchesEvaluateLocal) {
     const segflux_state s{pts.mu[i], pts.P[i], pts.dPdz[i], pts.dtau[i], pts.gd[i], pts.gz[i]};
     segflux_result r;
     ASSERT_EQ(segflux_evaluate(L.h, &kGrain, &s, SEGFLUX_POLICY_ERROR, &r), SEGFLUX_OK) << segflux_last_error();
-    const auto ref = segflux::flux::evaluate_local(segflux::laws::default_law_set(), {1.5e-3, 6e-3, 2500.0},
+    const auto ref = segflux::flux::evaluate_local(segflux::laws::paper_law_set(), {1.5e-3, 6e-3, 2500.0},
                                                    {s.mu, s.P, s.dPdz, s.dabstau_dz, s.gammadot, s.gz});
     EXPECT_TRUE(same(r.F_seg, ref.F_seg)) << i << ": " << r.F_seg << " vs " << ref.F_seg;
     EXPECT_TRUE(same(r.F_net, ref.F_net)) << i;
@@ -104,7 +105,7 @@ TEST(CApi, BatchNullGradientsMeanZeroAndNeedNoTable) {
   const fs::path dir = fs::path(SEGFLUX_BINARY_DIR) / "tests" / "laws" / "tmp";
   fs::create_directories(dir);
   const std::string path = (dir / "capi_no_g.h5").string();
-  segflux::laws::LawSet noG = segflux::laws::default_law_set();
+  segflux::laws::LawSet noG = segflux::laws::paper_law_set();
   noG.G.reset();
   noG.provenance.source = path;
   segflux::laws::write_law_file(path, noG);
@@ -261,4 +262,19 @@ TEST(CApi, RheologyAndMetadata) {
   ASSERT_EQ(segflux_laws_provisional(L.h, &prov), SEGFLUX_OK);
   EXPECT_EQ(prov, 1);
   EXPECT_FALSE(std::string(segflux_version()).empty());
+}
+
+TEST(CApi, DefaultLawIsTheEmbeddedCalibration) {
+  segflux_laws* h = nullptr;
+  ASSERT_EQ(segflux_laws_load_default(&h), SEGFLUX_OK) << segflux_last_error();
+  const segflux::laws::LawSet& d = segflux::laws::default_law_set();
+  double I = -1, phi = -1;
+  const double mu = d.rheology.mu_c + 0.05;
+  ASSERT_EQ(segflux_rheology(h, mu, &I, &phi), SEGFLUX_OK);
+  EXPECT_EQ(I, d.rheology.I_of_mu(mu));
+  EXPECT_EQ(phi, d.rheology.phi_of_mu(mu));
+  int prov = -1;
+  ASSERT_EQ(segflux_laws_provisional(h, &prov), SEGFLUX_OK);
+  EXPECT_EQ(prov, d.provisional ? 1 : 0);
+  segflux_laws_free(h);
 }

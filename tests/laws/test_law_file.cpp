@@ -73,7 +73,7 @@ LawSet calibrated_like() {
 
 TEST(LawFile, RoundTripDefault) {
   const std::string p = temp_path("roundtrip_default");
-  const LawSet& a = default_law_set();
+  const LawSet& a = paper_law_set();
   write_law_file(p, a);
   EXPECT_FALSE(fs::exists(p + ".tmp"));
   const LawSet b = read_law_file(p);
@@ -117,7 +117,7 @@ TEST(LawFile, RoundTripCalibratedLike) {
 
 TEST(LawFile, FileWithoutGLoadsAndRequireNamesG) {
   const std::string p = temp_path("no_g");
-  LawSet a = default_law_set();
+  LawSet a = paper_law_set();
   a.G.reset();
   a.provenance.source = p;
   write_law_file(p, a);
@@ -135,7 +135,7 @@ TEST(LawFile, FileWithoutGLoadsAndRequireNamesG) {
 
 TEST(LawFile, WrongFormatAttributeNamesFileAndAttribute) {
   const std::string p = temp_path("wrong_format");
-  write_law_file(p, default_law_set());
+  write_law_file(p, paper_law_set());
   {
     H5::H5File f(p, H5F_ACC_RDWR);
     f.removeAttr("format");
@@ -150,7 +150,7 @@ TEST(LawFile, WrongFormatAttributeNamesFileAndAttribute) {
 
 TEST(LawFile, MismatchedLengthsNameFileAndDataset) {
   const std::string p = temp_path("mismatched");
-  write_law_file(p, default_law_set());
+  write_law_file(p, paper_law_set());
   {
     H5::H5File f(p, H5F_ACC_RDWR);
     f.unlink("/F/value");
@@ -168,7 +168,7 @@ TEST(LawFile, MismatchedLengthsNameFileAndDataset) {
 
 TEST(LawFile, MissingDatasetAndMissingFile) {
   const std::string p = temp_path("missing_dataset");
-  write_law_file(p, default_law_set());
+  write_law_file(p, paper_law_set());
   {
     H5::H5File f(p, H5F_ACC_RDWR);
     f.unlink("/drag/count");
@@ -191,7 +191,7 @@ TEST(LawFile, NotAnHdf5FileNamesFile) {
 TEST(LawFile, UnwritableDirectoryNamesFile) {
   const std::string p = "/nonexistent-dir-segflux/laws.h5";
   try {
-    write_law_file(p, default_law_set());
+    write_law_file(p, paper_law_set());
     FAIL() << "no throw";
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find(p), std::string::npos) << e.what();

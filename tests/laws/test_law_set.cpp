@@ -1,4 +1,5 @@
-// The built-in law set against the published formulas, computed here.
+// The built-in law sets: the paper's (against the published formulas, computed
+// here) and the default (the embedded DEM calibration, against its committed file).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -15,16 +16,16 @@ double G4(double mu) { return -(2.0 + 5.5 * std::exp(-(mu - 0.28) / 0.076)); }
 double phi_of_mu(double mu) { return 0.82 - 0.31 * (mu - 0.28) / 1.1; }
 }  // namespace
 
-TEST(DefaultLawSet, PaperFitsAtR4) {
-  const LawSet& s = default_law_set();
+TEST(PaperLawSet, PaperFitsAtR4) {
+  const LawSet& s = paper_law_set();
   for (double mu : {0.3, 0.39, 0.5}) {
     EXPECT_NEAR(s.require("F")(mu, 4.0), F4(mu), 1e-6 * std::abs(F4(mu))) << "mu = " << mu;
     EXPECT_NEAR(s.require("G")(mu, 4.0), G4(mu), 1e-6 * std::abs(G4(mu))) << "mu = " << mu;
   }
 }
 
-TEST(DefaultLawSet, ReproducesFormulasEverywhereToOnePpm) {
-  const LawSet& s = default_law_set();
+TEST(PaperLawSet, ReproducesFormulasEverywhereToOnePpm) {
+  const LawSet& s = paper_law_set();
   for (int k = 0; k <= 5400; ++k) {
     const double mu = 0.28 + 0.27 * k / 5400.0;
     ASSERT_NEAR((*s.F)(mu, 4.0), F4(mu), 1e-6 * F4(mu)) << mu;
@@ -33,16 +34,16 @@ TEST(DefaultLawSet, ReproducesFormulasEverywhereToOnePpm) {
   }
 }
 
-TEST(DefaultLawSet, ExactConstraintsAtR1) {
-  const LawSet& s = default_law_set();
+TEST(PaperLawSet, ExactConstraintsAtR1) {
+  const LawSet& s = paper_law_set();
   for (double mu : {0.28, 0.3, 0.39, 0.5, 0.55}) {
     EXPECT_NEAR(s.require("F")(mu, 1.0), 1.0 / phi_of_mu(mu), 1e-6 / phi_of_mu(mu));
     EXPECT_EQ(s.require("G")(mu, 1.0), 0.0);
   }
 }
 
-TEST(DefaultLawSet, R2IsNotInventedAndRangeIsEnforced) {
-  const LawSet& s = default_law_set();
+TEST(PaperLawSet, R2IsNotInventedAndRangeIsEnforced) {
+  const LawSet& s = paper_law_set();
   try {
     s.require("F")(0.39, 2.0);
     FAIL() << "R = 2 evaluated";
@@ -57,8 +58,8 @@ TEST(DefaultLawSet, R2IsNotInventedAndRangeIsEnforced) {
   EXPECT_DOUBLE_EQ(s.F->x_max(), 0.55);
 }
 
-TEST(DefaultLawSet, SampledNodesHaveNoStatistics) {
-  const LawSet& s = default_law_set();
+TEST(PaperLawSet, SampledNodesHaveNoStatistics) {
+  const LawSet& s = paper_law_set();
   for (const char* name : {"F", "G", "drag", "diffusivity"}) {
     const Table& t = s.require(name);
     for (double e : t.stderrs()) ASSERT_TRUE(std::isnan(e)) << name;
@@ -66,8 +67,8 @@ TEST(DefaultLawSet, SampledNodesHaveNoStatistics) {
   }
 }
 
-TEST(DefaultLawSet, ProvisionalDragAndDiffusivity) {
-  const LawSet& s = default_law_set();
+TEST(PaperLawSet, ProvisionalDragAndDiffusivity) {
+  const LawSet& s = paper_law_set();
   EXPECT_TRUE(s.provisional);
   for (const char* part : {"rheology", "drag", "diffusivity"})
     EXPECT_NE(s.provisional_parts.find(part), std::string::npos) << part;
@@ -79,8 +80,41 @@ TEST(DefaultLawSet, ProvisionalDragAndDiffusivity) {
   EXPECT_FALSE(s.provenance.version.empty());
 }
 
+TEST(DefaultLawSet, IsTheCommittedCalibrationFileWithEveryTable) {
+  const LawSet& d = default_law_set();
+  const LawSet f = read_law_file(SEGFLUX_SOURCE_DIR "/laws/data/default_laws.h5");
+  // every table calibrated; provisional only where a table is extrapolated beyond its
+  // measured nodes (extend_mu, extend_I of the campaign): the first and last nodes
+  // hold the nearest measured value with count 0
+  EXPECT_TRUE(d.provisional);
+  EXPECT_EQ(d.provisional_parts.find("absent"), std::string::npos) << d.provisional_parts;
+  for (const char* name : {"F", "G", "drag", "diffusivity"})
+    EXPECT_NE(d.provisional_parts.find(std::string(name) + ": constant extrapolation"), std::string::npos) << name;
+  EXPECT_NE(d.provenance.source.find("paper.toml"), std::string::npos) << d.provenance.source;
+  EXPECT_EQ(d.rheology.mu_c, f.rheology.mu_c);
+  EXPECT_EQ(d.rheology.phi_c, f.rheology.phi_c);
+  for (const char* name : {"F", "G", "drag", "diffusivity"}) {
+    const Table& a = d.require(name);
+    const Table& b = f.require(name);
+    EXPECT_EQ(a.x(), b.x()) << name;
+    EXPECT_EQ(a.ratios(), b.ratios()) << name;
+    for (std::size_t i = 0; i < a.values().size(); ++i) ASSERT_EQ(a.values()[i], b.values()[i]) << name << " " << i;
+    // some node of every table is measured (count > 0, finite stderr > 0)
+    int measured = 0;
+    for (std::size_t i = 0; i < a.counts().size(); ++i)
+      if (a.counts()[i] > 0) {
+        ++measured;
+        EXPECT_GT(a.stderrs()[i], 0) << name << " " << i;
+      }
+    EXPECT_GT(measured, 0) << name;
+  }
+  EXPECT_EQ(load_law_set("builtin:default").provenance.source, d.provenance.source);
+  EXPECT_EQ(load_law_set("builtin:paper").provenance.source, paper_law_set().provenance.source);
+  EXPECT_THROW(load_law_set("builtin:nothing"), std::invalid_argument);
+}
+
 TEST(LawSet, RequireNamesMissingTable) {
-  LawSet s = default_law_set();
+  LawSet s = paper_law_set();
   s.G.reset();
   s.provenance.source = "test.h5";
   try {

@@ -29,7 +29,7 @@ flux::LocalState reference_state() {
 TEST(EvaluateLocal, HandComputedReferenceState) {
   const flux::Grain g;  // d = 1.5 mm, d_c = 6 mm, ρ = 2500: R = 4
   const flux::LocalState s = reference_state();
-  const flux::LocalFlux r = flux::evaluate_local(laws::default_law_set(), g, s);
+  const flux::LocalFlux r = flux::evaluate_local(laws::paper_law_set(), g, s);
   // I = γ̇ d / √(P/ρ) = 50 · 1.5e-3 / √0.4 = 0.11858541...
   const double I = 50.0 * 1.5e-3 / std::sqrt(1000.0 / 2500.0);
   EXPECT_NEAR(r.I, 0.118585412, 1e-9);
@@ -57,15 +57,15 @@ TEST(EvaluateLocal, PecletRatioIndependentOfShearRate) {
   // w/D = F_net/(C_d a μ P d²): DESIGN.md's identity.
   const flux::Grain g;
   flux::LocalState s = reference_state();
-  const flux::LocalFlux a = flux::evaluate_local(laws::default_law_set(), g, s);
+  const flux::LocalFlux a = flux::evaluate_local(laws::paper_law_set(), g, s);
   s.gammadot = 20.0;
-  const flux::LocalFlux b = flux::evaluate_local(laws::default_law_set(), g, s);
+  const flux::LocalFlux b = flux::evaluate_local(laws::paper_law_set(), g, s);
   EXPECT_NEAR(a.w / a.D, b.w / b.D, 1e-12 * std::abs(a.w / a.D));
   EXPECT_NEAR(a.w / a.D, a.F_net / (3.0 * pi * 0.04 * 0.39 * 1000.0 * 1.5e-3 * 1.5e-3), 1e-6 * std::abs(a.w / a.D));
 }
 
 TEST(EvaluateLocal, ZeroShearGradientNeedsNoGTable) {
-  laws::LawSet L = laws::default_law_set();
+  laws::LawSet L = laws::paper_law_set();
   L.G.reset();
   flux::LocalState s = reference_state();
   s.dabstau_dz = 0.0;
@@ -83,7 +83,7 @@ TEST(EvaluateLocal, ZeroShearGradientNeedsNoGTable) {
 }
 
 TEST(EvaluateLocal, ZeroPressureGradientNeedsNoFTable) {
-  laws::LawSet L = laws::default_law_set();
+  laws::LawSet L = laws::paper_law_set();
   L.F.reset();
   flux::LocalState s = reference_state();
   s.dPdz = 0.0;
@@ -105,7 +105,7 @@ TEST(EvaluateLocal, PlugNeedsNoTableAndDoesNotMove) {
 }
 
 TEST(EvaluateLocal, MissingDragIsNamed) {
-  laws::LawSet L = laws::default_law_set();
+  laws::LawSet L = laws::paper_law_set();
   L.drag.reset();
   try {
     flux::evaluate_local(L, flux::Grain{}, reference_state());
@@ -118,13 +118,13 @@ TEST(EvaluateLocal, MissingDragIsNamed) {
 TEST(EvaluateLocal, OutOfRangeAndClamp) {
   flux::LocalState s = reference_state();
   s.mu = 0.25;  // quasi-static side of μ_c
-  EXPECT_THROW(flux::evaluate_local(laws::default_law_set(), flux::Grain{}, s), laws::OutOfRangeError);
-  const flux::LocalFlux c = flux::evaluate_local(laws::default_law_set(), flux::Grain{}, s, laws::OutOfRange::clamp);
+  EXPECT_THROW(flux::evaluate_local(laws::paper_law_set(), flux::Grain{}, s), laws::OutOfRangeError);
+  const flux::LocalFlux c = flux::evaluate_local(laws::paper_law_set(), flux::Grain{}, s, laws::OutOfRange::clamp);
   EXPECT_NEAR(c.F, F4(0.28), 1e-6 * F4(0.28));
   flux::Grain g2;
   g2.dc = 3e-3;  // R = 2: not calibrated
   try {
-    flux::evaluate_local(laws::default_law_set(), g2, reference_state());
+    flux::evaluate_local(laws::paper_law_set(), g2, reference_state());
     FAIL() << "no throw";
   } catch (const laws::OutOfRangeError& e) {
     EXPECT_NE(std::string(e.what()).find("1, 4"), std::string::npos) << e.what();
@@ -135,12 +135,12 @@ TEST(EvaluateLocal, InvalidInputNamesField) {
   flux::LocalState s = reference_state();
   s.P = -1.0;
   try {
-    flux::evaluate_local(laws::default_law_set(), flux::Grain{}, s);
+    flux::evaluate_local(laws::paper_law_set(), flux::Grain{}, s);
     FAIL() << "no throw";
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("P = -1"), std::string::npos) << e.what();
   }
   s = reference_state();
   s.gammadot = std::nan("");
-  EXPECT_THROW(flux::evaluate_local(laws::default_law_set(), flux::Grain{}, s), std::invalid_argument);
+  EXPECT_THROW(flux::evaluate_local(laws::paper_law_set(), flux::Grain{}, s), std::invalid_argument);
 }

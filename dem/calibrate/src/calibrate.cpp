@@ -1,5 +1,6 @@
 #include "segflux/calibrate/calibrate.hpp"
 
+#include <array>
 #include <cmath>
 #include <fstream>
 #include <numbers>
@@ -218,6 +219,16 @@ CalibrationResult calibrate_runs(const std::vector<RunRecord>& runs, const FitOp
         u.status = "non-finite C_d or zero error: discarded";
         continue;
       }
+      u.scaled = v, u.scaled_err = e;
+      // C_d > 0 by construction (drag opposes the motion); a run whose C_d is not
+      // positive by at least one standard error did not resolve the intruder's drift
+      // relative to the bulk (ξ = F/⟨v⟩ with ⟨v⟩ ≈ 0 ± noise) and says nothing.
+      if (!(v > fit.drag_significance * e)) {
+        u.status = "C_d = " + num(v) + " +- " + num(e) + " not resolved (C_d <= " + num(fit.drag_significance) +
+                   " x its error): discarded";
+        res.notes.push_back("drag run " + r.name + ": " + u.status);
+        continue;
+      }
       u.status = "used";
       Cp.push_back({I, r.ratio, v, e, r.name});
     } else if (r.experiment == "diffusion") {
@@ -264,10 +275,43 @@ CalibrationResult calibrate_runs(const std::vector<RunRecord>& runs, const FitOp
     res.table_points[name] = b.used;
     return b.table;
   };
+  // [fit] extend_mu / extend_I: edge nodes added at the ends of the range, holding the
+  // nearest node's value (count = 0, stderr = NaN); the law stays provisional there.
+  auto extend = [&](std::optional<laws::Table>& t, const std::array<double, 2>& range) {
+    if (!t || !(range[1] > range[0])) return;
+    const laws::Table& a = *t;
+    const bool lo = range[0] < a.x_min(), hi = range[1] > a.x_max();
+    if (!lo && !hi) return;
+    const std::size_t nx = a.x().size(), nr = a.ratios().size(), mx = nx + lo + hi;
+    std::vector<double> x, v(nr * mx), e(nr * mx, NAN);
+    std::vector<int> n(nr * mx, 0);
+    if (lo) x.push_back(range[0]);
+    x.insert(x.end(), a.x().begin(), a.x().end());
+    if (hi) x.push_back(range[1]);
+    for (std::size_t k = 0; k < nr; ++k)
+      for (std::size_t i = 0; i < mx; ++i) {
+        const std::size_t j = lo ? (i == 0 ? 0 : i - 1) : i;  // the measured node this one copies
+        const std::size_t src = k * nx + std::min(nx - 1, j);
+        v[k * mx + i] = a.values()[src];
+        const bool edge = (lo && i == 0) || (hi && i == mx - 1);
+        if (!edge) e[k * mx + i] = a.stderrs()[src], n[k * mx + i] = a.counts()[src];
+      }
+    std::ostringstream os;
+    os << a.name() << ": constant extrapolation of the measured edge nodes to " << a.x_name() << " in [" << num(range[0])
+       << ", " << num(a.x_min()) << ") and (" << num(a.x_max()) << ", " << num(range[1]) << "] (extend_" << a.x_name()
+       << ")";
+    provisional.push_back(os.str());
+    t = laws::Table(a.name(), a.x_name(), std::move(x), a.ratios(), std::move(v), std::move(e), std::move(n),
+                    a.ratio_interpolation(), a.ratio_independent());
+  };
   L.F = build("F", "mu", Fp, fit.mu_edges, BinCentre::arithmetic, false);
   L.G = build("G", "mu", Gp, fit.mu_edges, BinCentre::arithmetic, false);
   L.drag = build("drag", "I", Cp, fit.I_edges, BinCentre::geometric, false);
   L.diffusivity = build("diffusivity", "I", Ap, fit.I_edges, BinCentre::geometric, true);
+  extend(L.F, fit.extend_mu);
+  extend(L.G, fit.extend_mu);
+  extend(L.drag, fit.extend_I);
+  extend(L.diffusivity, fit.extend_I);
   if (!L.F && Fp.empty()) provisional.push_back("F absent (no vertical-gravity segregation runs)");
   if (!L.G && Gp.empty()) provisional.push_back("G absent (no horizontal-gravity segregation runs)");
   if (!L.drag && Cp.empty()) provisional.push_back("drag absent (no drag runs)");

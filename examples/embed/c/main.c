@@ -31,8 +31,10 @@ int main(void) {
   int passed = 0, ok;
   size_t bad = 0;
 
-  if (segflux_laws_load_default(&laws) != SEGFLUX_OK) {
-    printf("FAILED to load the default law: %s\n", segflux_last_error());
+  /* The paper's law, so that the checks below can use its published formulas;
+   * segflux_laws_load_default() gives the DEM-calibrated default instead. */
+  if (segflux_laws_load_file("builtin:paper", &laws) != SEGFLUX_OK) {
+    printf("FAILED to load the paper's law: %s\n", segflux_last_error());
     return 1;
   }
   for (int i = 0; i < N; ++i) {

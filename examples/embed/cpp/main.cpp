@@ -22,7 +22,9 @@ int main() {
   constexpr double pi = std::numbers::pi;
   const double h = 0.06, P_h = 2000.0, mu_h = 0.5, gz = -9.81, phi = 0.8;
   const flux::Grain grain{1.5e-3, 6e-3, 2500.0};
-  const laws::LawSet& law = laws::default_law_set();
+  // the paper's law, so that the checks can use its published formulas
+  // (laws::default_law_set() is the DEM-calibrated default)
+  const laws::LawSet& law = laws::paper_law_set();
   const double tau = mu_h * P_h;
   constexpr int n = 21;
   std::vector<flux::LocalState> states;

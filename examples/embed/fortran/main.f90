@@ -25,8 +25,10 @@ program segflux_embed_fortran
   logical :: ok
 
   grain = segflux_grain(d, dc, rho)
-  if (segflux_load_default(laws) /= SEGFLUX_OK) then
-     print '(a)', 'FAILED to load the default law: ' // segflux_error_message()
+  ! the paper's law, so that the checks can use its published formulas
+  ! (segflux_load_default gives the DEM-calibrated default)
+  if (segflux_load_file('builtin:paper', laws) /= SEGFLUX_OK) then
+     print '(a)', 'FAILED to load the paper law: ' // segflux_error_message()
      stop 1
   end if
   do i = 1, n

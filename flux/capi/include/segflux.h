@@ -85,9 +85,11 @@ SEGFLUX_API const char* segflux_version(void);
  * next failing call in the same thread. */
 SEGFLUX_API const char* segflux_last_error(void);
 
-/* The built-in provisional law (GFP 2016 fits at R = 4, exact constraints at R = 1). */
+/* The built-in default law (laws/data/default_laws.h5: segflux's own DEM calibration). */
 SEGFLUX_API segflux_status segflux_laws_load_default(segflux_laws** out);
-/* A law file written by segflux (HDF5, schema in laws/README.md). */
+/* A law file written by segflux (HDF5, schema in README.md "Law file"), or one of the
+ * built-in names "builtin:default" and "builtin:paper" (GFP 2016 fits at R = 4, exact
+ * constraints at R = 1, provisional drag and diffusivity). */
 SEGFLUX_API segflux_status segflux_laws_load_file(const char* path, segflux_laws** out);
 /* Frees a handle (NULL is allowed). No evaluation may be running on it. */
 SEGFLUX_API void segflux_laws_free(segflux_laws* laws);

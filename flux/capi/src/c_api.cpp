@@ -257,7 +257,7 @@ segflux_status segflux_laws_load_file(const char* path, segflux_laws** out) {
     if (!out) null_argument("out");
     *out = nullptr;
     if (!path) null_argument("path");
-    segflux::laws::LawSet L = segflux::laws::read_law_file(path);
+    segflux::laws::LawSet L = segflux::laws::load_law_set(path);  // also builtin:default, builtin:paper
     *out = new segflux_laws{std::move(L)};
     return SEGFLUX_OK;
   });

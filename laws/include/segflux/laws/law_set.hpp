@@ -6,6 +6,7 @@
 //
 // The law file (HDF5) stores one LawSet; its schema is documented in README.md
 // ("Law file") and in law_file.cpp.
+#include <cstddef>
 #include <optional>
 #include <string>
 
@@ -50,13 +51,26 @@ struct LawSet {
   const Table& require(const std::string& name) const;
 };
 
-/// The built-in law: GFP 2016 fits at R = 4, the exact constraints at R = 1
-/// (F = 1/φ(μ), G = 0), the provisional rheology, drag and diffusivity.
+/// The built-in default law: the law file laws/data/default_laws.h5, calibrated
+/// by `segflux calibrate examples/calibrate/paper.toml` on segflux's own DEM and
+/// compiled into the library (its provenance says which campaign and version).
 const LawSet& default_law_set();
+
+/// The paper's law: GFP 2016 fits of F and G at R = 4, the exact constraints at
+/// R = 1 (F = 1/φ(μ), G = 0), a linear rheology with μ_c = 0.28, φ_c = 0.82 and
+/// the provisional drag and diffusivity (flagged provisional). For comparing with
+/// the paper; `[laws] file = "builtin:paper"` in a scene.
+const LawSet& paper_law_set();
+
+/// A law by name: "builtin:default", "builtin:paper", or a law file path.
+LawSet load_law_set(const std::string& name_or_path);
 
 /// Law file I/O (HDF5). write_law_file writes to a temporary name and renames.
 /// Both throw std::runtime_error naming the file and the dataset on failure.
 LawSet read_law_file(const std::string& path);
+/// The same from an in-memory image of a law file (HDF5 core driver); `name`
+/// labels it in errors.
+LawSet read_law_image(const void* data, std::size_t size, const std::string& name);
 void write_law_file(const std::string& path, const LawSet& laws);
 
 }  // namespace segflux::laws

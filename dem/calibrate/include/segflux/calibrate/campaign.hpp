@@ -9,6 +9,7 @@
 // Every run gets a stable name: the sweep name, the varied values, and an
 // FNV-1a hash of its complete experiment text, so that the same parameters
 // always map to the same directory and any change of the base gives a new one.
+#include <array>
 #include <string>
 #include <vector>
 
@@ -47,6 +48,12 @@ struct FitOptions {
   /// rough wall the layering of the grains lowers F_seg (measured: F ≈ 2.7 at
   /// z̄/h = 0.3–0.6, 0.8–1.6 at 0.85, i.e. 6.5 d from the top plate)
   double wall_distance_d = 0;
+  /// widen the tables' domains to these ranges (μ for F, G; I for C_d, a) by one
+  /// edge node each side holding the nearest measured value (count 0, stderr NaN);
+  /// the law is then provisional and says where. [0, 0]: no extension
+  std::array<double, 2> extend_mu{0, 0}, extend_I{0, 0};
+  /// drag runs are used only when C_d > drag_significance × C_d_err (0: all runs)
+  double drag_significance = 1.0;
   /// a gravity component below this [m/s²] counts as zero when classifying runs
   double g_zero = 1e-9;
   /// across size ratios: none (only calibrated ratios) or log (linear in ln R)
