@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <limits>
 #include <numbers>
 #include <sstream>
 
@@ -265,6 +266,9 @@ struct Driver {
   void setup();
   void loop();
   void one_step();
+  // System::run up to stop_here (or a due checkpoint), the steps' sums added to a
+  long run_until(Accum& a, const System::StopFn& stop_here);
+  std::vector<StepRecord> records;
   RunResult finish();
   void write_outputs(const RunResult& r);
 };
@@ -388,9 +392,37 @@ void accumulate(Accum& a, const System& s, double Lx, int bulk_count) {
   (void)bulk_count;
 }
 
+// The same sums from a step record of System::run (bit-for-bit the values above).
+void accumulate(Accum& a, const StepRecord& r, bool intruder, double Lx) {
+  ++a.n;
+  a.gap += r.gap;
+  a.tau_top += -r.top_fx / Lx;
+  a.P_top += r.top_fz / Lx;
+  a.tau_bot += r.bottom_fx / Lx;
+  a.P_bot += -r.bottom_fz / Lx;
+  if (intruder) {
+    a.iz += r.intruder_z;
+    a.ifz += r.intruder_fz;
+    a.ifx += r.intruder_fx;
+    a.ivz += r.intruder_vz;
+  }
+}
+
 void Driver::one_step() {
   sys.step();
   ++steps_this_session;
+}
+
+long Driver::run_until(Accum& a, const System::StopFn& stop_here) {
+  // at most kChunk steps in one parallel region; also stop where a checkpoint is due
+  constexpr long kChunk = 4096;
+  const double ck = opt.checkpoint_every > 0 ? next_ckpt : std::numeric_limits<double>::infinity();
+  records.clear();
+  const long k = sys.run(kChunk, [&](const System::StepInfo& i) { return stop_here(i) || i.strain >= ck; }, &records);
+  steps_this_session += k;
+  const bool intruder = sys.intruder() >= 0;
+  for (const StepRecord& r : records) accumulate(a, r, intruder, Lx);
+  return k;
 }
 
 void Driver::loop() {
@@ -448,7 +480,8 @@ void Driver::loop() {
           sys.mutable_params().intruder_mode = IntruderMode::trap;
           sys.mutable_params().trap_z0 = sys.bottom_surface() + c.z0_frac * sys.gap();
         }
-        for (long k = 0; k < chunk; ++k) one_step();
+        sys.run(chunk);
+        steps_this_session += chunk;
         compact_steps += chunk;
         const double g = sys.gap();
         const bool settled = std::fabs(g - compact_last_gap) < 1e-3 * d && std::fabs(sys.plate_vz()) * 1e-3 < 1e-3 * d * 10;
@@ -478,12 +511,19 @@ void Driver::loop() {
         // start the plate smoothly: V ramps up linearly over the first
         // ramp_strain (an impulsive start slams the top layer into the plate)
         const double t_ramp = c.ramp_strain * sys.gap() / c.V;
-        if (sys.time() - shear_start_time < t_ramp)
+        if (sys.time() - shear_start_time < t_ramp) {
           sys.mutable_params().V = c.V * std::max(1e-3, (sys.time() - shear_start_time) / t_ramp);
-        else
+          one_step();
+          accumulate(win, sys, Lx, 0);
+        } else {
+          // whole steps in one region, up to the window's end (or where the ramp's
+          // condition holds again, which needs the step-by-step path above)
           sys.mutable_params().V = c.V;
-        one_step();
-        accumulate(win, sys, Lx, 0);
+          const double w0 = win_start, win_len = c.steady_window, ramp = c.ramp_strain, V = c.V, t0s = shear_start_time;
+          run_until(win, [=](const System::StepInfo& i) {
+            return i.strain - w0 >= win_len || i.time - t0s < ramp * i.gap / V;
+          });
+        }
         if (sys.strain() - win_start >= c.steady_window) {
           win_gap.push_back(win.gap / win.n);
           win_tau.push_back(win.tau_top / win.n);
@@ -553,9 +593,11 @@ void Driver::loop() {
         if (maybe_checkpoint()) return;
         continue;
       }
-      // measurement
-      one_step();
-      accumulate(acc, sys, Lx, 0);
+      // measurement: whole steps in one region up to the next sample
+      {
+        const double m0 = meas_start, thr = static_cast<double>(samples + 1) * c.sample_strain;
+        run_until(acc, [=](const System::StepInfo& i) { return i.strain - m0 >= thr; });
+      }
       const double into = sys.strain() - meas_start;
       if (into >= static_cast<double>(samples + 1) * c.sample_strain) {
         const double n = static_cast<double>(acc.n);
