@@ -3,8 +3,9 @@
 //
 // Two DEM experiments run in-process through the dem library (one thread):
 //   segregation  the paper's fig. 1c point (GFP 2016): P0 = 1900 Pa, g = −7.5 m/s² e_z,
-//                d_c = 4 d, trap k = 70 N/m, V = 4 m/s (μ ≈ 0.42 at the intruder;
-//                examples/dem/segregation_fig1c.toml has the same parameters);
+//                d_c = 4 d, trap k = 810 N/m (k/k_n = 1e-3: relaxes in ≈ 4 strains, the
+//                paper's 70 N/m in ≈ 50), V = 4 m/s (μ ≈ 0.42 at the intruder;
+//                examples/dem/segregation_fig1c.toml is the same point with k = 70 N/m);
 //   rheology     one g = 0 point of μ(I): the dense reference cell, P0 = 1600 Pa, V = 2.5 m/s.
 // From each run's measurement time series (DIR/<name>/run.h5, /series), for
 // growing prefixes of n = n_min·2^(j/2) samples, the mean and its standard
@@ -73,10 +74,10 @@ std::string segregation_text(bool quick) {
     << "experiment = \"segregation\"\nseed = 1\n[cell]\n"
     << (quick ? "width_d = 12\nparticles = 150\n" : "width_d = 40\nparticles = 1700\n")
     << "P0 = 1900\nV = 4.0\ngravity = [0.0, -7.5]\n"
-    << "[intruder]\ndiameter_d = 4\nmode = \"trap\"\nk = 70\nz0 = " << (quick ? "0.6" : "0.76") << "\n"
+    << "[intruder]\ndiameter_d = 4\nmode = \"trap\"\nk = 810\nz0 = " << (quick ? "0.6" : "0.7") << "\n"
     << "[run]\n"
     << (quick ? "steady_window = 0.5\nsteady_min = 1\nsteady_max = 3\nmeasure_strain = 20\nsample_strain = 0.01\n"
-              : "steady_min = 3\nsteady_max = 40\nmeasure_strain = 400\nsample_strain = 0.02\n");
+              : "steady_min = 60\nsteady_max = 100\nmeasure_strain = 400\nsample_strain = 0.02\n");
   return t.str();
 }
 
