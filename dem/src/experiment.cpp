@@ -265,7 +265,6 @@ struct Driver {
   void load(const std::filesystem::path& path);
   void setup();
   void loop();
-  void one_step();
   // System::run up to stop_here (or a due checkpoint), the steps' sums added to a
   long run_until(Accum& a, const System::StopFn& stop_here);
   std::vector<StepRecord> records;
@@ -376,23 +375,7 @@ void Driver::load(const std::filesystem::path& path) {
   m_c = c.cell.rho * std::numbers::pi * rc * rc;
 }
 
-void accumulate(Accum& a, const System& s, double Lx, int bulk_count) {
-  ++a.n;
-  a.gap += s.gap();
-  a.tau_top += -s.top_fx() / Lx;
-  a.P_top += s.top_fz() / Lx;
-  a.tau_bot += s.bottom_fx() / Lx;
-  a.P_bot += -s.bottom_fz() / Lx;
-  if (s.intruder() >= 0) {
-    a.iz += s.particles().z[s.intruder()];
-    a.ifz += s.intruder_contact_fz();
-    a.ifx += s.intruder_contact_fx();
-    a.ivz += s.particles().vz[s.intruder()];
-  }
-  (void)bulk_count;
-}
-
-// The same sums from a step record of System::run (bit-for-bit the values above).
+// The sums of one step, from its record of System::run (the values of the accessors after it).
 void accumulate(Accum& a, const StepRecord& r, bool intruder, double Lx) {
   ++a.n;
   a.gap += r.gap;
@@ -406,11 +389,6 @@ void accumulate(Accum& a, const StepRecord& r, bool intruder, double Lx) {
     a.ifx += r.intruder_fx;
     a.ivz += r.intruder_vz;
   }
-}
-
-void Driver::one_step() {
-  sys.step();
-  ++steps_this_session;
 }
 
 long Driver::run_until(Accum& a, const System::StopFn& stop_here) {
@@ -513,8 +491,7 @@ void Driver::loop() {
         const double t_ramp = c.ramp_strain * sys.gap() / c.V;
         if (sys.time() - shear_start_time < t_ramp) {
           sys.mutable_params().V = c.V * std::max(1e-3, (sys.time() - shear_start_time) / t_ramp);
-          one_step();
-          accumulate(win, sys, Lx, 0);
+          run_until(win, [](const System::StepInfo&) { return true; });  // one step: V changes every step
         } else {
           // whole steps in one region, up to the window's end (or where the ramp's
           // condition holds again, which needs the step-by-step path above)
