@@ -111,7 +111,7 @@ SceneFile read_scene(const common::Document& doc, const fs::path& base_dir, cons
   if (auto laws = root.optional_table("laws")) {
     if (laws->has("file")) {
       const std::string f = laws->string("file");
-      s.laws_file = f.rfind("builtin:", 0) == 0 ? f : resolve(base_dir, f).string();  // builtin:default | builtin:paper
+      s.laws_file = laws::is_builtin_law_name(f) ? f : resolve(base_dir, f).string();
     }
     policy = laws->choice("out_of_range", {"error", "clamp"}, "error");
   }

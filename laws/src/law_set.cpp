@@ -125,7 +125,7 @@ const LawSet& default_law_set() {
 LawSet load_law_set(const std::string& name) {
   if (name == "builtin:default") return default_law_set();
   if (name == "builtin:paper") return paper_law_set();
-  if (name.rfind("builtin:", 0) == 0)
+  if (is_builtin_law_name(name))
     throw std::invalid_argument("law set \"" + name + "\": unknown built-in (known: builtin:default, builtin:paper)");
   return read_law_file(name);
 }

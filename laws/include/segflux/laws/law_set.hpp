@@ -64,6 +64,8 @@ const LawSet& paper_law_set();
 
 /// A law by name: "builtin:default", "builtin:paper", or a law file path.
 LawSet load_law_set(const std::string& name_or_path);
+/// True for names load_law_set treats as built-in (prefix "builtin:"), not as paths.
+inline bool is_builtin_law_name(const std::string& name) { return name.rfind("builtin:", 0) == 0; }
 
 /// Law file I/O (HDF5). write_law_file writes to a temporary name and renames.
 /// Both throw std::runtime_error naming the file and the dataset on failure.
