@@ -95,7 +95,16 @@ ExperimentConfig from_document(const common::Document& doc) {
     } else {
       const std::string mode = in ? in->choice("mode", {"trap", "free"}, "trap") : "trap";
       c.intruder_mode = mode == "trap" ? IntruderMode::trap : IntruderMode::free;
-      if (in && c.intruder_mode == IntruderMode::trap) c.trap_k = in->positive("k", c.trap_k);
+      if (in && c.intruder_mode == IntruderMode::trap) {
+        c.trap_k = in->positive("k", c.trap_k);
+        // a soft trap relaxes over ≈ C_d μ P / k strains (hundreds at k/k_n = 1e-5): starting
+        // the intruder near its expected equilibrium height saves most of that transient
+        if (in->has("start")) {
+          c.start_frac = in->number("start");
+          if (!(c.start_frac > 0.05 && c.start_frac < 0.95)) in->fail("start", "must be in (0.05, 0.95) (a fraction of the gap)");
+          c.cell.intruder_height = c.start_frac;
+        }
+      }
     }
   }
   if (auto r = root.optional_table("run")) {
@@ -146,8 +155,10 @@ toml::table config_table(const ExperimentConfig& c, int threads) {
     const char* mode = c.intruder_mode == IntruderMode::trap    ? "trap"
                        : c.intruder_mode == IntruderMode::force ? "force"
                                                                 : "free";
-    t.insert("intruder", toml::table{{"diameter_d", c.cell.dc_d}, {"mode", mode}, {"k", c.trap_k},
-                                     {"z0", c.z0_frac}, {"force", c.pull_force}, {"stop", c.drag_stop_frac}});
+    toml::table in{{"diameter_d", c.cell.dc_d}, {"mode", mode}, {"k", c.trap_k},
+                   {"z0", c.z0_frac}, {"force", c.pull_force}, {"stop", c.drag_stop_frac}};
+    if (std::isfinite(c.start_frac)) in.insert("start", c.start_frac);
+    t.insert("intruder", std::move(in));
   }
   t.insert("run", toml::table{{"steady_window", c.steady_window}, {"ramp_strain", c.ramp_strain}, {"steady_min", c.steady_min},
                               {"steady_max", c.steady_max}, {"steady_tol_gap_d", c.steady_tol_gap_d},
@@ -454,9 +465,14 @@ void Driver::loop() {
         // compaction under P0 with V = 0; done when the gap stops moving
         const long chunk = 500;
         if (c.cell.dc_d > 0 && c.intruder_mode != IntruderMode::free) {
-          // hold the intruder near its final trap height while the packing settles
+          // hold the intruder near its final trap height while the packing settles: by the
+          // trap at z0, or at `start` with the trap centre raised by the weight's sag
           sys.mutable_params().intruder_mode = IntruderMode::trap;
-          sys.mutable_params().trap_z0 = sys.bottom_surface() + c.z0_frac * sys.gap();
+          sys.mutable_params().trap_z0 =
+              std::isfinite(c.start_frac)
+                  ? sys.bottom_surface() + c.start_frac * sys.gap() -
+                        laws::intruder_weight_z(c.cell.rho, 2 * rc, c.gz) / c.trap_k
+                  : sys.bottom_surface() + c.z0_frac * sys.gap();
         }
         sys.run(chunk);
         steps_this_session += chunk;

@@ -10,6 +10,8 @@
 #include <utility>
 #include <vector>
 
+#include <toml++/toml.h>
+
 #include "segflux/dem/experiment.hpp"
 #include "segflux/dem/profiles.hpp"
 #include "segflux/dem/stats.hpp"
@@ -153,25 +155,83 @@ TEST(DemValidation, Fig1cPointGivesAboutTwiceTheWeightByBothEstimators) {
   EXPECT_TRUE(r.flags.at("intruder_settled"));
 }
 
+// Trap stiffness, k/k_n = 1e-3 … 1e-5 (the paper's fig. 1c range), at the fig. 1c
+// parameters (P0 = 1900 Pa, g = 7.5 m/s² down, d_c = 4 d, V = 4 m/s) with the intruder
+// at mid-gap (μ ≈ 0.36 there): a soft trap lets the intruder wander by several d and
+// settle where its own F_seg puts it, and near a plate (z/h = 0.76 is 10 d below the top
+// one) F_seg also changes with height, which would mix height with k. Every trap centre
+// is placed for an expected F_seg of 1.15 N — measured at this point with k = 70 and
+// 810 N/m (1.147 ± 0.056, 1.178 ± 0.14 N) — so each intruder settles near 0.5 h if its
+// force is that; it starts there (intruder.start), which saves the soft trap's transient
+// of ≈ C_d μ P / k strains (≈ 450 at 1e-5). Each stiffness is one ctest case (the longest
+// ≈ 1 h on a core) writing its summary; SegregationForceDoesNotDependOnTrapStiffness
+// compares them (its ctest fixture runs them first).
+namespace {
+struct StiffnessCase {
+  double ratio, steady, measure;
+};
+constexpr double kKn = 8.1e5, kFguess = 1.15;
+
+fs::path stiffness_dir(double ratio) {
+  char b[32];
+  std::snprintf(b, sizeof b, "full_trap_k%.0e", ratio);
+  return fs::path(SEGFLUX_BINARY_DIR) / "tests" / "dem" / b;
+}
+
+void run_stiffness(const StiffnessCase& k) {
+  const double kk = k.ratio * kKn, weight = 2500 * 3.14159265 * 36e-6 / 4 * 7.5, h = 43 * 1.5e-3;
+  const double z0 = 0.5 - (kFguess - weight) / (kk * h);
+  const std::string text = "experiment = \"segregation\"\nseed = 2\n" + cell(40, 1700, 1900, 4.0, 0, -7.5) +
+                           "[run]\nsteady_min = " + std::to_string(k.steady) + "\nsteady_max = " +
+                           std::to_string(k.steady + 40) + "\nmeasure_strain = " + std::to_string(k.measure) +
+                           "\nsample_strain = 0.02\n[intruder]\ndiameter_d = 4\nz0 = " + std::to_string(z0) +
+                           "\nstart = 0.5\nk = " + std::to_string(kk) + "\n";
+  const fs::path dir = stiffness_dir(k.ratio);
+  const std::string name = dir.filename().string().substr(5);  // run() adds "full_"
+  const RunResult r = run(name, text);
+  std::printf("k/kn = %g: F_seg = %.4g ± %.2g N (contact %.4g ± %.2g; errors reliable: %d), halves differ by "
+              "%.3g ± %.2g N, z/h = %.3f, mu = %.3f, tau_int(z) = %.3g strains\n",
+              k.ratio, r.values.at("F_seg_spring"), r.values.at("F_seg_spring_err"), r.values.at("F_seg_contact"),
+              r.values.at("F_seg_contact_err"), static_cast<int>(r.flags.at("F_seg_spring_err_reliable")),
+              r.values.at("F_seg_halves_diff"), r.values.at("F_seg_halves_diff_err"), r.values.at("z_mean_over_h"),
+              r.values.at("mu"), r.values.at("intruder_tau_int_strain"));
+  EXPECT_TRUE(r.flags.at("intruder_settled")) << k.ratio;
+  // the comparison is at mid-gap only if the intruder stayed there (≥ 13 d from the plates)
+  EXPECT_GT(r.values.at("z_mean_over_h"), 0.3);
+  EXPECT_LT(r.values.at("z_mean_over_h"), 0.7);
+  EXPECT_LT(std::fabs(r.values.at("F_seg_spring") - r.values.at("F_seg_contact")),
+            2 * std::hypot(r.values.at("F_seg_spring_err"), r.values.at("F_seg_contact_err")));
+}
+}  // namespace
+
+// measurement ≥ 12 relaxation times (τ ≈ 4, 50, 150, 450 strains) and ≥ 600 strains
+TEST(DemValidation, TrapStiffness1em3) { run_stiffness({1e-3, 100, 600}); }
+TEST(DemValidation, TrapStiffness1em4) { run_stiffness({1e-4, 150, 1500}); }
+TEST(DemValidation, TrapStiffness3em5) { run_stiffness({3e-5, 250, 2500}); }
+TEST(DemValidation, TrapStiffness1em5) { run_stiffness({1e-5, 300, 6000}); }
+
 TEST(DemValidation, SegregationForceDoesNotDependOnTrapStiffness) {
-  // k/k_n = 1e-5 would relax over ≈ 400 strains and need ≈ 10⁴ strains (≈ 1 h on one
-  // core); the softest trap tested is 3e-5 (≈ 140 strains, 2 000 measured).
-  const double kn = 8.1e5;
-  struct Case {
-    double ratio, steady, measure;
-  };
-  std::vector<std::pair<double, double>> f;
-  for (const Case& k : {Case{1e-3, 60, 150}, Case{1e-4, 120, 800}, Case{3e-5, 400, 2000}}) {
-    const RunResult r = run("k" + std::to_string(k.ratio), fig1c(k.ratio * kn, 2, k.steady, k.measure));
-    f.emplace_back(r.values.at("F_seg_spring"), r.values.at("F_seg_spring_err"));
-    std::printf("k/kn = %g: F_seg = %.4g ± %.2g N (contact %.4g ± %.2g), z/h = %.3f, mu = %.3f, tau_int(z) = %.3g\n",
-                k.ratio, f.back().first, f.back().second, r.values.at("F_seg_contact"),
-                r.values.at("F_seg_contact_err"), r.values.at("z_mean_over_h"), r.values.at("mu"),
-                r.values.at("intruder_tau_int_strain"));
-    EXPECT_TRUE(r.flags.at("intruder_settled")) << k.ratio;
+  std::vector<double> lk, f, e;
+  for (double ratio : {1e-3, 1e-4, 3e-5, 1e-5}) {
+    const fs::path file = stiffness_dir(ratio) / "summary.toml";
+    ASSERT_TRUE(fs::exists(file)) << file << " (run the TrapStiffness cases first)";
+    const toml::table t = toml::parse_file(file.string());
+    lk.push_back(std::log10(ratio));
+    f.push_back(t["F_seg_spring"].value_or(NAN));
+    e.push_back(t["F_seg_spring_err"].value_or(NAN));
+    std::printf("k/kn = %g: F_seg = %.4g ± %.2g N\n", ratio, f.back(), e.back());
   }
-  for (std::size_t a = 0; a < f.size(); ++a)
-    for (std::size_t b = a + 1; b < f.size(); ++b)
-      EXPECT_LT(std::fabs(f[a].first - f[b].first), 2 * std::hypot(f[a].second, f[b].second)) << a << " vs " << b;
+  // a constant: χ² of the weighted mean below its 99 % quantile for 3 degrees of freedom
+  double sw = 0, swf = 0;
+  for (std::size_t i = 0; i < f.size(); ++i) sw += 1 / (e[i] * e[i]), swf += f[i] / (e[i] * e[i]);
+  const double fm = swf / sw;
+  double chi2 = 0;
+  for (std::size_t i = 0; i < f.size(); ++i) chi2 += (f[i] - fm) * (f[i] - fm) / (e[i] * e[i]);
+  // and no trend: the slope of F against log10(k/k_n) is zero within 2 standard errors
+  const LinearFit fit = weighted_linear_fit(lk, f, e);
+  std::printf("weighted mean %.4g ± %.2g N, chi2 = %.2f (3 dof), slope %.3g ± %.2g N per decade of k\n", fm,
+              1 / std::sqrt(sw), chi2, fit.slope, fit.slope_err);
+  EXPECT_LT(chi2, 11.34);
+  EXPECT_LT(std::fabs(fit.slope), 2 * fit.slope_err);
 }
 #endif

@@ -17,6 +17,7 @@
 // → measurement. Each phase can be checkpointed and resumed bit-for-bit.
 #include <filesystem>
 #include <map>
+#include <limits>
 #include <string>
 
 #include "segflux/dem/build.hpp"
@@ -39,6 +40,10 @@ struct ExperimentConfig {
   IntruderMode intruder_mode = IntruderMode::none;
   double trap_k = 70;            ///< [N/m]
   double z0_frac = 0.5;          ///< trap centre (or drag start) as a fraction of the gap
+  /// trap only: the height (fraction of the gap) where the intruder is built and held,
+  /// weight compensated, until the shear starts; NaN: built at mid-packing, held by the
+  /// trap itself (centre z0), sagging by m_c g / k
+  double start_frac = std::numeric_limits<double>::quiet_NaN();
   double pull_force = 0;         ///< drag: constant force along z [N]
   double drag_stop_frac = 0.8;   ///< drag: stop when the intruder reaches this fraction of the gap
   // run control (strains are γ = ∫ V/h dt)
