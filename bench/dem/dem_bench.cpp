@@ -40,6 +40,7 @@ int main(int argc, char** argv) {
   p.skin = 0.3 * spec.d;
   p.max_overlap = 0.3;
   p.plate_vmax = 0.25;
+  p.sort_every = 8;  // as the experiment driver
   System s(p, std::move(P), 1);
   // DEM_BENCH_STATE=FILE: reuse the prepared state from FILE (written on the first use),
   // to time many builds quickly; the timing itself is unchanged

@@ -67,6 +67,8 @@ ExperimentConfig from_document(const common::Document& doc) {
     if (c.dt_fraction > 0.2) n->fail("dt_fraction", "must be <= 0.2 of the collision time");
     c.skin_d = n->positive("skin_d", c.skin_d);
     c.max_overlap = n->positive("max_overlap", c.max_overlap);
+    c.sort_every = static_cast<int>(n->integer("sort_every", c.sort_every));
+    if (c.sort_every < 0) n->fail("sort_every", "must be >= 0 (0: never reorder the disks)");
     c.compact_max_steps = n->integer("compact_max_steps", c.compact_max_steps);
     c.compact_plate_vmax = n->positive("compact_plate_vmax", c.compact_plate_vmax);
     if (c.compact_max_steps < 1) n->fail("compact_max_steps", "must be >= 1");
@@ -148,7 +150,7 @@ toml::table config_table(const ExperimentConfig& c, int threads) {
                                {"roughness", c.cell.roughness}, {"P0", c.P0}, {"V", c.V},
                                {"gravity", toml::array{c.gx, c.gz}}});
   t.insert("numerics", toml::table{{"dt_fraction", c.dt_fraction}, {"skin_d", c.skin_d},
-                                   {"max_overlap", c.max_overlap},
+                                   {"max_overlap", c.max_overlap}, {"sort_every", static_cast<int64_t>(c.sort_every)},
                                    {"compact_max_steps", static_cast<int64_t>(c.compact_max_steps)},
                                    {"compact_plate_vmax", c.compact_plate_vmax}});
   if (c.cell.dc_d > 0) {
@@ -188,8 +190,14 @@ std::string state_checksum(const System& s) {
       }
     }
   };
+  // in identity order, so that the storage order (SystemParams::sort_every) does not count
   const Particles& P = s.particles();
-  mix(P.x), mix(P.z), mix(P.vx), mix(P.vz), mix(P.w);
+  auto by_id = [&](const std::vector<double>& v) {
+    std::vector<double> o(v.size());
+    for (std::size_t i = 0; i < v.size(); ++i) o[static_cast<std::size_t>(P.id[i])] = v[i];
+    return o;
+  };
+  mix(by_id(P.x)), mix(by_id(P.z)), mix(by_id(P.vx)), mix(by_id(P.vz)), mix(by_id(P.w));
   mix({s.plate_z(), s.plate_vz(), s.time()});
   char buf[17];
   std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
@@ -264,8 +272,8 @@ struct Driver {
   long samples = 0;
   Accum acc;
   std::vector<double> s_t, s_strain, s_gap, s_tau_top, s_P_top, s_tau_bot, s_P_bot, s_iz, s_ifz, s_ifx, s_ivz, s_bvz;
-  std::vector<int> bulk_idx;
-  std::vector<double> zsnap;  // samples × bulk_idx.size()
+  std::vector<int> bulk_ids;
+  std::vector<double> zsnap;  // samples × bulk_ids.size()
   double prof_lo = 0, prof_hi = 0;
   double next_ckpt = 0;
   double wall_s = 0;           // accumulated over resumed sessions
@@ -298,6 +306,7 @@ void Driver::setup() {
   p.dt = c.dt_fraction * collision_time(c.contact, lightest_pair_meff(c.cell));
   p.skin = c.skin_d * d;
   p.max_overlap = c.max_overlap;
+  p.sort_every = c.sort_every;
   p.intruder_mode = c.cell.dc_d > 0 ? IntruderMode::free : IntruderMode::none;
   p.trap_k = c.trap_k;
   // Compaction: the plate would otherwise fall freely onto the loose packing and
@@ -309,7 +318,7 @@ void Driver::setup() {
   m_c = c.cell.rho * std::numbers::pi * rc * rc;
   compact_last_gap = sys.gap();
   for (std::size_t i = 0; i < sys.particles().size(); ++i)
-    if (sys.particles().kind[i] == Kind::bulk) bulk_idx.push_back(static_cast<int>(i));
+    if (sys.particles().kind[i] == Kind::bulk) bulk_ids.push_back(sys.particles().id[i]);
   for (std::size_t i = 0; i < sys.particles().size(); ++i)
     if (sys.particles().kind[i] == Kind::bulk || sys.particles().kind[i] == Kind::intruder)
       bulk_mass += sys.particles().m[i];
@@ -330,7 +339,7 @@ void Driver::save(const std::filesystem::path& path) const {
   for (auto* v : {&s_t, &s_strain, &s_gap, &s_tau_top, &s_P_top, &s_tau_bot, &s_P_bot, &s_iz, &s_ifz, &s_ifx,
                   &s_ivz, &s_bvz})
     wr(o, *v);
-  wr(o, bulk_idx); wr(o, zsnap); wr(o, prof_lo); wr(o, prof_hi); wr(o, next_ckpt); wr(o, wall_s);
+  wr(o, bulk_ids); wr(o, zsnap); wr(o, prof_lo); wr(o, prof_hi); wr(o, next_ckpt); wr(o, wall_s);
   wr(o, static_cast<bool>(prof));
   if (prof) prof->save(o);
   sys.save(o);
@@ -370,7 +379,7 @@ void Driver::load(const std::filesystem::path& path) {
   for (auto* v : {&s_t, &s_strain, &s_gap, &s_tau_top, &s_P_top, &s_tau_bot, &s_P_bot, &s_iz, &s_ifz, &s_ifx,
                   &s_ivz, &s_bvz})
     rd(in, *v);
-  rd(in, bulk_idx); rd(in, zsnap); rd(in, prof_lo); rd(in, prof_hi); rd(in, next_ckpt); rd(in, wall_s);
+  rd(in, bulk_ids); rd(in, zsnap); rd(in, prof_lo); rd(in, prof_hi); rd(in, next_ckpt); rd(in, wall_s);
   bool have_prof = false;
   rd(in, have_prof);
   if (have_prof) {
@@ -606,8 +615,8 @@ void Driver::loop() {
         s_ifx.push_back(acc.ifx / n);
         s_ivz.push_back(acc.ivz / n);
         double bvz = 0;
-        for (int i : bulk_idx) bvz += sys.particles().vz[i];
-        s_bvz.push_back(bvz / static_cast<double>(bulk_idx.size()));
+        for (int id : bulk_ids) bvz += sys.particles().vz[sys.index_of(id)];
+        s_bvz.push_back(bvz / static_cast<double>(bulk_ids.size()));
         acc = Accum{};
         ++samples;
         // profile snapshot
@@ -626,7 +635,7 @@ void Driver::loop() {
         }
         prof->add(ParticleView{P.x, P.z, P.vx, P.vz, P.r, P.m}, ContactView{ci, cj, cfx, cfz, cbx, cbz}, ex);
         if (c.kind == ExperimentKind::diffusion)
-          for (int i : bulk_idx) zsnap.push_back(P.z[i]);
+          for (int id : bulk_ids) zsnap.push_back(P.z[sys.index_of(id)]);
         bool stop = into >= c.measure_strain;
         if (c.kind == ExperimentKind::drag) {
           const double zi = P.z[sys.intruder()];
@@ -803,7 +812,7 @@ RunResult Driver::finish() {
     V["dc"] = 2 * rc;
   }
   if (c.kind == ExperimentKind::diffusion) {
-    const std::size_t nb = bulk_idx.size(), ns = static_cast<std::size_t>(samples);
+    const std::size_t nb = bulk_ids.size(), ns = static_cast<std::size_t>(samples);
     const long L1 = std::max(1L, std::lround(c.msd_lag1 / c.sample_strain));
     const long L2 = std::max(L1 + 1, std::lround(c.msd_lag2 / c.sample_strain));
     std::vector<double> Dk;

@@ -11,6 +11,7 @@
 #include <istream>
 #include <limits>
 #include <numbers>
+#include <numeric>
 #include <ostream>
 #include <sstream>
 
@@ -30,6 +31,16 @@ void Particles::add(double x0, double z0, double radius, double rho, Kind k) {
   fz.push_back(0);
   tq.push_back(0);
   kind.push_back(k);
+  id.push_back(static_cast<int>(id.size()));
+}
+
+void Particles::permute(const std::vector<int>& order) {
+  auto apply = [&](auto& v) {
+    auto old = v;
+    for (std::size_t i = 0; i < order.size(); ++i) v[i] = old[static_cast<std::size_t>(order[i])];
+  };
+  apply(x), apply(z), apply(vx), apply(vz), apply(w), apply(r), apply(m), apply(inertia);
+  apply(fx), apply(fz), apply(tq), apply(kind), apply(id);
 }
 
 namespace {
@@ -43,6 +54,20 @@ System::System(SystemParams p, Particles particles, int threads) : p_(p), P_(std
   if (!(p_.dt > 0)) throw std::invalid_argument("dem: time step dt = " + std::to_string(p_.dt) + " must be > 0");
   if (!(p_.skin > 0)) throw std::invalid_argument("dem: skin = " + std::to_string(p_.skin) + " must be > 0");
   const std::size_t n = P_.size();
+  if (P_.id.size() != n) {  // disks set up array by array: identities are the indices
+    P_.id.resize(n);
+    std::iota(P_.id.begin(), P_.id.end(), 0);
+  }
+  where_.assign(n, -1);
+  for (std::size_t i = 0; i < n; ++i) {
+    const int id = P_.id[i];
+    if (id < 0 || static_cast<std::size_t>(id) >= n || where_[static_cast<std::size_t>(id)] >= 0)
+      throw std::invalid_argument("dem: Particles::id is not a permutation of 0.." + std::to_string(n - 1) +
+                                  " (disk " + std::to_string(i) + " has id " + std::to_string(id) + ")");
+    where_[static_cast<std::size_t>(id)] = static_cast<int>(i);
+  }
+  if (p_.sort_every < 0)
+    throw std::invalid_argument("dem: sort_every = " + std::to_string(p_.sort_every) + " must be >= 0");
   double sb = 0, st = 0;
   int nb = 0;
   for (std::size_t i = 0; i < n; ++i) {
@@ -168,23 +193,111 @@ void System::build_begin() {
   const int ncz = static_cast<int>(std::floor((zmax - zmin) / cut)) + 1;
   ncx_ = ncx;
   ncz_ = ncz;
-  head_.assign(static_cast<std::size_t>(ncx) * ncz, -1);
-  next_.assign(n, -1);
+  const int ncells = ncx * ncz;
   cell_.assign(n, -1);
-  large_.clear();
   for (std::size_t i = 0; i < n; ++i) {
-    if (P_.kind[i] == Kind::intruder && P_.r[i] > r_small_max_) {
-      large_.push_back(static_cast<int>(i));
-      continue;
-    }
     const int ix = std::min(ncx - 1, static_cast<int>(P_.x[i] / cx));
     const int iz = std::min(ncz - 1, static_cast<int>((P_.z[i] - zmin) / cut));
-    const int c = iz * ncx + ix;
-    cell_[i] = c;
+    cell_[i] = iz * ncx + ix;
+  }
+  std::vector<int> inv;
+  if (p_.sort_every > 0 && rebuilds_ % p_.sort_every == 0) inv = sort_by_cell(cell_, ncells);
+  carry_springs(inv);
+  head_.assign(static_cast<std::size_t>(ncells), -1);
+  next_.assign(n, -1);
+  large_.clear();
+  for (std::size_t i = 0; i < n; ++i) {
+    if (P_.kind[i] == Kind::intruder && P_.r[i] > r_small_max_) {  // against all disks, not by cell
+      large_.push_back(static_cast<int>(i));
+      cell_[i] = -1;
+      continue;
+    }
+    const int c = cell_[i];
     next_[i] = head_[c];
     head_[c] = static_cast<int>(i);
   }
   if (rows_.size() < static_cast<std::size_t>(threads_)) rows_.resize(threads_);
+}
+
+// Reorder the disks by cell, z-major (a counting sort: stable, so a disk keeps its
+// place among those of its cell), with everything indexed by disk. Returns old → new
+// index, or nothing if the order is already the cell order.
+std::vector<int> System::sort_by_cell(const std::vector<int>& key, int ncells) {
+  const std::size_t n = P_.size();
+  std::vector<int> start(static_cast<std::size_t>(ncells) + 1, 0), order(n), inv(n);
+  for (std::size_t i = 0; i < n; ++i) ++start[static_cast<std::size_t>(key[i]) + 1];
+  for (int c = 0; c < ncells; ++c) start[c + 1] += start[c];
+  for (std::size_t i = 0; i < n; ++i) order[static_cast<std::size_t>(start[key[i]]++)] = static_cast<int>(i);
+  bool same = true;
+  for (std::size_t k = 0; k < n && same; ++k) same = order[k] == static_cast<int>(k);
+  if (same) return {};
+  for (std::size_t k = 0; k < n; ++k) inv[static_cast<std::size_t>(order[k])] = static_cast<int>(k);
+  std::vector<double> zref(n, 0.0);
+  for (std::size_t k = 0; k < top_idx_.size(); ++k) zref[static_cast<std::size_t>(top_idx_[k])] = top_zref_[k];
+  P_.permute(order);
+  std::vector<int> cell(n);
+  for (std::size_t k = 0; k < n; ++k) cell[k] = key[static_cast<std::size_t>(order[k])];
+  cell_ = std::move(cell);
+  top_idx_.clear();
+  top_zref_.clear();
+  bottom_idx_.clear();
+  for (std::size_t k = 0; k < n; ++k) {
+    if (P_.kind[k] == Kind::top) {
+      top_idx_.push_back(static_cast<int>(k));
+      top_zref_.push_back(zref[static_cast<std::size_t>(order[k])]);
+    } else if (P_.kind[k] == Kind::bottom) bottom_idx_.push_back(static_cast<int>(k));
+    where_[static_cast<std::size_t>(P_.id[k])] = static_cast<int>(k);
+  }
+  auto remap = [&](int& i) {
+    if (i >= 0) i = inv[static_cast<std::size_t>(i)];
+  };
+  remap(intruder_);
+  remap(worst_pair_i_);
+  remap(worst_pair_j_);
+  return inv;
+}
+
+// The non-zero springs of the current list as rows of the next one: pair (i, j) of the
+// old numbering becomes (min, max) of the new one (inv: old → new; empty: the same).
+// The spring is symmetric in the pair (swapping i and j flips n, t and the relative
+// velocity together), so it is carried as it is.
+void System::carry_springs(const std::vector<int>& inv) {
+  const std::size_t n = P_.size();
+  carry_first_.clear();
+  carry_j_.clear();
+  carry_s_.clear();
+  if (first_.empty()) return;
+  auto to_new = [&](int i) { return inv.empty() ? i : inv[static_cast<std::size_t>(i)]; };
+  carry_first_.assign(n + 1, 0);
+  for (std::size_t i = 0; i < n; ++i)
+    for (int k = first_[i]; k < first_[i + 1]; ++k)
+      if (spring_[k] != 0.0) ++carry_first_[static_cast<std::size_t>(std::min(to_new(static_cast<int>(i)), to_new(nbr_[k]))) + 1];
+  for (std::size_t i = 0; i < n; ++i) carry_first_[i + 1] += carry_first_[i];
+  carry_j_.resize(static_cast<std::size_t>(carry_first_[n]));
+  carry_s_.resize(carry_j_.size());
+  std::vector<int> fill(carry_first_.begin(), carry_first_.end() - 1);
+  for (std::size_t i = 0; i < n; ++i)
+    for (int k = first_[i]; k < first_[i + 1]; ++k)
+      if (spring_[k] != 0.0) {
+        const int a = to_new(static_cast<int>(i)), b = to_new(nbr_[k]);
+        const int at = fill[static_cast<std::size_t>(std::min(a, b))]++;
+        carry_j_[static_cast<std::size_t>(at)] = std::max(a, b);
+        carry_s_[static_cast<std::size_t>(at)] = spring_[k];
+      }
+  if (inv.empty()) return;  // old rows were sorted by j already
+  for (std::size_t i = 0; i < n; ++i)  // rows are short: insertion sort by j
+    for (int a = carry_first_[i] + 1; a < carry_first_[i + 1]; ++a) {
+      const int jv = carry_j_[static_cast<std::size_t>(a)];
+      const double sv = carry_s_[static_cast<std::size_t>(a)];
+      int b = a;
+      while (b > carry_first_[i] && carry_j_[static_cast<std::size_t>(b - 1)] > jv) {
+        carry_j_[static_cast<std::size_t>(b)] = carry_j_[static_cast<std::size_t>(b - 1)];
+        carry_s_[static_cast<std::size_t>(b)] = carry_s_[static_cast<std::size_t>(b - 1)];
+        --b;
+      }
+      carry_j_[static_cast<std::size_t>(b)] = jv;
+      carry_s_[static_cast<std::size_t>(b)] = sv;
+    }
 }
 
 // Build, part 2: rows [i0, i1) of the new half list into rows_[t], each row sorted
@@ -217,7 +330,7 @@ void System::build_rows(int t, int i0, int i1) {
     }
   };
   const int n = static_cast<int>(P_.size());
-  const bool carry = !first_.empty();
+  const bool carry = !carry_first_.empty();
   for (int i = i0; i < i1; ++i) {
     const std::size_t row0 = out.nbr.size();
     if (cell_[i] < 0) {  // a large disk: against all later disks
@@ -252,11 +365,11 @@ void System::build_rows(int t, int i0, int i1) {
     out.len[i - i0] = static_cast<int>(out.nbr.size() - row0);
     out.spring.resize(out.nbr.size(), 0.0);
     if (carry) {
-      int a = first_[i];
-      const int ae = first_[i + 1];
+      int a = carry_first_[i];
+      const int ae = carry_first_[i + 1];
       for (std::size_t b = row0; b < out.nbr.size() && a < ae; ++b) {
-        while (a < ae && nbr_[a] < out.nbr[b]) ++a;
-        if (a < ae && nbr_[a] == out.nbr[b]) out.spring[b] = spring_[a];
+        while (a < ae && carry_j_[a] < out.nbr[b]) ++a;
+        if (a < ae && carry_j_[a] == out.nbr[b]) out.spring[b] = carry_s_[a];
       }
     }
   }
@@ -959,7 +1072,7 @@ double System::kinetic_energy() const {
 
 // --- checkpoint state: raw binary, versioned ------------------------------
 namespace {
-constexpr char kMagic[8] = {'S', 'F', 'D', 'E', 'M', 'S', 'T', '1'};
+constexpr char kMagic[8] = {'S', 'F', 'D', 'E', 'M', 'S', 'T', '2'};  // 2: disk ids, sort_every
 template <class T>
 void put(std::ostream& o, const T& v) {
   o.write(reinterpret_cast<const char*>(&v), sizeof(T));
@@ -991,7 +1104,7 @@ void System::save(std::ostream& o) const {
   put(o, p_);
   put(o, P_.x); put(o, P_.z); put(o, P_.vx); put(o, P_.vz); put(o, P_.w);
   put(o, P_.r); put(o, P_.m); put(o, P_.inertia); put(o, P_.fx); put(o, P_.fz); put(o, P_.tq);
-  put(o, P_.kind);
+  put(o, P_.kind); put(o, P_.id);
   put(o, step_); put(o, time_); put(o, strain_);
   put(o, top_idx_); put(o, top_zref_);
   put(o, plate_z_); put(o, plate_vz_); put(o, plate_mass_); put(o, bottom_surface_); put(o, top_ref_surface_);
@@ -1007,11 +1120,11 @@ void System::load(std::istream& in) {
   char magic[8];
   in.read(magic, sizeof magic);
   if (!in || std::memcmp(magic, kMagic, sizeof kMagic) != 0)
-    throw std::runtime_error("dem checkpoint: not a segflux DEM state (bad magic)");
+    throw std::runtime_error("dem checkpoint: not a segflux DEM state of this version (bad magic; states before disk ids, SFDEMST1, are not read)");
   get(in, p_);
   get(in, P_.x); get(in, P_.z); get(in, P_.vx); get(in, P_.vz); get(in, P_.w);
   get(in, P_.r); get(in, P_.m); get(in, P_.inertia); get(in, P_.fx); get(in, P_.fz); get(in, P_.tq);
-  get(in, P_.kind);
+  get(in, P_.kind); get(in, P_.id);
   get(in, step_); get(in, time_); get(in, strain_);
   get(in, top_idx_); get(in, top_zref_);
   get(in, plate_z_); get(in, plate_vz_); get(in, plate_mass_); get(in, bottom_surface_); get(in, top_ref_surface_);
@@ -1020,6 +1133,8 @@ void System::load(std::istream& in) {
   get(in, rebuilds_); get(in, r_small_max_);
   get(in, top_fx_); get(in, top_fz_); get(in, bottom_fx_); get(in, bottom_fz_);
   get(in, intruder_fx_); get(in, intruder_fz_); get(in, max_overlap_seen_);
+  where_.assign(P_.size(), -1);
+  for (std::size_t i = 0; i < P_.size(); ++i) where_.at(static_cast<std::size_t>(P_.id.at(i))) = static_cast<int>(i);
   set_threads(threads_);
 }
 

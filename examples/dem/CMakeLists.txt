@@ -12,7 +12,8 @@ foreach(ex rheology_small drag_small diffusion_small segregation_fig1c)
 endforeach()
 set_tests_properties(example_dem_rheology_small PROPERTIES LABELS regression
   PASS_REGULAR_EXPRESSION "rheology: [0-9]+ particles.*mu = 0\\.[2-5]")
-set_tests_properties(example_dem_drag_small PROPERTIES LABELS regression PASS_REGULAR_EXPRESSION "C_d = [0-9.]+")
+# the short run (1 strain) resolves C_d only to about ±2.6: the test checks it is reported with its error
+set_tests_properties(example_dem_drag_small PROPERTIES LABELS regression PASS_REGULAR_EXPRESSION "C_d = [-0-9.e]+ ± [0-9.e]+")
 set_tests_properties(example_dem_diffusion_small PROPERTIES LABELS regression PASS_REGULAR_EXPRESSION "a = [0-9.]+")
 set_tests_properties(example_dem_segregation_fig1c PROPERTIES LABELS regression
   PASS_REGULAR_EXPRESSION "F_seg_spring = [-0-9.e]+ ± [0-9.e]+ N, F_seg_contact")

@@ -262,3 +262,72 @@ TEST(Engine, SavedStateContinuesBitForBitWithTwoThreads) {
   EXPECT_EQ(a.plate_z(), b.plate_z());
   EXPECT_GT(a.rebuilds(), 2);  // the springs went through neighbour-list rebuilds
 }
+
+TEST(Engine, SortingByCellKeepsTheTrajectoryWithinRoundoffAndResumesBitForBit) {
+  CellSpec spec;
+  spec.width_d = 12;
+  spec.particles = 150;
+  spec.dc_d = 2;
+  std::mt19937_64 rng(9);
+  const Particles P = build_cell(spec, rng);
+  SystemParams p;
+  p.Lx = spec.width_d * spec.d;
+  p.dt = collision_time(p.contact, lightest_pair_meff(spec)) / 50;
+  p.skin = 0.3 * spec.d;
+  p.P0 = 1600;
+  p.V = 0.5;
+  p.gz = -5;
+  p.intruder_mode = IntruderMode::trap;
+  p.trap_z0 = 0.01;
+  System a(p, P, 2);
+  a.run(20000);  // the loose grid settles into contact and is sheared
+  // From there, the same run with and without a sort at every neighbour build (a thin
+  // skin: a build every few steps). Chaos amplifies the different order of the force
+  // sums, so the comparison is short; a tangential spring lost or given to the wrong
+  // pair at a sort would change the torques at once.
+  std::stringstream s0(std::ios::in | std::ios::out | std::ios::binary);
+  a.mutable_params().skin = 0.02 * spec.d;
+  a.save(s0);
+  System b(p, P, 2);
+  b.load(s0);
+  b.mutable_params().sort_every = 1;
+  const long r0 = b.rebuilds();
+  a.run(300);
+  b.run(300);
+  ASSERT_GT(b.rebuilds() - r0, 10);
+  const Particles& A = a.particles();
+  const Particles& B = b.particles();
+  int moved = 0;
+  double dx = 0, dw = 0, wmax = 0;
+  for (std::size_t i = 0; i < P.size(); ++i) {
+    ASSERT_EQ(b.index_of(B.id[i]), static_cast<int>(i));
+    moved += B.id[i] != A.id[i];
+    const int j = b.index_of(A.id[i]);  // the same disk in b
+    ASSERT_EQ(A.kind[i], B.kind[j]);
+    ASSERT_EQ(A.r[i], B.r[j]);
+    dx = std::max({dx, std::fabs(A.x[i] - B.x[j]), std::fabs(A.z[i] - B.z[j])});
+    dw = std::max(dw, std::fabs(A.w[i] - B.w[j]));
+    wmax = std::max(wmax, std::fabs(A.w[i]));
+  }
+  std::printf("after 300 steps with %ld sorted builds: max |dx| = %.3g m, max |dw| = %.3g of %.3g rad/s\n",
+              b.rebuilds() - r0, dx, dw, wmax);
+  EXPECT_GT(moved, 0);  // the order did change
+  EXPECT_LT(dx, 1e-12);
+  EXPECT_LT(dw, 1e-8 * wmax);
+  ASSERT_GE(b.intruder(), 0);
+  EXPECT_EQ(B.kind[b.intruder()], Kind::intruder);
+  EXPECT_EQ(B.id[b.intruder()], A.id[a.intruder()]);
+  EXPECT_NEAR(a.top_fz(), b.top_fz(), 1e-9 * std::fabs(a.top_fz()));
+  // a saved sorted state continues as the uninterrupted run
+  std::stringstream s1(std::ios::in | std::ios::out | std::ios::binary);
+  b.save(s1);
+  b.run(300);
+  System c(p, P, 2);
+  c.load(s1);
+  c.run(300);
+  for (std::size_t i = 0; i < P.size(); ++i) {
+    ASSERT_EQ(B.id[i], c.particles().id[i]) << i;
+    ASSERT_EQ(B.x[i], c.particles().x[i]) << i;
+    ASSERT_EQ(B.w[i], c.particles().w[i]) << i;
+  }
+}

@@ -36,6 +36,7 @@ struct ExperimentConfig {
   double P0 = 1600, V = 2.5, gx = 0, gz = 0;
   double dt_fraction = 0.02;     ///< Δt = dt_fraction · t_c(lightest pair)
   double skin_d = 0.3;           ///< Verlet skin in units of d
+  int sort_every = 8;            ///< reorder the disks by cell every this many neighbour builds (0: never)
   double max_overlap = 0.3;      ///< blow-up threshold on δ / d_min of the pair (an impact at 7 m/s reaches ~0.25)
   IntruderMode intruder_mode = IntruderMode::none;
   double trap_k = 70;            ///< [N/m]

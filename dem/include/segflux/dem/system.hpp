@@ -47,8 +47,13 @@ struct Particles {
   std::vector<double> r, m, inertia;    ///< radius [m], mass [kg] (unit depth), m r²/2 [kg m²]
   std::vector<double> fx, fz, tq;       ///< force [N], torque [N m] of the last evaluation
   std::vector<Kind> kind;
+  /// Identity of each disk: its index when add()ed. A System may reorder the disks
+  /// (SystemParams::sort_every); System::index_of(id) finds one again.
+  std::vector<int> id;
   std::size_t size() const { return x.size(); }
   void add(double x0, double z0, double radius, double rho, Kind k);
+  /// Reorder every array: element i becomes the former element order[i].
+  void permute(const std::vector<int>& order);
 };
 
 enum class IntruderMode { none, trap, force, free };
@@ -67,6 +72,10 @@ struct SystemParams {
   double trap_z0 = 0;          ///< trap centre [m]
   double pull_fz = 0;          ///< constant force along z on the intruder (mode force) [N]
   double plate_vmax = 0;       ///< preparation only: cap on |dZ/dt| of the top plate [m/s] (0: none)
+  /// Reorder the disks by neighbour cell (z-major) at every sort_every-th neighbour build
+  /// (0: never). Shear mixes the grains, so without it neighbours drift apart in memory
+  /// and each thread's disks end up all over the cell (cross-core traffic every step).
+  int sort_every = 0;
 };
 
 /// Thrown when the run blows up; what() says what, where and when.
@@ -140,6 +149,8 @@ class System {
   double bottom_fz() const { return bottom_fz_; }
 
   int intruder() const { return intruder_; }   ///< index or −1
+  /// Current index of the disk with identity id (Particles::id).
+  int index_of(int id) const { return where_.at(static_cast<std::size_t>(id)); }
   /// z contact force on the intruder from the grains, last evaluation [N].
   double intruder_contact_fz() const { return intruder_fz_; }
   double intruder_contact_fx() const { return intruder_fx_; }
@@ -165,6 +176,8 @@ class System {
   void build_begin();
   void build_rows(int t, int i0, int i1);
   void build_end(int parts);
+  std::vector<int> sort_by_cell(const std::vector<int>& key, int ncells);  // old → new index (empty: unchanged)
+  void carry_springs(const std::vector<int>& inv);  // the old list's springs by new rows
   void inverse_masses();
   void partition();       // row ranges per thread and their boundary spans (after each build)
   void forces_part(int t);  // pair loop of thread t's rows (step path, springs advanced), its wall-force shares
@@ -215,6 +228,11 @@ class System {
   std::vector<int> first_, nbr_;
   std::vector<double> shift_, spring_;
   std::vector<double> xb_, zb_;  // positions at the last build
+  // springs to carry into the next list: row i (new index) holds its pairs (i, j > i)
+  // with a non-zero spring of the old list, sorted by j
+  std::vector<int> carry_first_, carry_j_;
+  std::vector<double> carry_s_;
+  std::vector<int> where_;  // id → index
   double plate_x_since_build_ = 0;
   long rebuilds_ = 0;
   double r_small_max_ = 0;
