@@ -41,6 +41,8 @@ int main(int argc, char** argv) {
   p.max_overlap = 0.3;
   p.plate_vmax = 0.25;
   p.sort_every = 8;  // as the experiment driver
+  // DEM_BENCH_SORT=N: reorder every N builds (0: never), to measure what the reorder buys
+  if (const char* so = std::getenv("DEM_BENCH_SORT")) p.sort_every = std::atoi(so);
   System s(p, std::move(P), 1);
   // DEM_BENCH_STATE=FILE: reuse the prepared state from FILE (written on the first use),
   // to time many builds quickly; the timing itself is unchanged
@@ -68,6 +70,17 @@ int main(int argc, char** argv) {
       s.mutable_params().V = 2.5 * std::min(1.0, std::max(1e-3, (s.time() - t0) / ramp));
       s.step();
     }
+  }
+  // DEM_BENCH_MIX=STRAIN: shear that much more (2 threads, untimed) before timing, so that
+  // the grains have mixed as in a long run (the fresh cell is still ordered row by row);
+  // the LAMMPS files below then describe the mixed state (a cached state is used as it is)
+  if (const char* mix = std::getenv("DEM_BENCH_MIX"); mix && !cached) {
+    s.mutable_params().sort_every = p.sort_every;
+    s.set_threads(2);
+    const double until = s.strain() + std::atof(mix);
+    while (s.strain() < until) s.run(1000);
+    s.set_threads(1);
+    std::printf("mixed: sheared to strain %.1f first\n", s.strain());
   }
   std::ostringstream state(std::ios::binary);
   s.save(state);
@@ -273,6 +286,7 @@ int main(int argc, char** argv) {
         std::istringstream in(state.str(), std::ios::binary);
         t = System(p, s.particles(), 1);
         t.load(in);
+        t.mutable_params().sort_every = p.sort_every;
         t.set_threads(threads);
       }
       t.run(200);  // warm-up
