@@ -361,7 +361,8 @@ void write_h5(const fs::path& path, const SceneFile& s, const laws::LawSet& laws
     h5::attr(f, "segflux.version", std::string(SEGFLUX_VERSION));
     h5::attr(f, "created", common::utc_now_iso8601());
     h5::attr(f, "c.meaning", std::string(r.transient ? "transient at t_end" : "steady state"));
-    for (const auto& [k, v] : r.scene.diagnostics) h5::attr(f, "diagnostics." + k, v);
+    for (const auto& [k, v] : r.scene.diagnostics)
+      std::visit([&, &k = k](auto value) { h5::attr(f, "diagnostics." + k, value); }, v);
     f.close();
   } catch (const H5::Exception& e) {
     throw std::runtime_error(path.string() + ": HDF5 error in " + e.getFuncName() + ": " + e.getDetailMsg());
@@ -416,7 +417,7 @@ toml::table summary_table(const SceneFile& s, const laws::LawSet& laws, const Ru
     t.insert("transient", std::move(tt));
   }
   toml::table diag;
-  for (const auto& [k, v] : r.scene.diagnostics) diag.insert(k, v);
+  for (const auto& [k, v] : r.scene.diagnostics) std::visit([&, &k = k](auto value) { diag.insert(k, value); }, v);
   t.insert("diagnostics", std::move(diag));
   return t;
 }

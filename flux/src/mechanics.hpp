@@ -13,7 +13,7 @@ namespace segflux::flux::detail {
 struct Mechanics {
   std::vector<double> z, P, tau, dPdz, dtaudz, gammadot, phi, u;  // gammadot signed
   double gz = 0.0;  // gravity along z for the intruder's weight
-  std::vector<std::pair<std::string, double>> diagnostics;
+  std::vector<std::pair<std::string, Diagnostic>> diagnostics;
   void resize(std::size_t n) {
     for (auto* v : {&z, &P, &tau, &dPdz, &dtaudz, &gammadot, &phi, &u}) v->assign(n, 0.0);
   }

@@ -171,7 +171,7 @@ Mechanics profile(const UserProfile& s, const Grain& g, const laws::Rheology& rh
     if (k > 0) m.u[k] = m.u[k - 1] + 0.5 * (zh[k] - zh[k - 1]) * (m.gammadot[k] + m.gammadot[k - 1]);
   }
   m.gz = s.gz;
-  m.diagnostics = {{"nodes", static_cast<double>(n)}};
+  m.diagnostics = {{"nodes", static_cast<long>(n)}};
   return m;
 }
 

@@ -21,7 +21,7 @@ std::string scene_kind(const SceneParams& p) {
 
 double SceneResult::diagnostic(const std::string& key) const {
   for (const auto& [k, v] : diagnostics)
-    if (k == key) return v;
+    if (k == key) return std::visit([](auto x) { return static_cast<double>(x); }, v);
   throw std::out_of_range("scene " + kind + " has no diagnostic '" + key + "'");
 }
 
@@ -148,7 +148,7 @@ SceneResult build_scene(const SceneSpec& spec, const laws::LawSet& laws) {
   r.problem.w = r.faces.w;
   r.problem.D = r.faces.D;
   r.problem.validate();
-  r.diagnostics.emplace_back("plug_cells", static_cast<double>(plug));
+  r.diagnostics.emplace_back("plug_cells", static_cast<long>(plug));
   return r;
 }
 

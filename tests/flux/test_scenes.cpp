@@ -213,7 +213,9 @@ TEST(FluxSignConventions, MomentumBalanceAndForceDirections) {
       EXPECT_LT(r.cells.dPdz[i], 0.0);
       EXPECT_GT(r.cells.tau[i], 0.0);
       EXPECT_GE(r.cells.gammadot[i], 0.0);
-      if (r.cells.gammadot[i] > 0) EXPECT_GT(r.cells.F_seg[i], 0.0);
+      if (r.cells.gammadot[i] > 0) {
+        EXPECT_GT(r.cells.F_seg[i], 0.0);
+      }
     }
     EXPECT_GT(r.cells.P.front(), r.cells.P.back());
     EXPECT_NEAR(r.cells.P.back(), 1600.0 + 2500 * 0.82 * 7.5 * 0.06 / 200, 1e-9);
@@ -225,7 +227,9 @@ TEST(FluxSignConventions, MomentumBalanceAndForceDirections) {
     const auto b = flux::build_scene(plane_shear_spec(-5.0, 0.0, 4500.0), L);
     for (std::size_t i = 0; i < a.cells.size(); ++i) {
       expect_rel(a.cells.dabstau_dz[i], -2500 * 0.82 * 5.0, 1e-12, "g_x > 0: dtau/dz");
-      if (a.cells.gammadot[i] > 0) EXPECT_LT(a.cells.F_seg[i], 0.0);
+      if (a.cells.gammadot[i] > 0) {
+        EXPECT_LT(a.cells.F_seg[i], 0.0);
+      }
       if (b.cells.gammadot[i] > 0) {
         EXPECT_GT(b.cells.tau[i], 0.0);
         EXPECT_GT(b.cells.dabstau_dz[i], 0.0);

@@ -98,6 +98,9 @@ struct Fields {
   std::size_t size() const { return z.size(); }
 };
 
+/// A scene diagnostic: a count (plug cells, nodes) or a number.
+using Diagnostic = std::variant<long, double>;
+
 struct SceneResult {
   std::string kind;
   Fields cells;    ///< at the N cell centres
@@ -107,8 +110,8 @@ struct SceneResult {
   std::vector<std::string> tables_used;  ///< e.g. {"F", "drag", "diffusivity"}
   /// Scene-specific numbers, e.g. ("tau_top", τ_h), ("velocity_residual", |∫γ̇ − V|/V),
   /// ("plug_cells", n), ("plug_half_width", m).
-  std::vector<std::pair<std::string, double>> diagnostics;
-  double diagnostic(const std::string& key) const;  ///< throws std::out_of_range naming it
+  std::vector<std::pair<std::string, Diagnostic>> diagnostics;
+  double diagnostic(const std::string& key) const;  ///< as a number; throws std::out_of_range naming it
 };
 
 /// Build the scene's fields and problem. Throws std::invalid_argument naming the
