@@ -151,7 +151,7 @@ void System::partition() {
   }
 }
 
-double System::top_surface() const { return top_ref_surface_ + plate_z_; }
+double System::top_surface() const { return top_ref_surface_ + S_.plate_z; }
 
 bool System::need_rebuild() const {
   const double lim = 0.25 * p_.skin * p_.skin;  // (skin/2)²
@@ -252,8 +252,8 @@ std::vector<int> System::sort_by_cell(const std::vector<int>& key, int ncells) {
     if (i >= 0) i = inv[static_cast<std::size_t>(i)];
   };
   remap(intruder_);
-  remap(worst_pair_i_);
-  remap(worst_pair_j_);
+  remap(S_.wi);
+  remap(S_.wj);
   return inv;
 }
 
@@ -639,23 +639,23 @@ void System::compute_forces(bool advance) {
       }
     }
   }
-  worst_ratio_ = 0;
+  S_.worst = 0;
   for (int t = 0; t < threads_; ++t)
-    if (worst[t] > worst_ratio_) {
-      worst_ratio_ = worst[t];
-      worst_pair_i_ = wi[t];
-      worst_pair_j_ = wj[t];
+    if (worst[t] > S_.worst) {
+      S_.worst = worst[t];
+      S_.wi = wi[t];
+      S_.wj = wj[t];
     }
-  max_overlap_seen_ = std::max(max_overlap_seen_, worst_ratio_);
-  top_fx_ = top_fz_ = bottom_fx_ = bottom_fz_ = 0;
+  S_.max_seen = std::max(S_.max_seen, S_.worst);
+  S_.top_fx = S_.top_fz = S_.bottom_fx = S_.bottom_fz = 0;
   for (int i = 0; i < n; ++i) {
     const Kind k = P_.kind[i];
     if (k == Kind::top) {
-      top_fx_ += P_.fx[i];
-      top_fz_ += P_.fz[i];
+      S_.top_fx += P_.fx[i];
+      S_.top_fz += P_.fz[i];
     } else if (k == Kind::bottom) {
-      bottom_fx_ += P_.fx[i];
-      bottom_fz_ += P_.fz[i];
+      S_.bottom_fx += P_.fx[i];
+      S_.bottom_fz += P_.fz[i];
     } else {
       if (k == Kind::intruder) {
         intruder_fx_ = P_.fx[i];
@@ -667,11 +667,11 @@ void System::compute_forces(bool advance) {
       P_.fz[i] += P_.m[i] * p_.gz;
     }
   }
-  if (p_.max_overlap > 0 && worst_ratio_ > p_.max_overlap) {
+  if (p_.max_overlap > 0 && S_.worst > p_.max_overlap) {
     std::ostringstream os;
-    os << "overlap/d = " << worst_ratio_ << " above the threshold " << p_.max_overlap << " between disks "
-       << worst_pair_i_ << " and " << worst_pair_j_;
-    blow_up(os.str(), worst_pair_i_);
+    os << "overlap/d = " << S_.worst << " above the threshold " << p_.max_overlap << " between disks "
+       << S_.wi << " and " << S_.wj;
+    blow_up(os.str(), S_.wi);
   }
 }
 
@@ -686,7 +686,7 @@ void System::blow_up(const std::string& what, int i) const {
   if (i >= 0 && static_cast<std::size_t>(i) < P_.size())
     os << " (disk " << i << " at x = " << P_.x[i] << " m, z = " << P_.z[i] << " m, v = (" << P_.vx[i] << ", "
        << P_.vz[i] << ") m/s)";
-  os << " at step " << step_ << ", t = " << time_ << " s, strain " << strain_;
+  os << " at step " << S_.step << ", t = " << S_.time << " s, strain " << S_.strain;
   throw BlowUp(os.str());
 }
 
@@ -703,7 +703,7 @@ void System::check_state() const {
         blow_up("disk left the cell between the walls", static_cast<int>(i));
     }
   }
-  if (!std::isfinite(plate_z_) || !std::isfinite(plate_vz_)) blow_up("non-finite top plate position", -1);
+  if (!std::isfinite(S_.plate_z) || !std::isfinite(S_.plate_vz)) blow_up("non-finite top plate position", -1);
 }
 
 // --- time stepping -----------------------------------------------------------
@@ -723,40 +723,6 @@ void System::check_state() const {
 // thread's own disks and its copy of the scalars. With T > 1 all steps of a run()
 // are one parallel region. Every decision that leaves the loop (suspicious state,
 // rebuild error, overlap, stop) is taken by all threads on the same values.
-
-System::Scalars System::scalars() const {
-  Scalars L;
-  L.plate_z = plate_z_;
-  L.plate_vz = plate_vz_;
-  L.time = time_;
-  L.strain = strain_;
-  L.top_fx = top_fx_;
-  L.top_fz = top_fz_;
-  L.bottom_fx = bottom_fx_;
-  L.bottom_fz = bottom_fz_;
-  L.worst = worst_ratio_;
-  L.max_seen = max_overlap_seen_;
-  L.wi = worst_pair_i_;
-  L.wj = worst_pair_j_;
-  L.step = step_;
-  return L;
-}
-
-void System::store(const Scalars& L) {
-  plate_z_ = L.plate_z;
-  plate_vz_ = L.plate_vz;
-  time_ = L.time;
-  strain_ = L.strain;
-  top_fx_ = L.top_fx;
-  top_fz_ = L.top_fz;
-  bottom_fx_ = L.bottom_fx;
-  bottom_fz_ = L.bottom_fz;
-  worst_ratio_ = L.worst;
-  max_overlap_seen_ = L.max_seen;
-  worst_pair_i_ = L.wi;
-  worst_pair_j_ = L.wj;
-  step_ = L.step;
-}
 
 // the top-wall disks among [i0, i1), as a range of top_idx_ (which is sorted)
 std::pair<int, int> System::top_range(int i0, int i1) const {
@@ -832,7 +798,7 @@ bool System::rebuild_team(int t, const Scalars& L, std::exception_ptr& err) {
 #pragma omp single
   {
     try {
-      store(L);  // for the messages of a failed build (all threads' L are the same)
+      S_ = L;  // for the messages of a failed build (all threads' L are the same)
       build_begin();
     } catch (...) {
       err = std::current_exception();
@@ -876,9 +842,9 @@ bool System::overlap_exceeded(const Scalars& L) const { return p_.max_overlap > 
 
 void System::overlap_blow_up() const {
   std::ostringstream os;
-  os << "overlap/d = " << worst_ratio_ << " above the threshold " << p_.max_overlap << " between disks "
-     << worst_pair_i_ << " and " << worst_pair_j_ << " (velocities after the second half kick)";
-  blow_up(os.str(), worst_pair_i_);
+  os << "overlap/d = " << S_.worst << " above the threshold " << p_.max_overlap << " between disks "
+     << S_.wi << " and " << S_.wj << " (velocities after the second half kick)";
+  blow_up(os.str(), S_.wi);
 }
 
 // second half kick of the plate (on L), then the vz of thread t's top-wall disks
@@ -937,7 +903,7 @@ long System::run(long nsteps, const StopFn& stop, std::vector<StepRecord>* recor
   enum class Exit { none, suspicious, error, overlap, stopped };
   try {
     while (done < nsteps) {
-      const Scalars s0 = scalars();
+      const Scalars s0 = S_;
       // with records, at most 2^16 steps per region: the records of a region are sized
       // before it (a region per 2^16 steps costs nothing)
       const long todo = records ? std::min(nsteps - done, 65536L) : nsteps - done;
@@ -1001,7 +967,7 @@ long System::run(long nsteps, const StopFn& stop, std::vector<StepRecord>* recor
           }
         }
       }
-      store(out);
+      S_ = out;
       done += steps;
       if (records) records->resize(rec0 + static_cast<std::size_t>(done + (exit_why == Exit::suspicious)));
       if (exit_why == Exit::error) std::rethrow_exception(err);
@@ -1013,15 +979,15 @@ long System::run(long nsteps, const StopFn& stop, std::vector<StepRecord>* recor
         check_state();
         if (rebuild_due()) build_neighbours();
         for (int t = 0; t < T; ++t) forces_part(t);
-        Scalars L = scalars();
+        Scalars L = S_;
         reduce_step(L);
         for (int t = 0; t < T; ++t) finish_part(t);
-        store(L);
+        S_ = L;
         if (overlap_exceeded(L)) overlap_blow_up();
         end_plate(L);
         for (int t = 0; t < T; ++t) end_top(t, L.plate_vz);
         ++L.step;
-        store(L);
+        S_ = L;
         if (records)
           for (int t = 0; t < T; ++t) record_step(t, L, (*records)[rec0 + static_cast<std::size_t>(done)]);
         ++done;
@@ -1105,14 +1071,14 @@ void System::save(std::ostream& o) const {
   put(o, P_.x); put(o, P_.z); put(o, P_.vx); put(o, P_.vz); put(o, P_.w);
   put(o, P_.r); put(o, P_.m); put(o, P_.inertia); put(o, P_.fx); put(o, P_.fz); put(o, P_.tq);
   put(o, P_.kind); put(o, P_.id);
-  put(o, step_); put(o, time_); put(o, strain_);
+  put(o, S_.step); put(o, S_.time); put(o, S_.strain);
   put(o, top_idx_); put(o, top_zref_);
-  put(o, plate_z_); put(o, plate_vz_); put(o, plate_mass_); put(o, bottom_surface_); put(o, top_ref_surface_);
+  put(o, S_.plate_z); put(o, S_.plate_vz); put(o, plate_mass_); put(o, bottom_surface_); put(o, top_ref_surface_);
   put(o, intruder_);
   put(o, first_); put(o, nbr_); put(o, shift_); put(o, spring_); put(o, xb_); put(o, zb_);
   put(o, rebuilds_); put(o, r_small_max_);
-  put(o, top_fx_); put(o, top_fz_); put(o, bottom_fx_); put(o, bottom_fz_);
-  put(o, intruder_fx_); put(o, intruder_fz_); put(o, max_overlap_seen_);
+  put(o, S_.top_fx); put(o, S_.top_fz); put(o, S_.bottom_fx); put(o, S_.bottom_fz);
+  put(o, intruder_fx_); put(o, intruder_fz_); put(o, S_.max_seen);
   if (!o) throw std::runtime_error("dem checkpoint: write failed");
 }
 
@@ -1125,14 +1091,14 @@ void System::load(std::istream& in) {
   get(in, P_.x); get(in, P_.z); get(in, P_.vx); get(in, P_.vz); get(in, P_.w);
   get(in, P_.r); get(in, P_.m); get(in, P_.inertia); get(in, P_.fx); get(in, P_.fz); get(in, P_.tq);
   get(in, P_.kind); get(in, P_.id);
-  get(in, step_); get(in, time_); get(in, strain_);
+  get(in, S_.step); get(in, S_.time); get(in, S_.strain);
   get(in, top_idx_); get(in, top_zref_);
-  get(in, plate_z_); get(in, plate_vz_); get(in, plate_mass_); get(in, bottom_surface_); get(in, top_ref_surface_);
+  get(in, S_.plate_z); get(in, S_.plate_vz); get(in, plate_mass_); get(in, bottom_surface_); get(in, top_ref_surface_);
   get(in, intruder_);
   get(in, first_); get(in, nbr_); get(in, shift_); get(in, spring_); get(in, xb_); get(in, zb_);
   get(in, rebuilds_); get(in, r_small_max_);
-  get(in, top_fx_); get(in, top_fz_); get(in, bottom_fx_); get(in, bottom_fz_);
-  get(in, intruder_fx_); get(in, intruder_fz_); get(in, max_overlap_seen_);
+  get(in, S_.top_fx); get(in, S_.top_fz); get(in, S_.bottom_fx); get(in, S_.bottom_fz);
+  get(in, intruder_fx_); get(in, intruder_fz_); get(in, S_.max_seen);
   where_.assign(P_.size(), -1);
   for (std::size_t i = 0; i < P_.size(); ++i) where_.at(static_cast<std::size_t>(P_.id.at(i))) = static_cast<int>(i);
   set_threads(threads_);

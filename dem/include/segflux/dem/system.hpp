@@ -129,24 +129,24 @@ class System {
   SystemParams& mutable_params() { return p_; }
   const Particles& particles() const { return P_; }
   Particles& mutable_particles() { return P_; }
-  long steps() const { return step_; }
-  double time() const { return time_; }
-  double strain() const { return strain_; }  ///< ∫ V/h dt
+  long steps() const { return S_.step; }
+  double time() const { return S_.time; }
+  double strain() const { return S_.strain; }  ///< ∫ V/h dt
   int threads() const { return threads_; }
   void set_threads(int t);
 
   // Walls and plate.
-  double plate_z() const { return plate_z_; }   ///< offset of the top plate from its reference [m]
-  double plate_vz() const { return plate_vz_; }
+  double plate_z() const { return S_.plate_z; }   ///< offset of the top plate from its reference [m]
+  double plate_vz() const { return S_.plate_vz; }
   double plate_mass() const { return plate_mass_; }
   double bottom_surface() const { return bottom_surface_; }  ///< mean top of the bottom wall disks [m]
   double top_surface() const;                                ///< mean bottom of the top wall disks [m]
   double gap() const { return top_surface() - bottom_surface(); }
   /// Contact force on the top plate from the grains, summed [N], of the last evaluation.
-  double top_fx() const { return top_fx_; }
-  double top_fz() const { return top_fz_; }
-  double bottom_fx() const { return bottom_fx_; }
-  double bottom_fz() const { return bottom_fz_; }
+  double top_fx() const { return S_.top_fx; }
+  double top_fz() const { return S_.top_fz; }
+  double bottom_fx() const { return S_.bottom_fx; }
+  double bottom_fz() const { return S_.bottom_fz; }
 
   int intruder() const { return intruder_; }   ///< index or −1
   /// Current index of the disk with identity id (Particles::id).
@@ -158,8 +158,8 @@ class System {
   /// Contacts of the current configuration (recomputes forces without touching
   /// the tangential springs: s is advanced on a copy).
   std::vector<ContactRecord> contacts() const;
-  double max_overlap_ratio() const { return max_overlap_seen_; }  ///< largest δ/d_min since the last reset
-  void reset_max_overlap() { max_overlap_seen_ = 0; }
+  double max_overlap_ratio() const { return S_.max_seen; }  ///< largest δ/d_min since the last reset
+  void reset_max_overlap() { S_.max_seen = 0; }
   long rebuilds() const { return rebuilds_; }
   double kinetic_energy() const;
 
@@ -182,17 +182,16 @@ class System {
   void partition();       // row ranges per thread and their boundary spans (after each build)
   void forces_part(int t);  // pair loop of thread t's rows (step path, springs advanced), its wall-force shares
   void finish_part(int t);  // boundary sums, external forces and the second half kick of t's disks
-  // The scalars of a step that every thread carries its own identical copy of inside run()
-  // (the members are written from it only outside the parallel region, or in a single).
+  // The state that changes every step besides the disks: S_ between runs; inside run()
+  // every thread advances its own identical copy (S_ is written from it only outside
+  // the parallel region, or in a single), and thread 0's is stored back at the end.
   struct Scalars {
-    double plate_z, plate_vz, time, strain;
-    double top_fx, top_fz, bottom_fx, bottom_fz;
-    double worst, max_seen;
-    int wi, wj;
-    long step;
+    double plate_z = 0, plate_vz = 0, time = 0, strain = 0;
+    double top_fx = 0, top_fz = 0, bottom_fx = 0, bottom_fz = 0;  // contact forces on the walls
+    double worst = 0, max_seen = 0;  // largest δ/d_min of the last step, and since the last reset
+    int wi = -1, wj = -1;            // the pair of `worst`
+    long step = 0;
   };
-  Scalars scalars() const;
-  void store(const Scalars& L);
   std::pair<int, int> top_range(int i0, int i1) const;
   void begin_step(int t, Scalars& L);  // plate first half kick, t's top disks, time, strain, drift of t's disks
   bool any_suspicious(const Scalars& L) const;
@@ -214,13 +213,12 @@ class System {
   SystemParams p_;
   Particles P_;
   int threads_ = 1;
-  long step_ = 0;
-  double time_ = 0, strain_ = 0;
+  Scalars S_;
 
   // top plate
   std::vector<int> top_idx_;
   std::vector<double> top_zref_;
-  double plate_z_ = 0, plate_vz_ = 0, plate_mass_ = 0;
+  double plate_mass_ = 0;
   double bottom_surface_ = 0, top_ref_surface_ = 0;
   int intruder_ = -1;
 
@@ -261,11 +259,7 @@ class System {
     std::vector<double> shift, spring;
   };
   std::vector<Rows> rows_;
-  double top_fx_ = 0, top_fz_ = 0, bottom_fx_ = 0, bottom_fz_ = 0;
   double intruder_fx_ = 0, intruder_fz_ = 0;
-  double max_overlap_seen_ = 0;
-  int worst_pair_i_ = -1, worst_pair_j_ = -1;
-  double worst_ratio_ = 0;
 };
 
 }  // namespace segflux::dem
