@@ -56,6 +56,52 @@ std::pair<double, double> collide(double r1, double r2, double v, double dt_frac
   const double e = (q.vx[1] - q.vx[0]) / v;
   return {e, t_out - t_in};
 }
+// A small sheared cell (12 d, 150 grains) under gravity with a trapped intruder.
+struct TrapCell {
+  Particles P;
+  SystemParams p;
+  CellSpec spec;
+};
+TrapCell sheared_trap_cell() {
+  TrapCell c;
+  c.spec.width_d = 12;
+  c.spec.particles = 150;
+  c.spec.dc_d = 2;
+  std::mt19937_64 rng(9);
+  c.P = build_cell(c.spec, rng);
+  c.p.Lx = c.spec.width_d * c.spec.d;
+  c.p.dt = collision_time(c.p.contact, lightest_pair_meff(c.spec)) / 50;
+  c.p.skin = 0.3 * c.spec.d;
+  c.p.P0 = 1600;
+  c.p.V = 0.5;
+  c.p.gz = -5;
+  c.p.intruder_mode = IntruderMode::trap;
+  c.p.trap_z0 = 0.01;
+  return c;
+}
+
+// Saves a, runs it n more steps, and checks that a System loaded from the save and run
+// n steps is the same, bit for bit (same thread count).
+void expect_resumes_bit_for_bit(System& a, long n) {
+  std::stringstream state(std::ios::in | std::ios::out | std::ios::binary);
+  a.save(state);
+  a.run(n);
+  System b;
+  b.load(state);
+  b.set_threads(a.threads());
+  b.run(n);
+  ASSERT_EQ(a.steps(), b.steps());
+  const Particles& A = a.particles();
+  const Particles& B = b.particles();
+  ASSERT_EQ(A.size(), B.size());
+  for (std::size_t i = 0; i < A.size(); ++i) {
+    ASSERT_EQ(A.id[i], B.id[i]) << i;
+    ASSERT_EQ(A.x[i], B.x[i]) << i;
+    ASSERT_EQ(A.z[i], B.z[i]) << i;
+    ASSERT_EQ(A.w[i], B.w[i]) << i;
+  }
+  EXPECT_EQ(a.plate_z(), b.plate_z());
+}
 }  // namespace
 
 TEST(Contact, BinaryCollisionMatchesAnalyticRestitutionAndDuration) {
@@ -230,55 +276,15 @@ TEST(Engine, ForcesDeterministicAndIndependentOfThreadCountWithinRoundoff) {
 }
 
 TEST(Engine, SavedStateContinuesBitForBitWithTwoThreads) {
-  CellSpec spec;
-  spec.width_d = 12;
-  spec.particles = 150;
-  spec.dc_d = 2;
-  std::mt19937_64 rng(9);
-  Particles P = build_cell(spec, rng);
-  SystemParams p;
-  p.Lx = spec.width_d * spec.d;
-  p.dt = collision_time(p.contact, lightest_pair_meff(spec)) / 50;
-  p.skin = 0.3 * spec.d;
-  p.P0 = 1600;
-  p.V = 0.5;
-  p.gz = -5;
-  p.intruder_mode = IntruderMode::trap;
-  p.trap_z0 = 0.01;
+  const auto [P, p, spec] = sheared_trap_cell();
   System a(p, P, 2);
   a.run(1500);
-  std::stringstream state(std::ios::in | std::ios::out | std::ios::binary);
-  a.save(state);
-  a.run(1500);
-  System b(p, P, 2);
-  b.load(state);
-  b.run(1500);
-  ASSERT_EQ(a.steps(), b.steps());
-  for (std::size_t i = 0; i < P.size(); ++i) {
-    ASSERT_EQ(a.particles().x[i], b.particles().x[i]) << i;
-    ASSERT_EQ(a.particles().z[i], b.particles().z[i]) << i;
-    ASSERT_EQ(a.particles().w[i], b.particles().w[i]) << i;
-  }
-  EXPECT_EQ(a.plate_z(), b.plate_z());
+  expect_resumes_bit_for_bit(a, 1500);
   EXPECT_GT(a.rebuilds(), 2);  // the springs went through neighbour-list rebuilds
 }
 
 TEST(Engine, SortingByCellKeepsTheTrajectoryWithinRoundoffAndResumesBitForBit) {
-  CellSpec spec;
-  spec.width_d = 12;
-  spec.particles = 150;
-  spec.dc_d = 2;
-  std::mt19937_64 rng(9);
-  const Particles P = build_cell(spec, rng);
-  SystemParams p;
-  p.Lx = spec.width_d * spec.d;
-  p.dt = collision_time(p.contact, lightest_pair_meff(spec)) / 50;
-  p.skin = 0.3 * spec.d;
-  p.P0 = 1600;
-  p.V = 0.5;
-  p.gz = -5;
-  p.intruder_mode = IntruderMode::trap;
-  p.trap_z0 = 0.01;
+  const auto [P, p, spec] = sheared_trap_cell();
   System a(p, P, 2);
   a.run(20000);  // the loose grid settles into contact and is sheared
   // From there, the same run with and without a sort at every neighbour build (a thin
@@ -318,16 +324,5 @@ TEST(Engine, SortingByCellKeepsTheTrajectoryWithinRoundoffAndResumesBitForBit) {
   EXPECT_EQ(B.kind[b.intruder()], Kind::intruder);
   EXPECT_EQ(B.id[b.intruder()], A.id[a.intruder()]);
   EXPECT_NEAR(a.top_fz(), b.top_fz(), 1e-9 * std::fabs(a.top_fz()));
-  // a saved sorted state continues as the uninterrupted run
-  std::stringstream s1(std::ios::in | std::ios::out | std::ios::binary);
-  b.save(s1);
-  b.run(300);
-  System c(p, P, 2);
-  c.load(s1);
-  c.run(300);
-  for (std::size_t i = 0; i < P.size(); ++i) {
-    ASSERT_EQ(B.id[i], c.particles().id[i]) << i;
-    ASSERT_EQ(B.x[i], c.particles().x[i]) << i;
-    ASSERT_EQ(B.w[i], c.particles().w[i]) << i;
-  }
+  expect_resumes_bit_for_bit(b, 300);  // a saved sorted state too
 }
