@@ -126,7 +126,8 @@ void register_calibrate(CLI::App& app) {
       if (calibrate::run_finished(runs_dir, r)) recs.push_back(calibrate::read_run(runs_dir / r.name, r.name, r.sweep));
     calibrate::CalibrationResult res = calibrate::calibrate_runs(recs, c.fit);
     std::ostringstream src;
-    src << "campaign " << fs::absolute(o->campaign).string() << " (sha256 " << calibrate::sha256_file(o->campaign)
+    // the path as given (relative paths stay portable); the hash identifies the file
+    src << "campaign " << o->campaign << " (sha256 " << calibrate::sha256_file(o->campaign)
         << ", " << fs::file_size(o->campaign) << " bytes, " << recs.size() << " runs)";
     res.laws.provenance = {src.str(), command_line(), SEGFLUX_VERSION, common::utc_now_iso8601()};
     calibrate::write_outputs(laws_file, res, recs);
