@@ -160,17 +160,21 @@ TEST(DemValidation, Fig1cPointGivesAboutTwiceTheWeightByBothEstimators) {
 // at mid-gap (μ ≈ 0.36 there): a soft trap lets the intruder wander by several d and
 // settle where its own F_seg puts it, and near a plate (z/h = 0.76 is 10 d below the top
 // one) F_seg also changes with height, which would mix height with k. Every trap centre
-// is placed for an expected F_seg of 1.15 N — measured at this point with k = 70 and
-// 810 N/m (1.147 ± 0.056, 1.178 ± 0.14 N) — so each intruder settles near 0.5 h if its
-// force is that; it starts there (intruder.start), which saves the soft trap's transient
-// of ≈ C_d μ P / k strains (≈ 450 at 1e-5). Each stiffness is one ctest case (the longest
+// is placed for an expected F_seg of 1.06 N, so each intruder settles near 0.5 h if its
+// force is that: the weighted mean of this suite's first run at 1e-3, 1e-4, 3e-5
+// (1.149 ± 0.12, 0.925 ± 0.080, 1.088 ± 0.049 N, z/h = 0.45–0.50). That run placed the
+// traps for 1.15 N (seed 5 at k = 70 and 810 N/m); 9 % too much for k = 8.1 N/m, whose
+// intruder then settled 8 d low, at z/h = 0.295 (1.049 N, μ = 0.33): a soft trap needs
+// its expected force to within k·(the height tolerated), 0.05 N at 1e-5. The intruder
+// starts at 0.5 h (intruder.start), which saves the soft trap's transient of
+// ≈ C_d μ P / k strains (≈ 450 at 1e-5). Each stiffness is one ctest case (the longest
 // ≈ 1 h on a core) writing its summary; SegregationForceDoesNotDependOnTrapStiffness
 // compares them (its ctest fixture runs them first).
 namespace {
 struct StiffnessCase {
   double ratio, steady, measure;
 };
-constexpr double kKn = 8.1e5, kFguess = 1.15;
+constexpr double kKn = 8.1e5, kFguess = 1.06;
 
 fs::path stiffness_dir(double ratio) {
   char b[32];
