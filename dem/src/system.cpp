@@ -45,6 +45,20 @@ void Particles::permute(const std::vector<int>& order) {
 
 namespace {
 inline bool is_wall(Kind k) { return k == Kind::bottom || k == Kind::top; }
+// Insertion sort of a short neighbour row by j, the values alongside moving with it.
+inline void sort_row(int* j, double* v, std::size_t n) {
+  for (std::size_t a = 1; a < n; ++a) {
+    const int jv = j[a];
+    const double vv = v[a];
+    std::size_t b = a;
+    for (; b > 0 && j[b - 1] > jv; --b) {
+      j[b] = j[b - 1];
+      v[b] = v[b - 1];
+    }
+    j[b] = jv;
+    v[b] = vv;
+  }
+}
 inline bool is_free(Kind k) { return k == Kind::bulk || k == Kind::intruder; }
 }  // namespace
 
@@ -285,19 +299,9 @@ void System::carry_springs(const std::vector<int>& inv) {
         carry_s_[static_cast<std::size_t>(at)] = spring_[k];
       }
   if (inv.empty()) return;  // old rows were sorted by j already
-  for (std::size_t i = 0; i < n; ++i)  // rows are short: insertion sort by j
-    for (int a = carry_first_[i] + 1; a < carry_first_[i + 1]; ++a) {
-      const int jv = carry_j_[static_cast<std::size_t>(a)];
-      const double sv = carry_s_[static_cast<std::size_t>(a)];
-      int b = a;
-      while (b > carry_first_[i] && carry_j_[static_cast<std::size_t>(b - 1)] > jv) {
-        carry_j_[static_cast<std::size_t>(b)] = carry_j_[static_cast<std::size_t>(b - 1)];
-        carry_s_[static_cast<std::size_t>(b)] = carry_s_[static_cast<std::size_t>(b - 1)];
-        --b;
-      }
-      carry_j_[static_cast<std::size_t>(b)] = jv;
-      carry_s_[static_cast<std::size_t>(b)] = sv;
-    }
+  for (std::size_t i = 0; i < n; ++i)
+    sort_row(carry_j_.data() + carry_first_[i], carry_s_.data() + carry_first_[i],
+             static_cast<std::size_t>(carry_first_[i + 1] - carry_first_[i]));
 }
 
 // Build, part 2: rows [i0, i1) of the new half list into rows_[t], each row sorted
@@ -349,19 +353,8 @@ void System::build_rows(int t, int i0, int i1) {
       for (int l : large_)
         if (l > i) consider(i, l);
     }
-    // sort the row by j (rows are short): fixed order, and a merge key for the springs
-    for (std::size_t a = row0 + 1; a < out.nbr.size(); ++a) {
-      const int jv = out.nbr[a];
-      const double sv = out.shift[a];
-      std::size_t b = a;
-      while (b > row0 && out.nbr[b - 1] > jv) {
-        out.nbr[b] = out.nbr[b - 1];
-        out.shift[b] = out.shift[b - 1];
-        --b;
-      }
-      out.nbr[b] = jv;
-      out.shift[b] = sv;
-    }
+    // sort the row by j: fixed order, and a merge key for the springs
+    sort_row(out.nbr.data() + row0, out.shift.data() + row0, out.nbr.size() - row0);
     out.len[i - i0] = static_cast<int>(out.nbr.size() - row0);
     out.spring.resize(out.nbr.size(), 0.0);
     if (carry) {
@@ -684,7 +677,7 @@ void System::blow_up(const std::string& what, int i) const {
   std::ostringstream os;
   os << "blow-up: " << what;
   if (i >= 0 && static_cast<std::size_t>(i) < P_.size())
-    os << " (disk " << i << " at x = " << P_.x[i] << " m, z = " << P_.z[i] << " m, v = (" << P_.vx[i] << ", "
+    os << " (disk " << i << ", id " << P_.id[i] << ", at x = " << P_.x[i] << " m, z = " << P_.z[i] << " m, v = (" << P_.vx[i] << ", "
        << P_.vz[i] << ") m/s)";
   os << " at step " << S_.step << ", t = " << S_.time << " s, strain " << S_.strain;
   throw BlowUp(os.str());

@@ -118,6 +118,7 @@ TEST(Experiment, BadFilesNameFileLineAndKey) {
   expect_error("experiment = \"drag\"\n", "intruder");                               // drag needs a force
   expect_error("experiment = \"rheology\"\n[cell]\ngravity = [1.0]\n", "gravity");  // two components
   expect_error("experiment = \"rheology\"\n[numerics]\ndt_fraction = 0.5\n", "dt_fraction");
+  expect_error("experiment = \"rheology\"\n[numerics]\nsort_every = -1\n", "sort_every");
   expect_error("experiment = \"segregation\"\n[intruder]\nz0 = 2.5\n", "z0");
   expect_error("experiment = \"segregation\"\n[intruder]\nstart = 1.0\n", "start");  // outside the gap
   expect_error("experiment = \"segregation\"\n[intruder]\nmode = \"free\"\nstart = 0.5\n", "start");  // unused
