@@ -16,8 +16,8 @@
 // height and the wall shear stress stop drifting, tested over sliding windows)
 // → measurement. Each phase can be checkpointed and resumed bit-for-bit.
 #include <filesystem>
-#include <map>
 #include <limits>
+#include <map>
 #include <string>
 
 #include "segflux/dem/build.hpp"
