@@ -72,14 +72,7 @@ System::System(SystemParams p, Particles particles, int threads) : p_(p), P_(std
     P_.id.resize(n);
     std::iota(P_.id.begin(), P_.id.end(), 0);
   }
-  where_.assign(n, -1);
-  for (std::size_t i = 0; i < n; ++i) {
-    const int id = P_.id[i];
-    if (id < 0 || static_cast<std::size_t>(id) >= n || where_[static_cast<std::size_t>(id)] >= 0)
-      throw std::invalid_argument("dem: Particles::id is not a permutation of 0.." + std::to_string(n - 1) +
-                                  " (disk " + std::to_string(i) + " has id " + std::to_string(id) + ")");
-    where_[static_cast<std::size_t>(id)] = static_cast<int>(i);
-  }
+  index_ids();
   if (p_.sort_every < 0)
     throw std::invalid_argument("dem: sort_every = " + std::to_string(p_.sort_every) + " must be >= 0");
   double sb = 0, st = 0;
@@ -108,6 +101,19 @@ System::System(SystemParams p, Particles particles, int threads) : p_(p), P_(std
   set_threads(threads);
   build_neighbours();
   refresh_forces();
+}
+
+// where_ from Particles::id, which must be a permutation of 0..n-1
+void System::index_ids() {
+  const std::size_t n = P_.size();
+  where_.assign(n, -1);
+  for (std::size_t i = 0; i < n; ++i) {
+    const int id = i < P_.id.size() ? P_.id[i] : -1;
+    if (id < 0 || static_cast<std::size_t>(id) >= n || where_[static_cast<std::size_t>(id)] >= 0)
+      throw std::invalid_argument("dem: Particles::id is not a permutation of 0.." + std::to_string(n - 1) +
+                                  " (disk " + std::to_string(i) + " has id " + std::to_string(id) + ")");
+    where_[static_cast<std::size_t>(id)] = static_cast<int>(i);
+  }
 }
 
 void System::set_threads(int t) {
@@ -215,7 +221,7 @@ void System::build_begin() {
     cell_[i] = iz * ncx + ix;
   }
   std::vector<int> inv;
-  if (p_.sort_every > 0 && rebuilds_ % p_.sort_every == 0) inv = sort_by_cell(cell_, ncells);
+  if (p_.sort_every > 0 && rebuilds_ % p_.sort_every == 0) inv = sort_by_cell(ncells);
   carry_springs(inv);
   head_.assign(static_cast<std::size_t>(ncells), -1);
   next_.assign(n, -1);
@@ -233,10 +239,11 @@ void System::build_begin() {
   if (rows_.size() < static_cast<std::size_t>(threads_)) rows_.resize(threads_);
 }
 
-// Reorder the disks by cell, z-major (a counting sort: stable, so a disk keeps its
-// place among those of its cell), with everything indexed by disk. Returns old → new
-// index, or nothing if the order is already the cell order.
-std::vector<int> System::sort_by_cell(const std::vector<int>& key, int ncells) {
+// Reorder the disks by their cell_ (z-major; a counting sort: stable, so a disk keeps its
+// place among those of its cell), with everything indexed by disk, cell_ included.
+// Returns old → new index, or nothing if the order is already the cell order.
+std::vector<int> System::sort_by_cell(int ncells) {
+  const std::vector<int>& key = cell_;
   const std::size_t n = P_.size();
   std::vector<int> start(static_cast<std::size_t>(ncells) + 1, 0), order(n), inv(n);
   for (std::size_t i = 0; i < n; ++i) ++start[static_cast<std::size_t>(key[i]) + 1];
@@ -1092,8 +1099,7 @@ void System::load(std::istream& in) {
   get(in, rebuilds_); get(in, r_small_max_);
   get(in, S_.top_fx); get(in, S_.top_fz); get(in, S_.bottom_fx); get(in, S_.bottom_fz);
   get(in, intruder_fx_); get(in, intruder_fz_); get(in, S_.max_seen);
-  where_.assign(P_.size(), -1);
-  for (std::size_t i = 0; i < P_.size(); ++i) where_.at(static_cast<std::size_t>(P_.id.at(i))) = static_cast<int>(i);
+  index_ids();
   set_threads(threads_);
 }
 

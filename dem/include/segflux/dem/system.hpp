@@ -176,7 +176,8 @@ class System {
   void build_begin();
   void build_rows(int t, int i0, int i1);
   void build_end(int parts);
-  std::vector<int> sort_by_cell(const std::vector<int>& key, int ncells);  // old → new index (empty: unchanged)
+  std::vector<int> sort_by_cell(int ncells);  // by cell_; old → new index (empty: unchanged)
+  void index_ids();                           // where_ from P_.id (checked)
   void carry_springs(const std::vector<int>& inv);  // the old list's springs by new rows
   void inverse_masses();
   void partition();       // row ranges per thread and their boundary spans (after each build)
