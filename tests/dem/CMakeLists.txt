@@ -6,28 +6,31 @@ segflux_add_gtest(test_dem_engine unit SOURCES test_engine.cpp LIBS segflux::dem
 segflux_add_gtest(test_dem_experiment unit SOURCES test_experiment.cpp LIBS segflux::dem segflux::common)
 # Physics validation: a smoke version in CI (label validation, < 60 s) and the
 # full one (labels validation;slow), one ctest test per case so that
-# `ctest -L slow -j2` runs them side by side (the trap-stiffness case is the
-# longest, ≈ 25 min on one core).
+# `ctest -L slow -j2` runs them side by side (the trap-stiffness suite is 12 runs,
+# ≈ 2.4 h of core time; the whole slow label ≈ 1.3 h on two cores).
 segflux_add_gtest(test_dem_validation validation SOURCES test_validation.cpp LIBS segflux::dem tomlplusplus::tomlplusplus)
 add_executable(test_dem_validation_full test_validation.cpp)
 target_link_libraries(test_dem_validation_full PRIVATE segflux::dem tomlplusplus::tomlplusplus GTest::gtest_main segflux_warnings)
 target_compile_definitions(test_dem_validation_full PRIVATE SEGFLUX_DEM_FULL=1
   SEGFLUX_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SEGFLUX_BINARY_DIR="${PROJECT_BINARY_DIR}")
-foreach(case TrapStiffness1em5 TrapStiffness3em5 TrapStiffness1em4 TrapStiffness1em3
-        SegregationForceDoesNotDependOnTrapStiffness Fig1cPointGivesAboutTwiceTheWeightByBothEstimators
+foreach(case SegregationForceDoesNotDependOnTrapStiffness Fig1cPointGivesAboutTwiceTheWeightByBothEstimators
         SegregationForceVanishesWithoutGravity PlaneShearAtZeroGravityHasLinearVelocityAndUniformStress
         ProfilesOfPlaneShearAreLinearAndUniformInTheBulk)
   add_test(NAME dem_validation_full.${case} COMMAND test_dem_validation_full --gtest_filter=DemValidation.${case})
   set_tests_properties(dem_validation_full.${case} PROPERTIES LABELS "validation;slow" TIMEOUT 7200)
 endforeach()
-# the trap-stiffness cases (one per k, the softest ≈ 1 h on a core) write summaries that
-# the comparison reads; COST starts the longest first under ctest -j
-foreach(case TrapStiffness1em5 TrapStiffness3em5 TrapStiffness1em4 TrapStiffness1em3)
-  set_tests_properties(dem_validation_full.${case} PROPERTIES FIXTURES_SETUP dem_trap_stiffness)
+# Trap stiffness: one case per (k, seed), each writes the summary that the comparison
+# reads (fixture); COST starts the longest first under ctest -j (≈ 25 min for 1e-5).
+foreach(seed 1 2 3)
+  foreach(kc "1em3;7" "1em4;15" "3em5;22" "1em5;35")
+    list(GET kc 0 k)
+    list(GET kc 1 cost)
+    set(name dem_validation_full.TrapStiffness.k${k}_seed${seed})
+    add_test(NAME ${name} COMMAND test_dem_validation_full
+             --gtest_filter=DemValidation/TrapStiffness.SettlesAtMidGapAndBothEstimatorsAgree/k${k}_seed${seed})
+    set_tests_properties(${name} PROPERTIES LABELS "validation;slow" TIMEOUT 7200 COST ${cost}
+                         FIXTURES_SETUP dem_trap_stiffness)
+  endforeach()
 endforeach()
-set_tests_properties(dem_validation_full.TrapStiffness1em5 PROPERTIES COST 60)
-set_tests_properties(dem_validation_full.TrapStiffness3em5 PROPERTIES COST 28)
-set_tests_properties(dem_validation_full.TrapStiffness1em4 PROPERTIES COST 17)
-set_tests_properties(dem_validation_full.TrapStiffness1em3 PROPERTIES COST 7)
 set_tests_properties(dem_validation_full.SegregationForceDoesNotDependOnTrapStiffness PROPERTIES
   FIXTURES_REQUIRED dem_trap_stiffness)

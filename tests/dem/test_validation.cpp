@@ -10,6 +10,8 @@
 #include <utility>
 #include <vector>
 
+#include <boost/math/distributions/fisher_f.hpp>
+#include <boost/math/distributions/students_t.hpp>
 #include <toml++/toml.h>
 
 #include "segflux/dem/experiment.hpp"
@@ -50,6 +52,24 @@ std::string cell(double width, long particles, double P0, double V, double gx, d
 std::string run_table(double steady_min, double steady_max, double measure) {
   return "[run]\nsteady_min = " + std::to_string(steady_min) + "\nsteady_max = " +
          std::to_string(steady_max) + "\nmeasure_strain = " + std::to_string(measure) + "\nsample_strain = 0.02\n";
+}
+
+// Mean and sample standard deviation of independent runs (seeds).
+struct MeanSd {
+  double mean, sd;
+};
+MeanSd mean_sd(const std::vector<double>& v) {
+  const double n = static_cast<double>(v.size());
+  double m = 0, s2 = 0;
+  for (double x : v) m += x / n;
+  for (double x : v) s2 += (x - m) * (x - m) / (n - 1);
+  return {m, std::sqrt(s2)};
+}
+
+// With the error of a mean taken from the scatter of n runs, "zero within the errors"
+// is Student's t with n − 1 degrees of freedom, not the normal 2 σ.
+double student_t_quantile(double p, int dof) {
+  return boost::math::quantile(boost::math::students_t(dof), p);
 }
 }  // namespace
 
@@ -108,18 +128,15 @@ TEST(DemValidation, SegregationForceVanishesWithoutGravity) {
     std::printf("seed %d: F_seg_spring = %.4g ± %.2g N, F_seg_contact = %.4g ± %.2g N (own errors)\n", seed, fs_.back(),
                 r.values.at("F_seg_spring_err"), fc.back(), r.values.at("F_seg_contact_err"));
   }
-  auto mean_se = [](const std::vector<double>& v) {
-    double m = 0, s2 = 0;
-    for (double x : v) m += x / static_cast<double>(v.size());
-    for (double x : v) s2 += (x - m) * (x - m) / static_cast<double>(v.size() - 1);
-    return std::pair{m, std::sqrt(s2 / static_cast<double>(v.size()))};
-  };
-  const auto [ms, ss] = mean_se(fs_);
-  const auto [mc, sc] = mean_se(fc);
-  std::printf("ensemble of %d seeds: F_seg_spring = %.4g ± %.2g N, F_seg_contact = %.4g ± %.2g N\n", n, ms, ss, mc, sc);
+  const MeanSd ms = mean_sd(fs_), mc = mean_sd(fc);
+  const double ss = ms.sd / std::sqrt(double(n)), sc = mc.sd / std::sqrt(double(n));
+  std::printf("ensemble of %d seeds: F_seg_spring = %.4g ± %.2g N, F_seg_contact = %.4g ± %.2g N\n", n, ms.mean, ss,
+              mc.mean, sc);
   ASSERT_TRUE(std::isfinite(ss) && ss > 0);
-  EXPECT_LT(std::fabs(ms), 2 * ss);
-  EXPECT_LT(std::fabs(mc), 2 * sc);
+  // the criterion, two standard errors (with n = 3 seeds a stricter test than
+  // Student's 95 % limit, 4.3 standard errors)
+  EXPECT_LT(std::fabs(ms.mean), 2 * ss);
+  EXPECT_LT(std::fabs(mc.mean), 2 * sc);
 }
 
 #if SEGFLUX_DEM_FULL
@@ -157,85 +174,137 @@ TEST(DemValidation, Fig1cPointGivesAboutTwiceTheWeightByBothEstimators) {
 
 // Trap stiffness, k/k_n = 1e-3 … 1e-5 (the paper's fig. 1c range), at the fig. 1c
 // parameters (P0 = 1900 Pa, g = 7.5 m/s² down, d_c = 4 d, V = 4 m/s) with the intruder
-// at mid-gap (μ ≈ 0.36 there): a soft trap lets the intruder wander by several d and
-// settle where its own F_seg puts it, and near a plate (z/h = 0.76 is 10 d below the top
-// one) F_seg also changes with height, which would mix height with k. Every trap centre
-// is placed for an expected F_seg of 1.06 N, so each intruder settles near 0.5 h if its
-// force is that: the weighted mean of this suite's first run at 1e-3, 1e-4, 3e-5
-// (1.149 ± 0.12, 0.925 ± 0.080, 1.088 ± 0.049 N, z/h = 0.45–0.50). That run placed the
-// traps for 1.15 N (seed 5 at k = 70 and 810 N/m); 9 % too much for k = 8.1 N/m, whose
-// intruder then settled 8 d low, at z/h = 0.295 (1.049 N, μ = 0.33): a soft trap needs
-// its expected force to within k·(the height tolerated), 0.05 N at 1e-5. The intruder
-// starts at 0.5 h (intruder.start), which saves the soft trap's transient of
-// ≈ C_d μ P / k strains (≈ 450 at 1e-5). Each stiffness is one ctest case (the longest
-// ≈ 1 h on a core) writing its summary; SegregationForceDoesNotDependOnTrapStiffness
-// compares them (its ctest fixture runs them first).
+// at mid-gap (μ ≈ 0.35 there): a soft trap lets the intruder settle where its own F_seg
+// puts it, and near a plate F_seg also changes with height, which would mix height with
+// k. Every trap centre is placed for an expected F_seg of 1.04 N (the weighted mean of
+// the eight single-seed runs of the previous sessions at these k, 0.84–1.15 N), so each
+// intruder settles near 0.5 h if its force is that; the intruder starts at 0.5 h
+// (intruder.start), which saves the soft trap's transient of ≈ C_d μ P / k strains.
+//
+// One run per stiffness cannot decide: the force on a soft-trapped intruder wanders over
+// hundreds of strains by more than the run's own errors say (blocking finds no plateau;
+// two runs at the same k and seed differed by 0.31 N at 1e-3, and single runs failed
+// their own drift check at 3.6 σ), so the comparison is an ensemble of seeds per k with
+// errors from the scatter of the runs, as in the g = 0 test. Each (k, seed) is one ctest
+// case writing its summary (the longest ≈ 25 min on a core);
+// SegregationForceDoesNotDependOnTrapStiffness reads them (its ctest fixture runs them).
 namespace {
 struct StiffnessCase {
   double ratio, steady, measure;
+  int seed;
 };
-constexpr double kKn = 8.1e5, kFguess = 1.06;
+constexpr double kKn = 8.1e5, kFguess = 1.04;
+constexpr double kRatios[] = {1e-3, 1e-4, 3e-5, 1e-5};
+constexpr int kSeeds = 3;
 
-fs::path stiffness_dir(double ratio) {
-  char b[32];
-  std::snprintf(b, sizeof b, "full_trap_k%.0e", ratio);
-  return fs::path(SEGFLUX_BINARY_DIR) / "tests" / "dem" / b;
+// steady phase ≥ 3 and measurement ≥ 15 relaxation times of the trap (τ_int(z) measured
+// ≈ 4, 45, 90–120, 80–170 strains), and ≥ 100 + 500 strains
+std::vector<StiffnessCase> stiffness_cases() {
+  std::vector<StiffnessCase> c;
+  for (int seed = 1; seed <= kSeeds; ++seed) {
+    c.push_back({1e-3, 100, 500, seed});
+    c.push_back({1e-4, 150, 1000, seed});
+    c.push_back({3e-5, 250, 1500, seed});
+    c.push_back({1e-5, 300, 2500, seed});
+  }
+  return c;
 }
 
-void run_stiffness(const StiffnessCase& k) {
+std::string stiffness_name(double ratio, int seed) {
+  char b[48];
+  std::snprintf(b, sizeof b, "k%.0e_seed%d", ratio, seed);
+  std::string s = b;
+  s.replace(s.find("e-0"), 3, "em");  // k1em5_seed1: a valid gtest / ctest name
+  return s;
+}
+
+fs::path stiffness_dir(double ratio, int seed) {
+  return fs::path(SEGFLUX_BINARY_DIR) / "tests" / "dem" / ("full_trap_" + stiffness_name(ratio, seed));
+}
+
+class TrapStiffness : public ::testing::TestWithParam<StiffnessCase> {};
+
+TEST_P(TrapStiffness, SettlesAtMidGapAndBothEstimatorsAgree) {
+  const StiffnessCase& k = GetParam();
   const double kk = k.ratio * kKn, weight = 2500 * 3.14159265 * 36e-6 / 4 * 7.5, h = 43 * 1.5e-3;
   const double z0 = 0.5 - (kFguess - weight) / (kk * h);
-  const std::string text = "experiment = \"segregation\"\nseed = 2\n" + cell(40, 1700, 1900, 4.0, 0, -7.5) +
-                           "[run]\nsteady_min = " + std::to_string(k.steady) + "\nsteady_max = " +
-                           std::to_string(k.steady + 40) + "\nmeasure_strain = " + std::to_string(k.measure) +
+  const std::string text = "experiment = \"segregation\"\nseed = " + std::to_string(k.seed) + "\n" +
+                           cell(40, 1700, 1900, 4.0, 0, -7.5) + "[run]\nsteady_min = " + std::to_string(k.steady) +
+                           "\nsteady_max = " + std::to_string(k.steady + 40) +
+                           "\nmeasure_strain = " + std::to_string(k.measure) +
                            "\nsample_strain = 0.02\n[intruder]\ndiameter_d = 4\nz0 = " + std::to_string(z0) +
                            "\nstart = 0.5\nk = " + std::to_string(kk) + "\n";
-  const fs::path dir = stiffness_dir(k.ratio);
-  const std::string name = dir.filename().string().substr(5);  // run() adds "full_"
-  const RunResult r = run(name, text);
-  std::printf("k/kn = %g: F_seg = %.4g ± %.2g N (contact %.4g ± %.2g; errors reliable: %d), halves differ by "
-              "%.3g ± %.2g N, z/h = %.3f, mu = %.3f, tau_int(z) = %.3g strains\n",
-              k.ratio, r.values.at("F_seg_spring"), r.values.at("F_seg_spring_err"), r.values.at("F_seg_contact"),
-              r.values.at("F_seg_contact_err"), static_cast<int>(r.flags.at("F_seg_spring_err_reliable")),
-              r.values.at("F_seg_halves_diff"), r.values.at("F_seg_halves_diff_err"), r.values.at("z_mean_over_h"),
-              r.values.at("mu"), r.values.at("intruder_tau_int_strain"));
-  EXPECT_TRUE(r.flags.at("intruder_settled")) << k.ratio;
-  // the comparison is at mid-gap only if the intruder stayed there (≥ 13 d from the plates)
+  const RunResult r = run("trap_" + stiffness_name(k.ratio, k.seed), text);
+  std::printf("k/kn = %g seed %d: F_seg = %.4g ± %.2g N (contact %.4g ± %.2g; errors reliable: %d), halves differ "
+              "by %.3g ± %.2g N (settled: %d), z/h = %.3f, mu = %.3f, tau_int(z) = %.3g strains\n",
+              k.ratio, k.seed, r.values.at("F_seg_spring"), r.values.at("F_seg_spring_err"),
+              r.values.at("F_seg_contact"), r.values.at("F_seg_contact_err"),
+              static_cast<int>(r.flags.at("F_seg_spring_err_reliable")), r.values.at("F_seg_halves_diff"),
+              r.values.at("F_seg_halves_diff_err"), static_cast<int>(r.flags.at("intruder_settled")),
+              r.values.at("z_mean_over_h"), r.values.at("mu"), r.values.at("intruder_tau_int_strain"));
+  // The run's own drift check (intruder_settled) is reported, not asserted: it uses the
+  // in-run errors; the comparison tests the drift over the ensemble instead.
+  // The comparison is at mid-gap only if the intruder stayed there (≥ 13 d from the plates).
   EXPECT_GT(r.values.at("z_mean_over_h"), 0.3);
   EXPECT_LT(r.values.at("z_mean_over_h"), 0.7);
+  // the two estimators measure the same force on the same trajectory
   EXPECT_LT(std::fabs(r.values.at("F_seg_spring") - r.values.at("F_seg_contact")),
             2 * std::hypot(r.values.at("F_seg_spring_err"), r.values.at("F_seg_contact_err")));
 }
+
+INSTANTIATE_TEST_SUITE_P(DemValidation, TrapStiffness, ::testing::ValuesIn(stiffness_cases()),
+                         [](const ::testing::TestParamInfo<StiffnessCase>& i) {
+                           return stiffness_name(i.param.ratio, i.param.seed);
+                         });
 }  // namespace
 
-// measurement ≥ 12 relaxation times (τ ≈ 4, 50, 150, 450 strains) and ≥ 600 strains
-TEST(DemValidation, TrapStiffness1em3) { run_stiffness({1e-3, 100, 600}); }
-TEST(DemValidation, TrapStiffness1em4) { run_stiffness({1e-4, 150, 1500}); }
-TEST(DemValidation, TrapStiffness3em5) { run_stiffness({3e-5, 250, 2500}); }
-TEST(DemValidation, TrapStiffness1em5) { run_stiffness({1e-5, 300, 6000}); }
-
+// F_seg against k over the ensemble: K = 4 stiffnesses × n = 3 seeds, errors from the
+// runs' scatter (the pooled within-k variance s², N − K = 8 dof). Three tests at 99 %:
+// - no k dependence: one-way analysis of variance, between-k over within-k mean square
+//   below the F(K − 1, N − K) quantile;
+// - no trend: the slope of F against log10(k/k_n), least squares with σ = s, within
+//   t(N − K) standard errors of zero;
+// - steady: the mean over all runs of (second half − first half) of each run's
+//   measurement within t(N − 1) standard errors (from their scatter) of zero.
 TEST(DemValidation, SegregationForceDoesNotDependOnTrapStiffness) {
-  std::vector<double> lk, f, e;
-  for (double ratio : {1e-3, 1e-4, 3e-5, 1e-5}) {
-    const fs::path file = stiffness_dir(ratio) / "summary.toml";
-    ASSERT_TRUE(fs::exists(file)) << file << " (run the TrapStiffness cases first)";
-    const toml::table t = toml::parse_file(file.string());
-    lk.push_back(std::log10(ratio));
-    f.push_back(t["F_seg_spring"].value_or(NAN));
-    e.push_back(t["F_seg_spring_err"].value_or(NAN));
-    std::printf("k/kn = %g: F_seg = %.4g ± %.2g N\n", ratio, f.back(), e.back());
+  std::vector<double> lk, f, halves;
+  std::vector<double> group_mean;
+  double ss_within = 0;
+  for (double ratio : kRatios) {
+    std::vector<double> g;
+    for (int seed = 1; seed <= kSeeds; ++seed) {
+      const fs::path file = stiffness_dir(ratio, seed) / "summary.toml";
+      ASSERT_TRUE(fs::exists(file)) << file << " (run the TrapStiffness cases first)";
+      const toml::table t = toml::parse_file(file.string());
+      g.push_back(t["F_seg_spring"].value_or(NAN));
+      halves.push_back(t["F_seg_halves_diff"].value_or(NAN));
+      lk.push_back(std::log10(ratio));
+      f.push_back(g.back());
+    }
+    const MeanSd ms = mean_sd(g);
+    group_mean.push_back(ms.mean);
+    ss_within += ms.sd * ms.sd * (kSeeds - 1);
+    std::printf("k/kn = %g: F_seg = %.4g ± %.2g N (%d seeds, sd %.2g)\n", ratio, ms.mean,
+                ms.sd / std::sqrt(double(kSeeds)), kSeeds, ms.sd);
   }
-  // a constant: χ² of the weighted mean below its 99 % quantile for 3 degrees of freedom
-  double sw = 0, swf = 0;
-  for (std::size_t i = 0; i < f.size(); ++i) sw += 1 / (e[i] * e[i]), swf += f[i] / (e[i] * e[i]);
-  const double fm = swf / sw;
-  double chi2 = 0;
-  for (std::size_t i = 0; i < f.size(); ++i) chi2 += (f[i] - fm) * (f[i] - fm) / (e[i] * e[i]);
-  // and no trend: the slope of F against log10(k/k_n) is zero within 2 standard errors
-  const LinearFit fit = weighted_linear_fit(lk, f, e);
-  std::printf("weighted mean %.4g ± %.2g N, chi2 = %.2f (3 dof), slope %.3g ± %.2g N per decade of k\n", fm,
-              1 / std::sqrt(sw), chi2, fit.slope, fit.slope_err);
-  EXPECT_LT(chi2, 11.34);
-  EXPECT_LT(std::fabs(fit.slope), 2 * fit.slope_err);
+  const int K = static_cast<int>(std::size(kRatios)), N = K * kSeeds;
+  const double grand = mean_sd(f).mean;
+  double ss_between = 0;
+  for (double m : group_mean) ss_between += kSeeds * (m - grand) * (m - grand);
+  const double s2 = ss_within / (N - K);
+  const double Fstat = ss_between / (K - 1) / s2;
+  const double Fcrit = boost::math::quantile(boost::math::fisher_f(K - 1, N - K), 0.99);
+  const std::vector<double> sigma(f.size(), std::sqrt(s2));
+  const LinearFit fit = weighted_linear_fit(lk, f, sigma);
+  const double tcrit = student_t_quantile(0.995, N - K);
+  const MeanSd hd = mean_sd(halves);
+  const double hd_se = hd.sd / std::sqrt(double(N)), tcrit_h = student_t_quantile(0.995, N - 1);
+  std::printf("all %d runs: F_seg = %.4g ± %.2g N; within-k sd %.3g N (%d dof); ANOVA F = %.2f (99 %% quantile "
+              "%.2f); slope %.3g ± %.2g N per decade of k (limit %.2f σ); halves differ by %.3g ± %.2g N\n",
+              N, grand, std::sqrt(s2 / N), std::sqrt(s2), N - K, Fstat, Fcrit, fit.slope, fit.slope_err, tcrit,
+              hd.mean, hd_se);
+  EXPECT_LT(Fstat, Fcrit);
+  EXPECT_LT(std::fabs(fit.slope), tcrit * fit.slope_err);
+  EXPECT_LT(std::fabs(hd.mean), tcrit_h * hd_se);
 }
 #endif
