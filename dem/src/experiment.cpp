@@ -106,6 +106,17 @@ ExperimentConfig from_document(const common::Document& doc) {
           if (!(c.start_frac > 0.05 && c.start_frac < 0.95)) in->fail("start", "must be in (0.05, 0.95) (a fraction of the gap)");
           c.cell.intruder_height = c.start_frac;
         }
+        // a soft trap's intruder settles where its own (wandering) force puts it, by
+        // ΔF/k: ±0.2 h for ±0.1 N at k/k_n = 1e-5 in the 40 d cell. The clamp holds its
+        // mean height; its time must exceed the trap's relaxation (≥ 2 C_d μ P / k
+        // strains: an integral controller on a first-order lag, damping ½√(hold_strain/τ))
+        if (in->has("hold")) {
+          c.hold_frac = in->number("hold");
+          if (!(c.hold_frac > 0.05 && c.hold_frac < 0.95)) in->fail("hold", "must be in (0.05, 0.95) (a fraction of the gap)");
+          if (!in->has("hold_strain"))
+            in->fail("hold", "needs hold_strain, the clamp's time in strains (≥ 2 C_d μ P / k, the trap's relaxation)");
+          c.hold_strain = in->positive("hold_strain");
+        }
       }
     }
   }
@@ -160,6 +171,7 @@ toml::table config_table(const ExperimentConfig& c, int threads) {
     toml::table in{{"diameter_d", c.cell.dc_d}, {"mode", mode}, {"k", c.trap_k},
                    {"z0", c.z0_frac}, {"force", c.pull_force}, {"stop", c.drag_stop_frac}};
     if (std::isfinite(c.start_frac)) in.insert("start", c.start_frac);
+    if (std::isfinite(c.hold_frac)) in.insert("hold", c.hold_frac), in.insert("hold_strain", c.hold_strain);
     t.insert("intruder", std::move(in));
   }
   t.insert("run", toml::table{{"steady_window", c.steady_window}, {"ramp_strain", c.ramp_strain}, {"steady_min", c.steady_min},
@@ -266,12 +278,14 @@ struct Driver {
   double steady_strain = -1;
   bool steady = false;
   double z0 = 0;
+  double hold_shift = 0;  // the clamp's displacement of the trap centre [m]
   // measurement
   double meas_start = 0, meas_start_time = 0;
   long meas_start_step = 0;
   long samples = 0;
   Accum acc;
   std::vector<double> s_t, s_strain, s_gap, s_tau_top, s_P_top, s_tau_bot, s_P_bot, s_iz, s_ifz, s_ifx, s_ivz, s_bvz;
+  std::vector<double> s_z0;  // the trap centre during each sample
   std::vector<int> bulk_ids;
   std::vector<double> zsnap;  // samples × bulk_ids.size()
   double prof_lo = 0, prof_hi = 0;
@@ -326,7 +340,7 @@ void Driver::setup() {
 
 void Driver::save(const std::filesystem::path& path) const {
   std::ostringstream o(std::ios::binary);
-  o.write("SFDEMCK2", 8);
+  o.write("SFDEMCK3", 8);
   wr(o, source);
   wr(o, opt.threads);
   std::ostringstream rs;
@@ -334,10 +348,10 @@ void Driver::save(const std::filesystem::path& path) const {
   wr(o, rs.str());
   wr(o, phase); wr(o, compact_steps); wr(o, compact_last_gap);
   wr(o, win_start); wr(o, shear_start_time); wr(o, win); wr(o, win_gap); wr(o, win_tau); wr(o, win_end); wr(o, win_imb); wr(o, win_iz); wr(o, bulk_mass);
-  wr(o, steady_strain); wr(o, steady); wr(o, z0);
+  wr(o, steady_strain); wr(o, steady); wr(o, z0); wr(o, hold_shift);
   wr(o, meas_start); wr(o, meas_start_time); wr(o, meas_start_step); wr(o, samples); wr(o, acc);
   for (auto* v : {&s_t, &s_strain, &s_gap, &s_tau_top, &s_P_top, &s_tau_bot, &s_P_bot, &s_iz, &s_ifz, &s_ifx,
-                  &s_ivz, &s_bvz})
+                  &s_ivz, &s_bvz, &s_z0})
     wr(o, *v);
   wr(o, bulk_ids); wr(o, zsnap); wr(o, prof_lo); wr(o, prof_hi); wr(o, next_ckpt); wr(o, wall_s);
   wr(o, static_cast<bool>(prof));
@@ -358,7 +372,7 @@ void Driver::load(const std::filesystem::path& path) {
   if (!in) throw std::runtime_error("dem: --resume: no checkpoint at " + path.string());
   char magic[8];
   in.read(magic, 8);
-  if (!in || std::string(magic, 8) != "SFDEMCK2") throw std::runtime_error("dem: " + path.string() + " is not a segflux DEM checkpoint");
+  if (!in || std::string(magic, 8) != "SFDEMCK3") throw std::runtime_error("dem: " + path.string() + " is not a segflux DEM checkpoint");
   std::string src;
   rd(in, src);
   if (src != source)
@@ -374,10 +388,10 @@ void Driver::load(const std::filesystem::path& path) {
   std::istringstream(rs) >> rng;
   rd(in, phase); rd(in, compact_steps); rd(in, compact_last_gap);
   rd(in, win_start); rd(in, shear_start_time); rd(in, win); rd(in, win_gap); rd(in, win_tau); rd(in, win_end); rd(in, win_imb); rd(in, win_iz); rd(in, bulk_mass);
-  rd(in, steady_strain); rd(in, steady); rd(in, z0);
+  rd(in, steady_strain); rd(in, steady); rd(in, z0); rd(in, hold_shift);
   rd(in, meas_start); rd(in, meas_start_time); rd(in, meas_start_step); rd(in, samples); rd(in, acc);
   for (auto* v : {&s_t, &s_strain, &s_gap, &s_tau_top, &s_P_top, &s_tau_bot, &s_P_bot, &s_iz, &s_ifz, &s_ifx,
-                  &s_ivz, &s_bvz})
+                  &s_ivz, &s_bvz, &s_z0})
     rd(in, *v);
   rd(in, bulk_ids); rd(in, zsnap); rd(in, prof_lo); rd(in, prof_hi); rd(in, next_ckpt); rd(in, wall_s);
   bool have_prof = false;
@@ -532,8 +546,12 @@ void Driver::loop() {
           // momentum balance of the grains along x: τ_top − τ_bottom + M g_x / L = 0 when steady
           win_imb.push_back((win.tau_top - win.tau_bot) / win.n + bulk_mass * c.gx / Lx);
           win_iz.push_back(sys.intruder() >= 0 ? win.iz / win.n : 0.0);
-          // the trap centre is a fraction of the *sheared* gap: follow the dilation
-          z0 = sys.bottom_surface() + c.z0_frac * win_gap.back();
+          // the trap centre is a fraction of the *sheared* gap: follow the dilation; the
+          // clamp moves it by its integral of the height error
+          if (std::isfinite(c.hold_frac) && sys.intruder() >= 0)
+            hold_shift += c.steady_window / c.hold_strain *
+                          (sys.bottom_surface() + c.hold_frac * win_gap.back() - win_iz.back());
+          z0 = sys.bottom_surface() + c.z0_frac * win_gap.back() + hold_shift;
           if (c.cell.dc_d > 0) sys.mutable_params().trap_z0 = z0;
           win_end.push_back(sys.strain());
           win = Accum{};
@@ -611,6 +629,13 @@ void Driver::loop() {
         s_tau_bot.push_back(acc.tau_bot / n);
         s_P_bot.push_back(acc.P_bot / n);
         s_iz.push_back(acc.iz / n);
+        s_z0.push_back(z0);
+        if (std::isfinite(c.hold_frac) && sys.intruder() >= 0) {
+          const double dz0 = c.sample_strain / c.hold_strain * (sys.bottom_surface() + c.hold_frac * s_gap.back() - s_iz.back());
+          hold_shift += dz0;
+          z0 += dz0;
+          sys.mutable_params().trap_z0 = z0;
+        }
         s_ifz.push_back(acc.ifz / n);
         s_ifx.push_back(acc.ifx / n);
         s_ivz.push_back(acc.ivz / n);
@@ -751,26 +776,30 @@ RunResult Driver::finish() {
   (void)Pref;
 
   if (c.kind == ExperimentKind::segregation) {
-    const Stat zm = stat(s_iz), fc = stat(s_ifz);
+    // the spring's extension z − z0 sample by sample (z0 moves only under the clamp)
+    std::vector<double> ext(s_iz.size());
+    for (std::size_t k = 0; k < ext.size(); ++k) ext[k] = s_iz[k] - s_z0[k];
+    const Stat zm = stat(s_iz), xm = stat(ext), fc = stat(s_ifz);
     const double gz = c.gz;
     V["z0"] = z0;
+    if (std::isfinite(c.hold_frac)) V["hold_shift"] = hold_shift;
     V["z_mean"] = zm.mean, V["z_mean_err"] = zm.err;
     V["z_mean_over_h"] = (zm.mean - sys.bottom_surface()) / gap.mean;
-    V["F_seg_spring"] = c.trap_k * (zm.mean - z0) - laws::intruder_weight_z(c.cell.rho, 2 * rc, gz);
-    V["F_seg_spring_err"] = c.trap_k * zm.err;
+    V["F_seg_spring"] = c.trap_k * xm.mean - laws::intruder_weight_z(c.cell.rho, 2 * rc, gz);
+    V["F_seg_spring_err"] = c.trap_k * xm.err;
     V["F_seg_contact"] = fc.mean, V["F_seg_contact_err"] = fc.err;
     // false: the run is too short for the errors to be trusted (few correlation times)
-    r.flags["F_seg_spring_err_reliable"] = zm.reliable;
+    r.flags["F_seg_spring_err_reliable"] = xm.reliable;
     r.flags["F_seg_contact_err_reliable"] = fc.reliable;
-    V["intruder_tau_int_strain"] = zm.tau_int * c.sample_strain;
+    V["intruder_tau_int_strain"] = xm.tau_int * c.sample_strain;
     // Drift check: the trap relaxes over ≈ C_d μ P / k strains (the intruder's drag
     // against the spring; ≈ 50 with k = 70 N/m at P = 1900 Pa). A run that starts
     // before the intruder has settled, or is not much longer than that time, shows it
-    // as a difference between the mean heights of its two halves.
+    // as a difference between the mean spring forces of its two halves.
     {
-      const std::size_t h = s_iz.size() / 2;
-      const Stat a = stat(std::vector<double>(s_iz.begin(), s_iz.begin() + static_cast<long>(h)));
-      const Stat b = stat(std::vector<double>(s_iz.begin() + static_cast<long>(h), s_iz.end()));
+      const std::size_t h = ext.size() / 2;
+      const Stat a = stat(std::vector<double>(ext.begin(), ext.begin() + static_cast<long>(h)));
+      const Stat b = stat(std::vector<double>(ext.begin() + static_cast<long>(h), ext.end()));
       const double dz = b.mean - a.mean, dz_err = std::hypot(a.err, b.err);
       V["F_seg_halves_diff"] = c.trap_k * dz, V["F_seg_halves_diff_err"] = c.trap_k * dz_err;
       r.flags["intruder_settled"] = std::isfinite(dz_err) && std::fabs(dz) <= 3 * dz_err;
@@ -865,6 +894,7 @@ void Driver::write_outputs(const RunResult& r) {
     common::h5::dataset(ts, "P_bottom", s_P_bot, "Pa");
     if (sys.intruder() >= 0) {
       common::h5::dataset(ts, "intruder_z", s_iz, "m");
+      common::h5::dataset(ts, "trap_z0", s_z0, "m");
       common::h5::dataset(ts, "intruder_contact_fz", s_ifz, "N");
       common::h5::dataset(ts, "intruder_contact_fx", s_ifx, "N");
       common::h5::dataset(ts, "intruder_vz", s_ivz, "m/s");

@@ -4,10 +4,12 @@
 #include <algorithm>
 #include <cmath>
 #include <complex>
-#include <numbers>
 #include <stdexcept>
 #include <string>
 #include <utility>
+
+#include <boost/math/distributions/chi_squared.hpp>
+#include <unsupported/Eigen/FFT>
 
 namespace segflux::dem {
 namespace {
@@ -34,18 +36,9 @@ double var_of(std::span<const double> x, double m) {
   return s / static_cast<double>(x.size());
 }
 
-// chi^2 quantile at probability 0.99 with k degrees of freedom: tabulated for
-// k <= 10 (standard tables), Wilson–Hilferty approximation above (relative
-// error < 0.2 % for k > 10).
+// chi^2 quantile at probability 0.99 with k degrees of freedom.
 double chi2_q99(long k) {
-  static constexpr double table[] = {6.634897, 9.210340, 11.344867, 13.276704, 15.086272,
-                                     16.811894, 18.475307, 20.090235, 21.665994, 23.209251};
-  if (k >= 1 && k <= 10) return table[k - 1];
-  const double z = 2.3263479;  // standard normal quantile at 0.99
-  const double kk = static_cast<double>(k);
-  const double h = 2.0 / (9.0 * kk);
-  const double t = 1.0 - h + z * std::sqrt(h);
-  return kk * t * t * t;
+  return boost::math::quantile(boost::math::chi_squared(static_cast<double>(k)), 0.99);
 }
 
 void fill_common(MeanError& r, double mean, double var0, long n) {
@@ -54,30 +47,6 @@ void fill_common(MeanError& r, double mean, double var0, long n) {
   r.naive_stderr = n > 1 ? std::sqrt(var0 * static_cast<double>(n) / static_cast<double>(n - 1) /
                                      static_cast<double>(n))
                          : kNaN;
-}
-
-// In-place iterative radix-2 FFT (size a power of two); sign -1 forward, +1 inverse (unscaled).
-void fft(std::vector<std::complex<double>>& a, int sign) {
-  const std::size_t n = a.size();
-  for (std::size_t i = 1, j = 0; i < n; ++i) {  // bit-reversal permutation
-    std::size_t bit = n >> 1;
-    for (; j & bit; bit >>= 1) j ^= bit;
-    j ^= bit;
-    if (i < j) std::swap(a[i], a[j]);
-  }
-  for (std::size_t len = 2; len <= n; len <<= 1) {
-    const double ang = sign * 2.0 * std::numbers::pi / static_cast<double>(len);
-    const std::complex<double> wl(std::cos(ang), std::sin(ang));
-    for (std::size_t i = 0; i < n; i += len) {
-      std::complex<double> w(1.0, 0.0);
-      for (std::size_t k = 0; k < len / 2; ++k) {
-        const auto u = a[i + k], v = a[i + k + len / 2] * w;
-        a[i + k] = u + v;
-        a[i + k + len / 2] = u - v;
-        w *= wl;
-      }
-    }
-  }
 }
 
 }  // namespace
@@ -190,17 +159,19 @@ MeanError autocorrelation_mean(std::span<const double> x, double c) {
   // C(t) for all t by the Wiener–Khinchin theorem on the zero-padded series (no wrap-around).
   std::size_t N2 = 1;
   while (N2 < 2 * x.size()) N2 <<= 1;
-  std::vector<std::complex<double>> a(N2, {0.0, 0.0});
+  std::vector<double> a(N2, 0.0);
   for (std::size_t i = 0; i < x.size(); ++i) a[i] = x[i] - m;
-  fft(a, -1);
-  for (auto& v : a) v = std::norm(v);
-  fft(a, +1);
-  const double c0 = a[0].real();  // = n var0 (times N2 from the unscaled inverse; cancels in rho)
+  Eigen::FFT<double> fft;
+  std::vector<std::complex<double>> spec;
+  fft.fwd(spec, a);  // the full spectrum of the real series
+  for (auto& v : spec) v = std::norm(v);
+  fft.inv(a, spec);  // back to the (real) autocovariance, times n
+  const double c0 = a[0];  // = n var0
   double tau = 0.5;
   long M = 0;
   bool found = false;
   for (long t = 1; t < n / 2; ++t) {
-    tau += a[static_cast<std::size_t>(t)].real() / c0;
+    tau += a[static_cast<std::size_t>(t)] / c0;
     if (static_cast<double>(t) >= c * tau) {
       M = t;
       found = true;

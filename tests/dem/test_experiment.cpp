@@ -123,6 +123,39 @@ TEST(Experiment, BadFilesNameFileLineAndKey) {
   expect_error("experiment = \"segregation\"\n[intruder]\nstart = 1.0\n", "start");  // outside the gap
   expect_error("experiment = \"segregation\"\n[intruder]\nmode = \"free\"\nstart = 0.5\n", "start");  // unused
   expect_error("experiment = \"drag\"\n[intruder]\nforce = 1\nstart = 0.5\n", "start");  // unused
+  expect_error("experiment = \"segregation\"\n[intruder]\nhold = 0.99\nhold_strain = 5\n", "hold");  // outside
+  expect_error("experiment = \"segregation\"\n[intruder]\nhold = 0.5\n", "hold_strain");  // its time is needed
+  expect_error("experiment = \"segregation\"\n[intruder]\nhold_strain = 5\n", "hold_strain");  // unused
+  expect_error("experiment = \"segregation\"\n[intruder]\nmode = \"free\"\nhold = 0.5\nhold_strain = 5\n", "hold");
+}
+
+// The position clamp: a stiff trap centred at 0.3 h holds the intruder there without
+// the clamp; with it the centre moves up until the intruder's height is 0.6 h (the
+// trap relaxes over ≈ C_d μ P / k ≈ 0.6 strains here, the clamp's time is 2 strains,
+// so its transient is most of the way done after 4), and the spring estimator follows
+// the moving centre.
+TEST(Experiment, TrapClampHoldsTheMeanHeight) {
+  auto run = [](const std::string& extra, const std::string& name) {
+    std::string text = kSmall;
+    text.replace(text.find("z0 = 0.5"), 8, "z0 = 0.3\nk = 3000" + extra);
+    text.replace(text.find("measure_strain = 0.4"), 20, "measure_strain = 10");
+    const ExperimentConfig cfg = parse_experiment(text, name + ".toml");
+    RunOptions o;
+    o.out_dir = fresh(name);
+    o.progress = false;
+    return run_experiment(cfg, text, o);
+  };
+  const RunResult fixed = run("", "clamp_off"), held = run("\nhold = 0.6\nhold_strain = 2", "clamp_on");
+  const double zf = fixed.values.at("z_mean_over_h"), zh = held.values.at("z_mean_over_h");
+  std::printf("z/h: fixed centre %.3f, clamped to 0.6: %.3f (centre moved by %.3g m)\n", zf, zh,
+              held.values.at("hold_shift"));
+  EXPECT_LT(zf, 0.4);
+  EXPECT_LT(std::fabs(zh - 0.6), std::fabs(zf - 0.6) / 3);  // the mean includes the transient
+  EXPECT_GT(held.values.at("hold_shift"), 0);
+  EXPECT_EQ(fixed.values.count("hold_shift"), 0u);
+  // the spring force is measured against the moving centre: both estimators still agree
+  EXPECT_LT(std::fabs(held.values.at("F_seg_spring") - held.values.at("F_seg_contact")),
+            3 * std::hypot(held.values.at("F_seg_spring_err"), held.values.at("F_seg_contact_err")));
 }
 
 TEST(Experiment, BlowUpSaysWhatWhereWhenAndSavesTheState) {

@@ -174,31 +174,37 @@ TEST(DemValidation, Fig1cPointGivesAboutTwiceTheWeightByBothEstimators) {
 
 // Trap stiffness, k/k_n = 1e-3 … 1e-5 (the paper's fig. 1c range), at the fig. 1c
 // parameters (P0 = 1900 Pa, g = 7.5 m/s² down, d_c = 4 d, V = 4 m/s) with the intruder
-// at mid-gap (μ ≈ 0.35 there): a soft trap lets the intruder settle where its own F_seg
-// puts it, and near a plate F_seg also changes with height, which would mix height with
-// k. Every trap centre is placed for an expected F_seg of 1.04 N (the weighted mean of
-// the eight single-seed runs of the previous sessions at these k, 0.84–1.15 N), so each
-// intruder settles near 0.5 h if its force is that; the intruder starts at 0.5 h
-// (intruder.start), which saves the soft trap's transient of ≈ C_d μ P / k strains.
+// at mid-gap (μ ≈ 0.35 there; near a plate F_seg also changes with height, which would
+// mix height with k).
 //
-// One run per stiffness cannot decide: the force on a soft-trapped intruder wanders over
+// A soft trap alone cannot keep the intruder there: it settles where its own force puts
+// it, and that force wanders by ≈ ±0.1 N from seed to seed, i.e. by ±0.2 h at
+// k = 8.1 N/m (1e-5; measured with fixed centres: z/h = 0.25, 0.40, 0.46 for three seeds).
+// So every trap is position-clamped at 0.5 h (intruder.hold): the centre follows the
+// height error with the clamp time hold_strain = 4000/k strains, about twice the trap's
+// relaxation time (τ_int(z) measured ≈ 2.4, 45, 90–120, 105–285 strains at k = 810, 81,
+// 24, 8.1 N/m), so the intruder's motion faster than that is set by k alone and its mean
+// height is pinned. The initial centre is placed for an expected F_seg of 0.96 N (the mean
+// of the four fixed-centre soft-trap runs), the intruder starts at 0.5 h (intruder.start).
+//
+// One run per stiffness cannot decide: the force on a trapped intruder wanders over
 // hundreds of strains by more than the run's own errors say (blocking finds no plateau;
 // two runs at the same k and seed differed by 0.31 N at 1e-3, and single runs failed
 // their own drift check at 3.6 σ), so the comparison is an ensemble of seeds per k with
 // errors from the scatter of the runs, as in the g = 0 test. Each (k, seed) is one ctest
-// case writing its summary (the longest ≈ 25 min on a core);
+// case writing its summary (the longest ≈ 20 min on a core);
 // SegregationForceDoesNotDependOnTrapStiffness reads them (its ctest fixture runs them).
 namespace {
 struct StiffnessCase {
   double ratio, steady, measure;
   int seed;
 };
-constexpr double kKn = 8.1e5, kFguess = 1.04;
+constexpr double kKn = 8.1e5, kFguess = 0.96;
 constexpr double kRatios[] = {1e-3, 1e-4, 3e-5, 1e-5};
 constexpr int kSeeds = 3;
 
-// steady phase ≥ 3 and measurement ≥ 15 relaxation times of the trap (τ_int(z) measured
-// ≈ 4, 45, 90–120, 80–170 strains), and ≥ 100 + 500 strains
+// steady phase ≥ 3 and measurement ≥ 15 relaxation times of the trap, and ≥ 100 + 500
+// strains
 std::vector<StiffnessCase> stiffness_cases() {
   std::vector<StiffnessCase> c;
   for (int seed = 1; seed <= kSeeds; ++seed) {
@@ -233,20 +239,24 @@ TEST_P(TrapStiffness, SettlesAtMidGapAndBothEstimatorsAgree) {
                            "\nsteady_max = " + std::to_string(k.steady + 40) +
                            "\nmeasure_strain = " + std::to_string(k.measure) +
                            "\nsample_strain = 0.02\n[intruder]\ndiameter_d = 4\nz0 = " + std::to_string(z0) +
-                           "\nstart = 0.5\nk = " + std::to_string(kk) + "\n";
+                           "\nstart = 0.5\nhold = 0.5\nhold_strain = " + std::to_string(4000 / kk) +
+                           "\nk = " + std::to_string(kk) + "\n";
   const RunResult r = run("trap_" + stiffness_name(k.ratio, k.seed), text);
   std::printf("k/kn = %g seed %d: F_seg = %.4g ± %.2g N (contact %.4g ± %.2g; errors reliable: %d), halves differ "
-              "by %.3g ± %.2g N (settled: %d), z/h = %.3f, mu = %.3f, tau_int(z) = %.3g strains\n",
+              "by %.3g ± %.2g N (settled: %d), z/h = %.3f, mu = %.3f, tau_int = %.3g strains, centre moved by "
+              "%.3g m\n",
               k.ratio, k.seed, r.values.at("F_seg_spring"), r.values.at("F_seg_spring_err"),
               r.values.at("F_seg_contact"), r.values.at("F_seg_contact_err"),
               static_cast<int>(r.flags.at("F_seg_spring_err_reliable")), r.values.at("F_seg_halves_diff"),
               r.values.at("F_seg_halves_diff_err"), static_cast<int>(r.flags.at("intruder_settled")),
-              r.values.at("z_mean_over_h"), r.values.at("mu"), r.values.at("intruder_tau_int_strain"));
+              r.values.at("z_mean_over_h"), r.values.at("mu"), r.values.at("intruder_tau_int_strain"),
+              r.values.at("hold_shift"));
   // The run's own drift check (intruder_settled) is reported, not asserted: it uses the
   // in-run errors; the comparison tests the drift over the ensemble instead.
-  // The comparison is at mid-gap only if the intruder stayed there (≥ 13 d from the plates).
-  EXPECT_GT(r.values.at("z_mean_over_h"), 0.3);
-  EXPECT_LT(r.values.at("z_mean_over_h"), 0.7);
+  // The clamp held the intruder at mid-gap: within 0.1 h (4 d) on average, i.e. its
+  // transient and its following of the wandering force took little of the run.
+  EXPECT_GT(r.values.at("z_mean_over_h"), 0.4);
+  EXPECT_LT(r.values.at("z_mean_over_h"), 0.6);
   // the two estimators measure the same force on the same trajectory
   EXPECT_LT(std::fabs(r.values.at("F_seg_spring") - r.values.at("F_seg_contact")),
             2 * std::hypot(r.values.at("F_seg_spring_err"), r.values.at("F_seg_contact_err")));

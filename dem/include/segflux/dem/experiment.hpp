@@ -45,6 +45,12 @@ struct ExperimentConfig {
   /// weight compensated, until the shear starts; NaN: built at mid-packing, held by the
   /// trap itself (centre z0), sagging by m_c g / k
   double start_frac = std::numeric_limits<double>::quiet_NaN();
+  /// trap only: a position clamp. From the shear's start the trap centre moves by
+  /// dz0/dγ = (hold·h − z̄_intruder)/hold_strain (an integral controller on the height), so
+  /// the intruder's mean height stays at hold·h while its motion faster than hold_strain
+  /// is set by k alone; F_seg_spring uses the centre of each sample. NaN: a fixed centre.
+  double hold_frac = std::numeric_limits<double>::quiet_NaN();
+  double hold_strain = std::numeric_limits<double>::quiet_NaN();  ///< the clamp's time, in strains
   double pull_force = 0;         ///< drag: constant force along z [N]
   double drag_stop_frac = 0.8;   ///< drag: stop when the intruder reaches this fraction of the gap
   // run control (strains are γ = ∫ V/h dt)
