@@ -894,7 +894,7 @@ void Driver::write_outputs(const RunResult& r) {
     common::h5::dataset(ts, "P_bottom", s_P_bot, "Pa");
     if (sys.intruder() >= 0) {
       common::h5::dataset(ts, "intruder_z", s_iz, "m");
-      common::h5::dataset(ts, "trap_z0", s_z0, "m");
+      if (c.intruder_mode == IntruderMode::trap) common::h5::dataset(ts, "trap_z0", s_z0, "m");
       common::h5::dataset(ts, "intruder_contact_fz", s_ifz, "N");
       common::h5::dataset(ts, "intruder_contact_fx", s_ifx, "N");
       common::h5::dataset(ts, "intruder_vz", s_ivz, "m/s");
