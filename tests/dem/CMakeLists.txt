@@ -7,7 +7,7 @@ segflux_add_gtest(test_dem_experiment unit SOURCES test_experiment.cpp LIBS segf
 # Physics validation: a smoke version in CI (label validation, < 60 s) and the
 # full one (labels validation;slow), one ctest test per case so that
 # `ctest -L slow -j2` runs them side by side (the trap-stiffness suite is 12 runs,
-# ≈ 2.4 h of core time; the whole slow label ≈ 1.3 h on two cores).
+# ≈ 2.2 h of core time; the whole slow label ≈ 1.4 h on two cores).
 segflux_add_gtest(test_dem_validation validation SOURCES test_validation.cpp LIBS segflux::dem tomlplusplus::tomlplusplus)
 add_executable(test_dem_validation_full test_validation.cpp)
 target_link_libraries(test_dem_validation_full PRIVATE segflux::dem tomlplusplus::tomlplusplus GTest::gtest_main segflux_warnings)
@@ -20,7 +20,7 @@ foreach(case SegregationForceDoesNotDependOnTrapStiffness Fig1cPointGivesAboutTw
   set_tests_properties(dem_validation_full.${case} PROPERTIES LABELS "validation;slow" TIMEOUT 7200)
 endforeach()
 # Trap stiffness: one case per (k, seed), each writes the summary that the comparison
-# reads (fixture); COST starts the longest first under ctest -j (≈ 25 min for 1e-5).
+# reads (fixture); COST starts the longest first under ctest -j (≈ 20 min for 1e-5).
 foreach(seed 1 2 3)
   foreach(kc "1em3;7" "1em4;15" "3em5;22" "1em5;35")
     list(GET kc 0 k)
