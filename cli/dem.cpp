@@ -54,9 +54,14 @@ void register_dem(CLI::App& app) {
                   "dP/dz = %.4g, d|tau|/dz = %.4g Pa/m\n",
                   val("F_seg_spring"), val("F_seg_spring_err"), val("F_seg_contact"), val("F_seg_contact_err"),
                   val("weight"), val("dPdz"), val("dtaudz"));
+    if (cfg.kind == dem::ExperimentKind::segregation) {
+      std::printf("  intruder at z/h = %.3f", val("z_mean_over_h"));
+      if (r.values.count("hold_shift")) std::printf(" (the clamp moved the trap centre by %.3g m)", val("hold_shift"));
+      std::printf("\n");
+    }
     if (cfg.kind == dem::ExperimentKind::segregation && !r.flags.at("intruder_settled"))
       std::fprintf(stderr,
-                   "segflux dem: warning: the intruder drifted: k × (second-half − first-half mean height) = %.3g ± "
+                   "segflux dem: warning: the intruder drifted: k × (second-half − first-half mean extension) = %.3g ± "
                    "%.2g N; the trap relaxes over ≈ C_d μ P / k strains (intruder_tau_int_strain = %.3g): measure "
                    "longer or use a stiffer trap\n",
                    val("F_seg_halves_diff"), val("F_seg_halves_diff_err"), val("intruder_tau_int_strain"));

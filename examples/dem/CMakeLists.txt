@@ -1,7 +1,7 @@
 # DEM examples run as tests with short settings (the files themselves are the
 # full-length versions): each is rewritten with a shorter [run] table and its
 # printed summary is checked by a regular expression.
-foreach(ex rheology_small drag_small diffusion_small segregation_fig1c)
+foreach(ex rheology_small drag_small diffusion_small segregation_fig1c segregation_soft_clamped)
   set(measure 1)
   if(ex STREQUAL "diffusion_small")
     set(measure 4.5)  # at least twice the MSD lag of 2 strains
@@ -17,3 +17,6 @@ set_tests_properties(example_dem_drag_small PROPERTIES LABELS regression PASS_RE
 set_tests_properties(example_dem_diffusion_small PROPERTIES LABELS regression PASS_REGULAR_EXPRESSION "a = [0-9.]+")
 set_tests_properties(example_dem_segregation_fig1c PROPERTIES LABELS regression
   PASS_REGULAR_EXPRESSION "F_seg_spring = [-0-9.e]+ ± [0-9.e]+ N, F_seg_contact")
+# the short run cannot settle a soft trap: the test checks the clamp acted and was reported
+set_tests_properties(example_dem_segregation_soft_clamped PROPERTIES LABELS regression
+  PASS_REGULAR_EXPRESSION "F_seg_spring = [-0-9.e]+ ± [0-9.e]+ N.*the clamp moved the trap centre by [-0-9.e]+ m")
