@@ -279,6 +279,12 @@ struct Driver {
   bool steady = false;
   double z0 = 0;
   double hold_shift = 0;  // the clamp's displacement of the trap centre [m]
+  // The clamp's move of the trap centre over dstrain, from the intruder's mean height z
+  // in a gap g: dz0 = dstrain (hold·g − (z − bottom)) / hold_strain; 0 without the clamp.
+  double hold_step(double dstrain, double g, double z) const {
+    if (!std::isfinite(c.hold_frac) || sys.intruder() < 0) return 0;
+    return dstrain / c.hold_strain * (sys.bottom_surface() + c.hold_frac * g - z);
+  }
   // measurement
   double meas_start = 0, meas_start_time = 0;
   long meas_start_step = 0;
@@ -548,9 +554,7 @@ void Driver::loop() {
           win_iz.push_back(sys.intruder() >= 0 ? win.iz / win.n : 0.0);
           // the trap centre is a fraction of the *sheared* gap: follow the dilation; the
           // clamp moves it by its integral of the height error
-          if (std::isfinite(c.hold_frac) && sys.intruder() >= 0)
-            hold_shift += c.steady_window / c.hold_strain *
-                          (sys.bottom_surface() + c.hold_frac * win_gap.back() - win_iz.back());
+          hold_shift += hold_step(c.steady_window, win_gap.back(), win_iz.back());
           z0 = sys.bottom_surface() + c.z0_frac * win_gap.back() + hold_shift;
           if (c.cell.dc_d > 0) sys.mutable_params().trap_z0 = z0;
           win_end.push_back(sys.strain());
@@ -630,8 +634,7 @@ void Driver::loop() {
         s_P_bot.push_back(acc.P_bot / n);
         s_iz.push_back(acc.iz / n);
         s_z0.push_back(z0);
-        if (std::isfinite(c.hold_frac) && sys.intruder() >= 0) {
-          const double dz0 = c.sample_strain / c.hold_strain * (sys.bottom_surface() + c.hold_frac * s_gap.back() - s_iz.back());
+        if (const double dz0 = hold_step(c.sample_strain, s_gap.back(), s_iz.back()); dz0 != 0) {
           hold_shift += dz0;
           z0 += dz0;
           sys.mutable_params().trap_z0 = z0;

@@ -60,6 +60,8 @@ inline void sort_row(int* j, double* v, std::size_t n) {
   }
 }
 inline bool is_free(Kind k) { return k == Kind::bulk || k == Kind::intruder; }
+// the step path reports the overlap with the velocities after the second half kick
+constexpr const char* kAfterKick = " (velocities after the second half kick)";
 }  // namespace
 
 System::System(SystemParams p, Particles particles, int threads) : p_(p), P_(std::move(particles)) {
@@ -667,12 +669,7 @@ void System::compute_forces(bool advance) {
       P_.fz[i] += P_.m[i] * p_.gz;
     }
   }
-  if (p_.max_overlap > 0 && S_.worst > p_.max_overlap) {
-    std::ostringstream os;
-    os << "overlap/d = " << S_.worst << " above the threshold " << p_.max_overlap << " between disks "
-       << S_.wi << " and " << S_.wj;
-    blow_up(os.str(), S_.wi);
-  }
+  if (overlap_exceeded(S_)) overlap_blow_up("");
 }
 
 void System::refresh_forces() {
@@ -840,10 +837,10 @@ void System::reduce_step(Scalars& L) const {
 
 bool System::overlap_exceeded(const Scalars& L) const { return p_.max_overlap > 0 && L.worst > p_.max_overlap; }
 
-void System::overlap_blow_up() const {
+void System::overlap_blow_up(const char* note) const {
   std::ostringstream os;
   os << "overlap/d = " << S_.worst << " above the threshold " << p_.max_overlap << " between disks "
-     << S_.wi << " and " << S_.wj << " (velocities after the second half kick)";
+     << S_.wi << " and " << S_.wj << note;
   blow_up(os.str(), S_.wi);
 }
 
@@ -971,7 +968,7 @@ long System::run(long nsteps, const StopFn& stop, std::vector<StepRecord>* recor
       done += steps;
       if (records) records->resize(rec0 + static_cast<std::size_t>(done + (exit_why == Exit::suspicious)));
       if (exit_why == Exit::error) std::rethrow_exception(err);
-      if (exit_why == Exit::overlap) overlap_blow_up();
+      if (exit_why == Exit::overlap) overlap_blow_up(kAfterKick);
       if (exit_why == Exit::stopped) break;
       if (exit_why == Exit::suspicious) {
         // the step stopped after the drift: check in detail (throws with the details,
@@ -983,7 +980,7 @@ long System::run(long nsteps, const StopFn& stop, std::vector<StepRecord>* recor
         reduce_step(L);
         for (int t = 0; t < T; ++t) finish_part(t);
         S_ = L;
-        if (overlap_exceeded(L)) overlap_blow_up();
+        if (overlap_exceeded(L)) overlap_blow_up(kAfterKick);
         end_plate(L);
         for (int t = 0; t < T; ++t) end_top(t, L.plate_vz);
         ++L.step;

@@ -65,12 +65,6 @@ MeanSd mean_sd(const std::vector<double>& v) {
   for (double x : v) s2 += (x - m) * (x - m) / (n - 1);
   return {m, std::sqrt(s2)};
 }
-
-// With the error of a mean taken from the scatter of n runs, "zero within the errors"
-// is Student's t with n − 1 degrees of freedom, not the normal 2 σ.
-double student_t_quantile(double p, int dof) {
-  return boost::math::quantile(boost::math::students_t(dof), p);
-}
 }  // namespace
 
 TEST(DemValidation, PlaneShearAtZeroGravityHasLinearVelocityAndUniformStress) {
@@ -141,6 +135,12 @@ TEST(DemValidation, SegregationForceVanishesWithoutGravity) {
 
 #if SEGFLUX_DEM_FULL
 namespace {
+// With the error of a mean taken from the scatter of n runs, "zero within the errors"
+// is Student's t with n − 1 degrees of freedom, not the normal 2 σ.
+double student_t_quantile(double p, int dof) {
+  return boost::math::quantile(boost::math::students_t(dof), p);
+}
+
 // The paper's fig. 1c point: P0 = 1900 Pa, g = 7.5 m/s² down, d_c = 4 d. V = 4 m/s puts
 // μ ≈ 0.4 at the intruder. The trap centre is placed so that, if F_seg = 2 m_c g (the
 // paper), the intruder's equilibrium k (z̄ − z0) = F_seg − m_c g sits at 0.76 h:
@@ -148,13 +148,20 @@ namespace {
 // strains (measured: intruder_tau_int_strain = 2.4 at k = 810 N/m), so the steady phase
 // lasts ≥ 3 and the measurement ≥ 12 relaxation times; and ≥ 60 strains, the spin-up of
 // the velocity profile at I ≈ 0.08.
-std::string fig1c(double k, int seed, double steady, double measure) {
-  const double weight = 2500 * 3.14159265 * 36e-6 / 4 * 7.5, h = 43 * 1.5e-3;
-  const double z0 = 0.76 - weight / (k * h);
+// the intruder's weight m_c g (d_c = 6 mm, ρ = 2500 kg/m³, g = 7.5 m/s²) and the gap
+constexpr double kWeight = 2500 * 3.14159265 * 36e-6 / 4 * 7.5, kGap = 43 * 1.5e-3;
+
+// The fig. 1c cell and run with the given [intruder] lines (d_c = 4 d).
+std::string fig1c_cell(int seed, double steady, double measure, const std::string& intruder) {
   return "experiment = \"segregation\"\nseed = " + std::to_string(seed) + "\n" + cell(40, 1700, 1900, 4.0, 0, -7.5) +
          "[run]\nsteady_min = " + std::to_string(steady) + "\nsteady_max = " + std::to_string(steady + 40) +
          "\nmeasure_strain = " + std::to_string(measure) + "\nsample_strain = 0.02\n" +
-         "[intruder]\ndiameter_d = 4\nz0 = " + std::to_string(z0) + "\nk = " + std::to_string(k) + "\n";
+         "[intruder]\ndiameter_d = 4\n" + intruder;
+}
+
+std::string fig1c(double k, int seed, double steady, double measure) {
+  const double z0 = 0.76 - kWeight / (k * kGap);
+  return fig1c_cell(seed, steady, measure, "z0 = " + std::to_string(z0) + "\nk = " + std::to_string(k) + "\n");
 }
 }  // namespace
 
@@ -232,15 +239,11 @@ class TrapStiffness : public ::testing::TestWithParam<StiffnessCase> {};
 
 TEST_P(TrapStiffness, SettlesAtMidGapAndBothEstimatorsAgree) {
   const StiffnessCase& k = GetParam();
-  const double kk = k.ratio * kKn, weight = 2500 * 3.14159265 * 36e-6 / 4 * 7.5, h = 43 * 1.5e-3;
-  const double z0 = 0.5 - (kFguess - weight) / (kk * h);
-  const std::string text = "experiment = \"segregation\"\nseed = " + std::to_string(k.seed) + "\n" +
-                           cell(40, 1700, 1900, 4.0, 0, -7.5) + "[run]\nsteady_min = " + std::to_string(k.steady) +
-                           "\nsteady_max = " + std::to_string(k.steady + 40) +
-                           "\nmeasure_strain = " + std::to_string(k.measure) +
-                           "\nsample_strain = 0.02\n[intruder]\ndiameter_d = 4\nz0 = " + std::to_string(z0) +
-                           "\nstart = 0.5\nhold = 0.5\nhold_strain = " + std::to_string(4000 / kk) +
-                           "\nk = " + std::to_string(kk) + "\n";
+  const double kk = k.ratio * kKn;
+  const double z0 = 0.5 - (kFguess - kWeight) / (kk * kGap);
+  const std::string text = fig1c_cell(k.seed, k.steady, k.measure,
+                                      "z0 = " + std::to_string(z0) + "\nstart = 0.5\nhold = 0.5\nhold_strain = " +
+                                          std::to_string(4000 / kk) + "\nk = " + std::to_string(kk) + "\n");
   const RunResult r = run("trap_" + stiffness_name(k.ratio, k.seed), text);
   std::printf("k/kn = %g seed %d: F_seg = %.4g ± %.2g N (contact %.4g ± %.2g; errors reliable: %d), halves differ "
               "by %.3g ± %.2g N (settled: %d), z/h = %.3f, mu = %.3f, tau_int = %.3g strains, centre moved by "

@@ -200,7 +200,7 @@ class System {
   bool rebuild_team(int t, const Scalars& L, std::exception_ptr& err);
   void reduce_step(Scalars& L) const;  // worst overlap and wall forces from the per-thread shares
   bool overlap_exceeded(const Scalars& L) const;
-  [[noreturn]] void overlap_blow_up() const;
+  [[noreturn]] void overlap_blow_up(const char* note) const;  // note follows the pair
   void end_plate(Scalars& L) const;  // plate second half kick
   void end_top(int t, double vz);
   void end_step(int t, Scalars& L);
