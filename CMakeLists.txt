@@ -33,15 +33,15 @@ target_compile_options(segflux_warnings INTERFACE
   $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic -Wshadow=local>)
 install(TARGETS segflux_warnings EXPORT segfluxTargets)
 
-# Shared HDF5/TOML helpers used by several modules (private implementation detail).
+# Modules, ground floor first (the allowed includes: ARCHITECTURE.md, checked by
+# tests/architecture).
+add_subdirectory(common)
 add_subdirectory(laws)
 add_subdirectory(drag)
 add_subdirectory(solvers)
 add_subdirectory(flux)
 add_subdirectory(dem)
-if(EXISTS ${PROJECT_SOURCE_DIR}/dem/calibrate/CMakeLists.txt)
-  add_subdirectory(dem/calibrate)
-endif()
+add_subdirectory(calibrate)
 add_subdirectory(cli)
 
 # The executable at build/segflux (the README promises this path).

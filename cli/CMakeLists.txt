@@ -1,5 +1,4 @@
 # The segflux command. Each subcommand registers itself from its own file.
-add_subdirectory(common)
 add_executable(segflux
   main.cpp
   predict.cpp
@@ -13,8 +12,6 @@ target_link_libraries(segflux PRIVATE
   segflux::flux segflux::solvers segflux::laws segflux::dem
   segflux::common CLI11::CLI11 tomlplusplus::tomlplusplus HDF5::HDF5 OpenMP::OpenMP_CXX segflux_warnings)
 target_compile_definitions(segflux PRIVATE SEGFLUX_VERSION="${PROJECT_VERSION}")
+target_link_libraries(segflux PRIVATE segflux::calibrate)
 install(TARGETS segflux)
-if(TARGET segflux_calibrate)
-  target_link_libraries(segflux PRIVATE segflux::calibrate)
-endif()
 install(FILES plot_profile.py DESTINATION ${CMAKE_INSTALL_DATADIR}/segflux)

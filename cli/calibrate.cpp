@@ -2,8 +2,8 @@
 //                     [--dry-run] [--keep-going] [--fit-only]`
 // Runs a campaign of DEM experiments as child processes of this executable
 // (`segflux dem RUN.toml -o RUNDIR`), skipping finished runs, then fits the laws
-// (dem/calibrate) and writes LAWS.h5 with LAWS.runs.csv, LAWS.additivity.csv and
-// LAWS.fit.toml beside it. Campaign format and outputs: dem/calibrate/README.md.
+// (calibrate/) and writes LAWS.h5 with LAWS.runs.csv, LAWS.additivity.csv and
+// LAWS.fit.toml beside it. Campaign format and outputs: calibrate/README.md.
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -41,7 +41,7 @@ void register_calibrate(CLI::App& app) {
   };
   auto o = std::make_shared<Opts>();
   CLI::App* sub = app.add_subcommand("calibrate", "Run a campaign of DEM experiments and fit a law file from it");
-  sub->add_option("campaign", o->campaign, "Campaign file (TOML; dem/calibrate/README.md)")
+  sub->add_option("campaign", o->campaign, "Campaign file (TOML; calibrate/README.md)")
       ->required()
       ->check(CLI::ExistingFile);
   sub->add_option("-o,--output", o->out, "Law file to write (HDF5); CSV and fit report go beside it")->required();

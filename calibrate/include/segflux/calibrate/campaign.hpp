@@ -1,5 +1,5 @@
 #pragma once
-// A calibration campaign (TOML; documented in dem/calibrate/README.md): a base
+// A calibration campaign (TOML; documented in calibrate/README.md): a base
 // experiment table passed to `segflux dem` as is, and sweeps, each the
 // cartesian product of the values listed under [sweep.vary] (dotted keys into
 // the experiment table, e.g. cell.P0, intruder.z0, seed), plus gravity given as
