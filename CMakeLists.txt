@@ -15,6 +15,13 @@ endif()
 string(COMPARE EQUAL "${CMAKE_SOURCE_DIR}" "${PROJECT_SOURCE_DIR}" SEGFLUX_TOP_LEVEL)
 option(SEGFLUX_BUILD_TESTS "Build the tests and examples-as-tests" ${SEGFLUX_TOP_LEVEL})
 option(SEGFLUX_BUILD_BENCH "Build the benchmarks in bench/" ${SEGFLUX_TOP_LEVEL})
+# AddressSanitizer + UndefinedBehaviorSanitizer on every target (CI builds the unit and
+# regression tiers this way in build-asan/); any report aborts the test that made it.
+option(SEGFLUX_SANITIZE "Build with -fsanitize=address,undefined" OFF)
+if(SEGFLUX_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 include(GNUInstallDirs)
 

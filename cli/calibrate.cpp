@@ -124,6 +124,10 @@ void register_calibrate(CLI::App& app) {
     std::vector<calibrate::RunRecord> recs;
     for (const auto& r : c.runs)
       if (calibrate::run_finished(runs_dir, r)) recs.push_back(calibrate::read_run(runs_dir / r.name, r.name, r.sweep));
+    // A law file fitted from nothing would replace a valid one with the built-in rheology only.
+    if (recs.empty())
+      throw std::runtime_error("calibrate: no finished run of campaign '" + c.name + "' in " + runs_dir.string() +
+                               ": nothing to fit; " + laws_file.string() + " is left untouched");
     calibrate::CalibrationResult res = calibrate::calibrate_runs(recs, c.fit);
     std::ostringstream src;
     // the path as given (relative paths stay portable); the hash identifies the file

@@ -1,10 +1,63 @@
 // segflux — segregation forces in dense sheared granular flows.
 // Subcommands register themselves (commands.hpp); errors reach the user as one
-// line on stderr and a non-zero exit status.
+// line on stderr and a non-zero exit status. No exception of any library leaves
+// main: HDF5's C++ exceptions (H5::Exception) do not derive from std::exception
+// and would otherwise abort the process after the work is done.
 #include <cstdio>
 #include <exception>
+#include <string>
+
+#include <H5Cpp.h>
 
 #include "commands.hpp"
+#include "segflux/common/process.hpp"
+
+namespace {
+// CLI11 answers an unknown word where a subcommand belongs with "A subcommand is
+// required": name the word and the choices instead. Only the first positional word
+// after the options of `app` is checked, recursively for nested subcommands.
+bool unknown_subcommand(const CLI::App& app, int argc, char** argv, int first) {
+  const auto subs = app.get_subcommands([](const CLI::App*) { return true; });
+  if (subs.empty()) return false;
+  for (int i = first; i < argc; ++i) {
+    const std::string word = argv[i];
+    if (word.empty() || word[0] == '-') return false;  // options (help, version) are CLI11's
+    for (const CLI::App* s : subs)
+      if (s->check_name(word)) return unknown_subcommand(*s, argc, argv, i + 1);
+    std::string known;
+    for (const CLI::App* s : subs) known += (known.empty() ? "" : ", ") + s->get_name();
+    std::fprintf(stderr, "segflux: error: unknown subcommand '%s' of '%s' (known: %s)\n", word.c_str(),
+                 app.get_name().empty() ? "segflux" : app.get_name().c_str(), known.c_str());
+    return true;
+  }
+  return false;
+}
+
+// Two classes of argument that CLI11 would take silently: an empty word (an unset
+// shell variable: `--laws ''` would pick the built-in law, `--dpdz ''` read as 0) and
+// a non-finite number (`--checkpoint-every nan` passes every range check, since NaN
+// compares false). No segflux option has either as a meaningful value.
+bool bad_argument(int argc, char** argv) {
+  for (int i = 1; i < argc; ++i) {
+    std::string w = argv[i];
+    const std::string prev = i > 1 ? argv[i - 1] : "";
+    const std::string where = prev.size() > 1 && prev[0] == '-' ? " (the value of " + prev + ")" : "";
+    if (const auto eq = w.find('='); w.rfind("--", 0) == 0 && eq != std::string::npos) w = w.substr(eq + 1);
+    if (w.empty()) {
+      std::fprintf(stderr, "segflux: error: argument %d%s is empty (an unset shell variable?)\n", i, where.c_str());
+      return true;
+    }
+    std::string low;
+    for (char ch : w) low += static_cast<char>(ch >= 'A' && ch <= 'Z' ? ch - 'A' + 'a' : ch);
+    if (!low.empty() && (low[0] == '+' || low[0] == '-')) low.erase(0, 1);
+    if (low == "nan" || low == "inf" || low == "infinity") {
+      std::fprintf(stderr, "segflux: error: argument %d%s = '%s': not a finite number\n", i, where.c_str(), argv[i]);
+      return true;
+    }
+  }
+  return false;
+}
+}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"segflux: segregation of large grains in dense sheared granular flows "
@@ -16,12 +69,20 @@ int main(int argc, char** argv) {
   segflux::cli::register_dem(app);
   segflux::cli::register_calibrate(app);
   segflux::cli::register_bench(app);
+  segflux::common::die_with_parent();
+  if (bad_argument(argc, argv) || unknown_subcommand(app, argc, argv, 1)) return 2;
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "segflux: error: %s\n", e.what());
+    return 1;
+  } catch (const H5::Exception& e) {
+    std::fprintf(stderr, "segflux: error: HDF5: %s: %s\n", e.getFuncName().c_str(), e.getDetailMsg().c_str());
+    return 1;
+  } catch (...) {
+    std::fprintf(stderr, "segflux: error: unexpected exception of an unknown type\n");
     return 1;
   }
   return 0;

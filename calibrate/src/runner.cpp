@@ -16,6 +16,7 @@
 #include <thread>
 
 #include "segflux/common/output.hpp"
+#include "segflux/common/process.hpp"
 #include <toml++/toml.h>
 
 extern char** environ;
@@ -91,8 +92,16 @@ pid_t spawn(const std::string& exe, const std::vector<std::string>& args, const 
   argv.push_back(const_cast<char*>(exe.c_str()));
   for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
   argv.push_back(nullptr);
+  // The child learns its parent's pid (kParentPidEnv) and asks the kernel to end it when
+  // that parent dies (cli/main.cpp), so a killed campaign leaves no run going on alone.
+  std::vector<std::string> env_text{std::string(kParentPidEnv) + "=" + std::to_string(::getpid())};
+  for (char** e = environ; *e; ++e)
+    if (std::string(*e).rfind(std::string(kParentPidEnv) + "=", 0) != 0) env_text.emplace_back(*e);
+  std::vector<char*> envp;
+  for (auto& e : env_text) envp.push_back(e.data());
+  envp.push_back(nullptr);
   pid_t pid = 0;
-  const int rc = posix_spawn(&pid, exe.c_str(), &fa, nullptr, argv.data(), environ);
+  const int rc = posix_spawn(&pid, exe.c_str(), &fa, nullptr, argv.data(), envp.data());
   posix_spawn_file_actions_destroy(&fa);
   if (rc != 0) throw std::runtime_error("calibrate: cannot start " + exe + ": " + std::strerror(rc));
   return pid;

@@ -6,17 +6,61 @@
 #include <stdexcept>
 #include <system_error>
 
+#include <fcntl.h>
+#include <sys/file.h>
 #include <unistd.h>
+
+#include <cerrno>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <random>
 
 namespace segflux::common {
 
 namespace fs = std::filesystem;
 
-OutputSet::OutputSet(fs::path dir) : dir_(std::move(dir)) {
+namespace {
+// The directory itself, flock()ed until destroyed (Linux allows flock on a directory's
+// descriptor; no lock file is left behind, and the kernel drops the lock if we die).
+class DirectoryLock {
+ public:
+  explicit DirectoryLock(const fs::path& dir) {
+    fd_ = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+    if (fd_ < 0 || ::flock(fd_, LOCK_EX) != 0) {
+      const int e = errno;
+      if (fd_ >= 0) ::close(fd_);
+      throw std::runtime_error("cannot lock output directory '" + dir.string() + "': " + std::strerror(e));
+    }
+  }
+  ~DirectoryLock() { ::close(fd_); }
+  DirectoryLock(const DirectoryLock&) = delete;
+  DirectoryLock& operator=(const DirectoryLock&) = delete;
+
+ private:
+  int fd_ = -1;
+};
+}  // namespace
+
+void require_writable_dir(const fs::path& dir) {
   std::error_code ec;
-  fs::create_directories(dir_, ec);
-  if (ec || !fs::is_directory(dir_))
-    throw std::runtime_error("cannot create output directory '" + dir_.string() + "': " + ec.message());
+  fs::create_directories(dir, ec);
+  if (ec || !fs::is_directory(dir))
+    throw std::runtime_error("cannot create output directory '" + dir.string() + "': " + ec.message());
+  std::string probe = (dir / ".segflux-probe-XXXXXX").string();
+  const int fd = ::mkstemp(probe.data());
+  if (fd < 0)
+    throw std::runtime_error("output directory '" + dir.string() + "' is not writable: " + std::strerror(errno));
+  ::close(fd);
+  ::unlink(probe.c_str());
+}
+
+OutputSet::OutputSet(fs::path dir) : dir_(std::move(dir)) {
+  require_writable_dir(dir_);
+  std::random_device rd;
+  char tail[24];
+  std::snprintf(tail, sizeof tail, "-%ld-%08x", static_cast<long>(::getpid()), static_cast<unsigned>(rd()));
+  run_id_ = utc_now_iso8601() + tail;
 }
 
 OutputSet::~OutputSet() {
@@ -32,6 +76,7 @@ fs::path OutputSet::temp_path(const std::string& name) {
 }
 
 void OutputSet::commit() {
+  const DirectoryLock lock(dir_);
   for (const auto& [tmp, fin] : files_) {
     std::error_code ec;
     fs::rename(tmp, fin, ec);

@@ -1,7 +1,12 @@
 // Outputs appear under their final names only when the whole set is committed.
 #include <gtest/gtest.h>
 
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <fstream>
+#include <stdexcept>
+#include <string>
 
 #include "segflux/common/output.hpp"
 
@@ -31,5 +36,62 @@ TEST(Output, CommitRenamesEveryFile) {
   EXPECT_TRUE(fs::exists(dir / "a.csv"));
   EXPECT_TRUE(fs::exists(dir / "b.toml"));
   EXPECT_EQ(std::distance(fs::directory_iterator(dir), fs::directory_iterator{}), 2);
+  fs::remove_all(dir);
+}
+
+TEST(Output, RefusesADirectoryWhereNoFileCanBeCreated) {
+  // /proc exists but takes no new files, even for root (a chmod 555 directory would not
+  // stop root, who runs CI)
+  try {
+    segflux::common::OutputSet out("/proc");
+    FAIL() << "no error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("'/proc' is not writable"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(segflux::common::require_writable_dir("/proc/self/segflux_no_such_dir"), std::runtime_error);
+}
+
+TEST(Output, RunIdsDiffer) {
+  const fs::path dir = fs::temp_directory_path() / "segflux_test_output_id";
+  fs::remove_all(dir);
+  segflux::common::OutputSet a(dir), b(dir);
+  EXPECT_NE(a.run_id(), b.run_id());
+  EXPECT_FALSE(a.run_id().empty());
+  fs::remove_all(dir);
+}
+
+// Two processes committing three-file sets into one directory at once: every set
+// found there afterwards is one writer's whole set (before the directory lock, about
+// 1 in 300 pairs of `segflux predict` left a mixture).
+TEST(Output, ConcurrentCommitsNeverMixSets) {
+  const fs::path dir = fs::temp_directory_path() / "segflux_test_output_race";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  auto write_set = [&](const std::string& tag) {
+    segflux::common::OutputSet out(dir);
+    for (const char* name : {"profile.csv", "profile.h5", "summary.toml"}) std::ofstream(out.temp_path(name)) << tag;
+    out.commit();
+  };
+  auto read = [&](const char* name) {
+    std::ifstream f(dir / name);
+    std::string s;
+    f >> s;
+    return s;
+  };
+  for (int round = 0; round < 100; ++round) {
+    const pid_t child = ::fork();
+    ASSERT_GE(child, 0);
+    if (child == 0) {
+      write_set("child" + std::to_string(round));
+      ::_exit(0);
+    }
+    write_set("parent" + std::to_string(round));
+    int st = 0;
+    ::waitpid(child, &st, 0);
+    ASSERT_TRUE(WIFEXITED(st) && WEXITSTATUS(st) == 0);
+    const std::string a = read("profile.csv");
+    EXPECT_EQ(read("profile.h5"), a) << "round " << round;
+    EXPECT_EQ(read("summary.toml"), a) << "round " << round;
+  }
   fs::remove_all(dir);
 }
