@@ -94,9 +94,9 @@ pid_t spawn(const std::string& exe, const std::vector<std::string>& args, const 
   argv.push_back(nullptr);
   // The child learns its parent's pid (kParentPidEnv) and asks the kernel to end it when
   // that parent dies (cli/main.cpp), so a killed campaign leaves no run going on alone.
-  std::vector<std::string> env_text{std::string(kParentPidEnv) + "=" + std::to_string(::getpid())};
+  std::vector<std::string> env_text{std::string(common::kParentPidEnv) + "=" + std::to_string(::getpid())};
   for (char** e = environ; *e; ++e)
-    if (std::string(*e).rfind(std::string(kParentPidEnv) + "=", 0) != 0) env_text.emplace_back(*e);
+    if (std::string(*e).rfind(std::string(common::kParentPidEnv) + "=", 0) != 0) env_text.emplace_back(*e);
   std::vector<char*> envp;
   for (auto& e : env_text) envp.push_back(e.data());
   envp.push_back(nullptr);
