@@ -1,6 +1,6 @@
 #pragma once
 // Local rheology of the dense 2D disk flow: μ(I), φ(I) and the inverse I(μ).
-// I = γ̇ d / √(P/ρ) (DESIGN.md). Two functional forms:
+// I = γ̇ d / √(P/ρ) (docs/units.md "Dimensionless numbers"). Two functional forms:
 //   linear (da Cruz et al., Phys. Rev. E 72, 021309, 2005, 2D frictional disks):
 //       μ(I) = μ_c + b I,               φ(I) = φ_c − a_phi I
 //   jop   (Jop, Forterre & Pouliquen, Nature 441, 2006):

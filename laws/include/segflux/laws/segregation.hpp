@@ -4,7 +4,7 @@
 //
 //   F_seg = −(π d_c²/4) [ F(μ, d_c/d) ∂P/∂z + G(μ, d_c/d) ∂|τ|/∂z ]
 //
-// 2D, unit depth (DESIGN.md "Units"): P and τ are forces per unit length (quoted
+// 2D, unit depth (docs/units.md "Unit depth"): P and τ are forces per unit length (quoted
 // in Pa), so ∂P/∂z is in N/m², π d_c²/4 in m² and F_seg in N. z is the coordinate
 // across the shear; F_seg > 0 points to +z. Pure function of local state: no
 // table lookup happens here, the caller passes F and G already evaluated.

@@ -5,7 +5,8 @@
 //
 // Finite volumes: N cells between N+1 faces (non-uniform allowed); c is the cell
 // average; w and D are given at the N−1 interior faces. The face flux is the
-// Scharfetter–Gummel (exponentially fitted) flux, DESIGN.md "Numerics":
+// Scharfetter–Gummel (exponentially fitted) flux (docs/numerics.md, "Finite volumes and
+// the Scharfetter–Gummel flux"):
 //   J_{i+1/2} = (D/Δ)[B(−Pe) c_i − B(Pe) c_{i+1}],  B(x) = x/(eˣ−1),  Pe = wΔ/D,
 // Δ = distance between the cell centres; D = w = 0 gives J = 0 (a plug face).
 #include <cstddef>
