@@ -1,7 +1,7 @@
 # A program outside the segflux tree that uses the INSTALLED segflux::dem and
 # segflux::common (tests/install: install.consumer). It must find the package
 # in the staged prefix and nowhere else.
-cmake_minimum_required(VERSION 3.16)
+cmake_minimum_required(VERSION 3.20)
 project(segflux_install_consumer LANGUAGES CXX)
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -11,6 +11,8 @@ find_package(segflux 0.1 REQUIRED CONFIG COMPONENTS dem common)
 # source or build tree, which would hide headers that were not installed).
 if(DEFINED SEGFLUX_EXPECTED_PREFIX)
   cmake_path(ABSOLUTE_PATH SEGFLUX_EXPECTED_PREFIX NORMALIZE OUTPUT_VARIABLE _prefix)
+  string(REGEX REPLACE "/$" "" _prefix "${_prefix}")
+  string(APPEND _prefix "/")
   cmake_path(ABSOLUTE_PATH segflux_DIR NORMALIZE OUTPUT_VARIABLE _dir)
   string(FIND "${_dir}" "${_prefix}" _at)
   if(NOT _at EQUAL 0)
