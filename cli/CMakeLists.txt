@@ -11,7 +11,8 @@ add_executable(segflux
 target_link_libraries(segflux PRIVATE
   segflux::flux segflux::solvers segflux::laws segflux::dem
   segflux::common CLI11::CLI11 tomlplusplus::tomlplusplus HDF5::HDF5 OpenMP::OpenMP_CXX segflux_warnings)
-target_compile_definitions(segflux PRIVATE SEGFLUX_VERSION="${PROJECT_VERSION}")
+# the source tree, where the plot scripts are found when segflux runs from its build tree
+target_compile_definitions(segflux PRIVATE SEGFLUX_VERSION="${PROJECT_VERSION}" SEGFLUX_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(segflux PRIVATE segflux::calibrate)
 install(TARGETS segflux)
 install(FILES plot_profile.py DESTINATION ${CMAKE_INSTALL_DATADIR}/segflux)

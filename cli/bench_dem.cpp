@@ -237,7 +237,7 @@ fs::path plot_script(const BenchDemOptions& o) {
   if (!o.plot_script.empty()) return o.plot_script;
   if (const char* src = std::getenv("SEGFLUX_SOURCE_DIR")) return fs::path(src) / "bench/dem_cost/plot_dem_cost.py";
   // The source tree this binary was built from.
-  return fs::path(__FILE__).parent_path().parent_path() / "bench/dem_cost/plot_dem_cost.py";
+  return fs::path(SEGFLUX_SOURCE_DIR) / "bench/dem_cost/plot_dem_cost.py";
 }
 
 void run_bench(const BenchDemOptions& o) {

@@ -97,7 +97,7 @@ fs::path plot_script(const BenchSolversOptions& o) {
   if (const char* src = std::getenv("SEGFLUX_SOURCE_DIR"))
     return fs::path(src) / "bench/solvers/plot_work_precision.py";
   // This file is compiled from <source>/cli/bench_solvers.cpp (CMake passes absolute paths).
-  return fs::path(__FILE__).parent_path().parent_path() / "bench/solvers/plot_work_precision.py";
+  return fs::path(SEGFLUX_SOURCE_DIR) / "bench/solvers/plot_work_precision.py";
 }
 
 // Fastest successful run of each method under a condition, for the headline.

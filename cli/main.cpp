@@ -40,18 +40,20 @@ bool unknown_subcommand(const CLI::App& app, int argc, char** argv, int first) {
 bool bad_argument(int argc, char** argv) {
   for (int i = 1; i < argc; ++i) {
     std::string w = argv[i];
-    const std::string prev = i > 1 ? argv[i - 1] : "";
-    const std::string where = prev.size() > 1 && prev[0] == '-' ? " (the value of " + prev + ")" : "";
-    if (const auto eq = w.find('='); w.rfind("--", 0) == 0 && eq != std::string::npos) w = w.substr(eq + 1);
+    // "--opt value" or "--opt=value" names the option; a lone word is named by its position
+    std::string name = i > 1 && argv[i - 1][0] == '-' && std::string(argv[i - 1]).size() > 1 ? argv[i - 1] : "";
+    if (const auto eq = w.find('='); w.rfind("--", 0) == 0 && eq != std::string::npos)
+      name = w.substr(0, eq), w = w.substr(eq + 1);
+    if (name.empty()) name = "argument " + std::to_string(i);
     if (w.empty()) {
-      std::fprintf(stderr, "segflux: error: argument %d%s is empty (an unset shell variable?)\n", i, where.c_str());
+      std::fprintf(stderr, "segflux: error: %s '': an empty value (an unset shell variable?)\n", name.c_str());
       return true;
     }
     std::string low;
     for (char ch : w) low += static_cast<char>(ch >= 'A' && ch <= 'Z' ? ch - 'A' + 'a' : ch);
-    if (!low.empty() && (low[0] == '+' || low[0] == '-')) low.erase(0, 1);
+    if (low[0] == '+' || low[0] == '-') low.erase(0, 1);
     if (low == "nan" || low == "inf" || low == "infinity") {
-      std::fprintf(stderr, "segflux: error: argument %d%s = '%s': not a finite number\n", i, where.c_str(), argv[i]);
+      std::fprintf(stderr, "segflux: error: %s %s: must be finite\n", name.c_str(), w.c_str());
       return true;
     }
   }

@@ -263,7 +263,7 @@ fs::path find_plot_script() {
   const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
   std::vector<fs::path> candidates;
   if (!ec) candidates.push_back(exe.parent_path().parent_path() / "share" / "segflux" / "plot_profile.py");
-  candidates.push_back(fs::path(__FILE__).parent_path() / "plot_profile.py");
+  candidates.push_back(fs::path(SEGFLUX_SOURCE_DIR) / "cli" / "plot_profile.py");
   for (const auto& c : candidates)
     if (fs::exists(c, ec)) return c;
   std::string list;
