@@ -43,6 +43,8 @@ constexpr double kRatioTol = 1e-9;
 // A grid is treated as uniform when every node is within this fraction of the
 // step of x_0 + i h; the resulting shift in t is below 1e-11 (negligible).
 constexpr double kUniformTol = 1e-11;
+/// The largest |value| a table of dimensionless law coefficients may hold.
+constexpr double kMaxCoefficient = 1e6;
 
 double sgn(double v) { return (v > 0.0) - (v < 0.0); }
 
@@ -132,6 +134,11 @@ Table::Table(std::string name, std::string x_name, std::vector<double> x, std::v
   for (std::size_t j = 0; j < n; ++j) {
     const std::string at = "[ratio " + num(ratios_[j / nx]) + ", " + x_name_ + " " + num(x_[j % nx]) + "]";
     if (!std::isfinite(values_[j])) fail("value" + at + " = " + num(values_[j]) + " is not finite");
+    // F, G, C_d and a are dimensionless coefficients of order 0.01–100; a huge finite value
+    // (a corrupt or hand-edited file) would otherwise surface far away, as w = inf in a scene
+    if (std::abs(values_[j]) > kMaxCoefficient)
+      fail("value" + at + " = " + num(values_[j]) + ": |value| > " + num(kMaxCoefficient) +
+           " cannot be a dimensionless law coefficient");
     if (!std::isnan(stderr_[j]) && !(stderr_[j] >= 0.0 && std::isfinite(stderr_[j])))
       fail("stderr" + at + " = " + num(stderr_[j]) + " must be >= 0 (or NaN when unknown)");
     if (count_[j] < 0) fail("count" + at + " = " + std::to_string(count_[j]) + " must be >= 0");

@@ -209,6 +209,10 @@ TEST(Table, ConstructorErrorsNameTableAndIndex) {
     Table("F", "mu", {0.3, 0.4}, {4.0}, {1.0, std::nan("")}, {0, 0}, {1, 1}, RatioInterpolation::none);
   });
   EXPECT_NE(m.find("value[ratio 4, mu 0.4]"), std::string::npos) << m;
+  // finite but absurd (a corrupt file): refused here, not as w = inf in some scene
+  m = what_of([] { Table("F", "mu", {0.3, 0.4}, {4.0}, {1e308, 1.0}, {0, 0}, {1, 1}, RatioInterpolation::none); });
+  EXPECT_NE(m.find("value[ratio 4, mu 0.3] = 1e+308: |value| > 1000000 cannot be"), std::string::npos) << m;
+  EXPECT_NO_THROW(Table("C_d", "I", {0.01, 0.1}, {4.0}, {-1e6, 1e6}, {0, 0}, {1, 1}, RatioInterpolation::none));
 }
 
 TEST(Table, PolicyAndInterpolationStrings) {
