@@ -23,7 +23,7 @@ namespace segflux::calibrate {
 enum class Estimator { spring, contact, mean };  ///< which F_seg of the DEM summary the fits use
 /// Stress gradients for F and G: as the DEM measured them at the intruder's height
 /// (the paper's way), or from the steady momentum balance ∂P/∂z = ρ φ g_z,
-/// |∂|τ|/∂z| = ρ φ |g_x| (DESIGN.md "Scenes"; sign of ∂|τ|/∂z from the measurement),
+/// |∂|τ|/∂z| = ρ φ |g_x| (docs/conventions.md "Momentum balance"; sign of ∂|τ|/∂z from the measurement),
 /// with φ the bulk solid fraction of the run — exact for a fully developed flow and
 /// far less noisy than a local linear fit.
 enum class Gradients { measured, balance };
