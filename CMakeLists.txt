@@ -1,5 +1,5 @@
 # segflux — segregation forces in dense sheared granular flows.
-# One library target per module (laws, drag, flux, solvers, dem) with a
+# One library target per module (laws, drag, flux, solvers, scenes, dem, ...) with a
 # namespaced alias segflux::<module>; the executable lands at build/segflux.
 cmake_minimum_required(VERSION 3.25)
 project(segflux VERSION 0.1.0 LANGUAGES C CXX)
@@ -40,8 +40,10 @@ add_subdirectory(laws)
 add_subdirectory(drag)
 add_subdirectory(solvers)
 add_subdirectory(flux)
+add_subdirectory(scenes)
 add_subdirectory(dem)
 add_subdirectory(calibrate)
+add_subdirectory(bench/solvers)  # the bench library `segflux bench solvers` links
 add_subdirectory(cli)
 
 # The executable at build/segflux (the README promises this path).
@@ -60,7 +62,7 @@ endif()
 # --- install: headers, libraries, CMake package, pkg-config ------------------
 # `cmake --install build --prefix P` installs the headers, the static and shared
 # libraries (each module's install(TARGETS) above), the CMake package
-# (find_package(segflux) → segflux::laws, segflux::flux, segflux::capi, ...; see
+# (find_package(segflux) → segflux::laws, segflux::flux, segflux::scenes, segflux::capi, ...; see
 # cmake/segfluxConfig.cmake.in) with its version file, and segflux.pc (C ABI).
 include(CMakePackageConfigHelpers)
 install(EXPORT segfluxTargets NAMESPACE segflux:: FILE segfluxTargets.cmake

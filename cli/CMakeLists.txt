@@ -9,7 +9,7 @@ add_executable(segflux
   bench_solvers.cpp
   bench_dem.cpp)
 target_link_libraries(segflux PRIVATE
-  segflux::flux segflux::solvers segflux::laws segflux::dem
+  segflux::scenes segflux::solvers segflux::laws segflux::dem segflux_bench_solvers
   segflux::common CLI11::CLI11 tomlplusplus::tomlplusplus HDF5::HDF5 OpenMP::OpenMP_CXX segflux_warnings)
 target_compile_definitions(segflux PRIVATE SEGFLUX_VERSION="${PROJECT_VERSION}")
 target_link_libraries(segflux PRIVATE segflux::calibrate)

@@ -14,10 +14,10 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "../bench/solvers/work_precision.hpp"
 #include "commands.hpp"
-#include "segflux/flux/scene.hpp"
 #include "segflux/laws/law_set.hpp"
+#include "segflux/scenes/scene.hpp"
+#include "work_precision.hpp"
 
 namespace segflux::cli {
 
@@ -35,20 +35,21 @@ struct BenchSolversOptions {
   std::string scenes = "flux";
 };
 
-// The flux module's three scene types with their default parameters and the
-// built-in law (R = 4), as bench Scenes: make(N) = build_scene(...).problem.
+// The three analytic scene types with their default parameters and the
+// built-in law (R = 4), as bench Scenes named like in a scene file
+// (scenes::scene_kind): make(N) = build_scene(...).problem.
 std::vector<bench::Scene> flux_scenes() {
   std::vector<bench::Scene> out;
-  const std::vector<std::pair<std::string, flux::SceneParams>> kinds{
-      {"chute", flux::Chute{}}, {"plane-shear", flux::PlaneShear{}}, {"vertical-chute", flux::VerticalChute{}}};
-  for (const auto& [name, params] : kinds) {
+  for (const scenes::SceneParams& params :
+       {scenes::SceneParams{scenes::Chute{}}, scenes::SceneParams{scenes::PlaneShear{}},
+        scenes::SceneParams{scenes::VerticalChute{}}}) {
     bench::Scene sc;
-    sc.name = name;
-    sc.make = [params = params](std::size_t n) {
-      flux::SceneSpec spec;
+    sc.name = scenes::scene_kind(params);
+    sc.make = [params](std::size_t n) {
+      scenes::SceneSpec spec;
       spec.params = params;
       spec.cells = static_cast<int>(n);
-      return flux::build_scene(spec, laws::default_law_set()).problem;
+      return scenes::build_scene(spec, laws::default_law_set()).problem;
     };
     const double tau = bench::relaxation_time(sc.make(200));
     sc.t_short = 0.5 * tau;
@@ -148,22 +149,22 @@ void run_bench_solvers(const BenchSolversOptions& o) {
   if (o.verbose) cfg.log = [](const std::string& s) { std::cout << "  " << s << '\n'; };
   const fs::path dir(o.out);
   fs::create_directories(dir);
-  std::vector<bench::Scene> scenes;
-  if (o.scenes == "flux") scenes = flux_scenes();
-  else if (o.scenes == "synthetic") scenes = bench::synthetic_scenes();
+  std::vector<bench::Scene> set;
+  if (o.scenes == "flux") set = flux_scenes();
+  else if (o.scenes == "synthetic") set = bench::synthetic_scenes();
   else throw std::invalid_argument("bench solvers: --scenes " + o.scenes + ": expected flux or synthetic");
   std::cout << "segflux bench solvers" << (o.quick ? " --quick" : "") << ": " << o.scenes << " scenes";
-  for (const auto& s : scenes) std::cout << ' ' << s.name << " (t_short " << s.t_short << " s, t_long " << s.t_long << " s)";
-  std::cout << (o.scenes == "flux" ? "; flux::build_scene defaults, built-in law R = 4\n"
+  for (const auto& s : set) std::cout << ' ' << s.name << " (t_short " << s.t_short << " s, t_long " << s.t_long << " s)";
+  std::cout << (o.scenes == "flux" ? "; scenes::build_scene defaults, built-in law R = 4\n"
                                    : "; synthetic w(z), D(z), see bench/solvers/work_precision.hpp\n");
 
-  const auto rows = bench::work_precision(scenes, cfg);
+  const auto rows = bench::work_precision(set, cfg);
   write_atomic(dir / "work_precision.csv", wp_csv(rows));
   int refused = 0;
   for (const auto& r : rows) refused += (r.status != "ok");
 
   std::vector<std::pair<std::string, double>> ref_err;
-  const auto conv = bench::convergence(scenes, cfg, ref_err);
+  const auto conv = bench::convergence(set, cfg, ref_err);
   std::ostringstream cc, table;
   cc << "scene,N,steady_error,steady_order,transient_error,transient_order\n";
   table << "Spatial convergence (relative L1; steady vs "
@@ -225,7 +226,7 @@ void register_bench_solvers(CLI::App& bench) {
   cmd->add_flag("--no-plot", o->no_plot, "do not draw work_precision.png");
   cmd->add_flag("-v,--verbose", o->verbose, "print every run");
   cmd->add_option("--plot-script", o->plot_script, "path to plot_work_precision.py");
-  cmd->add_option("--scenes", o->scenes, "flux (the flux module's scenes, default parameters) or synthetic")
+  cmd->add_option("--scenes", o->scenes, "flux (the analytic scenes of segflux::scenes, default parameters) or synthetic")
       ->check(CLI::IsMember({"flux", "synthetic"}))
       ->capture_default_str();
   cmd->add_option("--headline-n", o->headline_n, "grid size of the headline table and the figure")

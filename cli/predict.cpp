@@ -2,12 +2,13 @@
 //
 // Reads a scene (TOML, schema in README.md; without SCENE the built-in
 // default below: the paper's shear cell), builds its fields with
-// flux::build_scene, solves the steady state (always) and, with --transient T
+// scenes::build_scene, solves the steady state (always) and, with --transient T
 // or [solve] t_end, the transient from the initial profile, and writes
 // DIR/profile.csv, DIR/profile.h5, DIR/summary.toml (and DIR/profile.png with
 // --plot) through one common::OutputSet: either the whole set appears or none
-// of it. Every key of the scene is read through common::Section, so an unknown
-// key, a key of another scene type or a missing key is an error naming file:line.
+// of it. Every key of the scene is read through common::Section (the scene
+// type's own table by its scenes::SceneTraits), so an unknown key, a key of
+// another scene type or a missing key is an error naming file:line.
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -28,9 +29,9 @@
 #include "segflux/common/config.hpp"
 #include "segflux/common/h5.hpp"
 #include "segflux/common/output.hpp"
-#include "segflux/flux/profile_csv.hpp"
-#include "segflux/flux/scene.hpp"
 #include "segflux/laws/law_set.hpp"
+#include "segflux/scenes/scene.hpp"
+#include "segflux/scenes/traits.hpp"
 #include "segflux/solvers/steady.hpp"
 #include "segflux/solvers/transient.hpp"
 
@@ -78,7 +79,7 @@ struct Initial {
 };
 
 struct SceneFile {
-  flux::SceneSpec spec;
+  scenes::SceneSpec spec;
   std::string file;        // the scene file ("<built-in default scene>" without one)
   std::string laws_file;   // empty: built-in law set
   Initial initial;
@@ -97,7 +98,7 @@ SceneFile read_scene(const common::Document& doc, const fs::path& base_dir, cons
   SceneFile s;
   s.file = doc.file();
   const Section root = doc.root();
-  const std::string kind = root.choice("scene", {"plane_shear", "chute", "vertical_chute", "profile"});
+  const std::string kind = root.choice("scene", scenes::scene_names());
   s.spec.name = root.string("name", default_name);
 
   const Section grain = root.table("grain");
@@ -123,49 +124,7 @@ SceneFile read_scene(const common::Document& doc, const fs::path& base_dir, cons
     s.spec.cells = static_cast<int>(cells);
   }
 
-  toml::table scene_used;
-  const Section t = root.table(kind);
-  if (kind == "plane_shear") {
-    flux::PlaneShear p;
-    p.h = t.positive("h");
-    p.P0 = t.positive("P0");
-    p.V = t.positive("V");
-    const auto g = t.numbers("g", 2);
-    p.gx = g[0];
-    p.gz = g[1];
-    s.spec.params = p;
-    scene_used.insert("h", p.h);
-    scene_used.insert("P0", p.P0);
-    scene_used.insert("V", p.V);
-    scene_used.insert("g", toml::array{p.gx, p.gz});
-  } else if (kind == "chute") {
-    flux::Chute p;
-    p.h = t.positive("h");
-    p.theta_deg = t.positive("theta_deg");
-    if (!(p.theta_deg < 90.0)) t.fail("theta_deg", "must be below 90");
-    p.g = t.positive("g", 9.81);
-    s.spec.params = p;
-    scene_used.insert("h", p.h);
-    scene_used.insert("theta_deg", p.theta_deg);
-    scene_used.insert("g", p.g);
-  } else if (kind == "vertical_chute") {
-    flux::VerticalChute p;
-    p.W = t.positive("W");
-    p.P_wall = t.positive("P_wall");
-    p.g = t.number("g", 9.81);
-    if (p.g == 0.0) t.fail("g", "must be non-zero (gravity along x drives the flow)");
-    s.spec.params = p;
-    scene_used.insert("W", p.W);
-    scene_used.insert("P_wall", p.P_wall);
-    scene_used.insert("g", p.g);
-  } else {
-    const std::string csv = resolve(base_dir, t.string("file")).string();
-    flux::UserProfile p = flux::read_profile_csv(csv);
-    p.gz = t.number("gz");
-    s.spec.params = p;
-    scene_used.insert("file", csv);
-    scene_used.insert("gz", p.gz);
-  }
+  s.spec.params = scenes::read_scene_params(kind, root.table(kind), base_dir);
 
   if (auto init = root.optional_table("initial")) {
     s.initial.kind = init->choice("kind", {"uniform", "layer"}, "uniform");
@@ -190,7 +149,7 @@ SceneFile read_scene(const common::Document& doc, const fs::path& base_dir, cons
   u.insert("grain", toml::table{{"d", s.spec.grain.d}, {"dc", s.spec.grain.dc},
                                 {"ratio", s.spec.grain.ratio()}, {"rho", s.spec.grain.rho}});
   u.insert("grid", toml::table{{"cells", s.spec.cells}});
-  u.insert(kind, std::move(scene_used));
+  u.insert(kind, scenes::echo_scene_params(s.spec.params));
   return s;
 }
 
@@ -298,7 +257,7 @@ void run_plot(const fs::path& h5, const fs::path& png, const std::string& title)
 }
 
 struct Run {
-  flux::SceneResult scene;
+  scenes::SceneResult scene;
   std::vector<double> c0, c_steady;
   solvers::SteadyResult steady;
   std::optional<solvers::TransientResult> transient;
@@ -306,7 +265,7 @@ struct Run {
   double wall_s = 0;
 };
 
-void write_csv(const fs::path& path, const flux::Fields& f, const std::vector<double>& c) {
+void write_csv(const fs::path& path, const scenes::Fields& f, const std::vector<double>& c) {
   std::ofstream out(path, std::ios::binary | std::ios::trunc);
   if (!out) throw std::runtime_error("cannot write '" + path.string() + "'");
   out << "z,c,P,tau,mu,I,gammadot,phi,F_seg,w,D\n";
@@ -324,7 +283,7 @@ void write_h5(const fs::path& path, const SceneFile& s, const laws::LawSet& laws
     H5::Exception::dontPrint();
     H5::H5File f(path.string(), H5F_ACC_TRUNC);
     namespace h5 = common::h5;
-    const flux::Fields& x = r.scene.cells;
+    const scenes::Fields& x = r.scene.cells;
     h5::dataset(f, "z", x.z, "m");
     h5::dataset(f, "c", c, "1 (relative)");
     h5::dataset(f, "c_steady", r.c_steady, "1 (relative)");
@@ -455,7 +414,7 @@ void predict(const PredictOptions& o) {
   const laws::LawSet laws = s.laws_file.empty() ? laws::default_law_set() : laws::load_law_set(s.laws_file);
   Run r;
   try {
-    r.scene = flux::build_scene(s.spec, laws);
+    r.scene = scenes::build_scene(s.spec, laws);
   } catch (const laws::OutOfRangeError& e) {
     throw laws::OutOfRangeError(s.file + ": " + e.what() +
                                 (s.spec.policy == laws::OutOfRange::error

@@ -1,7 +1,7 @@
 #pragma once
 // Work–precision and spatial-convergence bench of the transient back ends
-// (header-only so that cli/bench_solvers.cpp can include it without a new
-// target). What it measures, for every back end × scene × N × tolerance:
+// (header-only; target segflux_bench_solvers, used by cli/bench_solvers.cpp and
+// tests/solvers). What it measures, for every back end × scene × N × tolerance:
 //
 //   kind "long":  t_end = scene.t_long (≥ 40 relaxation times): error against
 //                 the steady state of the same discretisation (solve_steady,
@@ -24,13 +24,13 @@
 //                 pressure falls); rise to the surface. Steady c ∝ e^Q; its
 //                 cell averages by 16-point Gauss–Legendre per cell (exact to
 //                 round-off), and the SG steady state is 2nd order here.
-//   plane-shear   uniform layer: w = q, D = 1 (w/D constant: the SG steady
+//   plane_shear   uniform layer: w = q, D = 1 (w/D constant: the SG steady
 //                 state equals the exact cell averages, error ~1e-16)
-//   vertical-chute plug |z − ½| < 0.2 (γ̇ = 0), γ̇ ∝ distance to it outside:
+//   vertical_chute plug |z − ½| < 0.2 (γ̇ = 0), γ̇ ∝ distance to it outside:
 //                 s = max(0, |z − ½| − 0.2)/0.3, D = s, w = q s sign(z − ½): to the walls
-//                 (w/D = ±q per region: exact steady state as for plane-shear)
-// with q = 10. Real scenes: cli/bench_solvers.cpp builds Scenes from
-// flux::build_scene (--scenes flux); without an analytic profile the steady
+//                 (w/D = ±q per region: exact steady state as for plane_shear)
+// with q = 10, named like the scenes:: types they mimic. Real scenes:
+// cli/bench_solvers.cpp builds Scenes from scenes::build_scene (--scenes flux); without an analytic profile the steady
 // convergence column uses the SG steady state on the reference grid.
 //
 // relaxation_time(p): 1/(π² D̄/L² + w̄²/(4D̄)) with D̄, w̄ the face means — the
@@ -126,7 +126,7 @@ inline std::vector<Scene> synthetic_scenes(double q = 10.0) {
                                      [](double z) { return std::sqrt(1.0 - z); });
                },
                5.0, 0.05, [Qc](const Problem& p) { return averages_of_exp(p, Qc); }});
-  s.push_back({"plane-shear",
+  s.push_back({"plane_shear",
                [q](std::size_t n) { return problem_from(n, [q](double) { return q; }, [](double) { return 1.0; }); },
                2.0, 0.02,
                [q](const Problem& p) {
@@ -135,7 +135,7 @@ inline std::vector<Scene> synthetic_scenes(double q = 10.0) {
                  return c;
                }});
   auto sh = [](double z) { return std::max(0.0, std::fabs(z - 0.5) - 0.2) / 0.3; };
-  s.push_back({"vertical-chute",
+  s.push_back({"vertical_chute",
                [q, sh](std::size_t n) {
                  return problem_from(n, [q, sh](double z) { return (z < 0.5 ? -q : q) * sh(z); }, sh);
                },
@@ -161,6 +161,7 @@ inline double relaxation_time(const Problem& p) {
   return 1.0 / (M_PI * M_PI * Dm / (L * L) + wm * wm / (4 * Dm));
 }
 
+/// Σ|a − b| h / Σ|b| h over p's cells (relative L1, the norm for a concentration).
 inline double rel_l1(const Problem& p, const std::vector<double>& a, const std::vector<double>& b) {
   double num = 0, den = 0;
   for (std::size_t i = 0; i < a.size(); ++i) {

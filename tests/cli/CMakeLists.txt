@@ -5,26 +5,51 @@ add_executable(make_law_file make_law_file.cpp)
 target_link_libraries(make_law_file PRIVATE segflux::laws segflux_warnings)
 add_executable(check_profile check_profile.cpp)
 target_link_libraries(check_profile PRIVATE segflux_warnings)
+# check_answer: a run's key numbers against its committed answer file (*.answer.toml).
+add_executable(check_answer check_answer.cpp)
+target_link_libraries(check_answer PRIVATE tomlplusplus::tomlplusplus segflux_warnings)
+target_compile_definitions(check_answer PRIVATE SEGFLUX_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+set(SEGFLUX_CHECK_ANSWER $<TARGET_FILE:check_answer> CACHE INTERNAL "")
+
+# Answer files: every test labelled `answer` compares its run with a committed
+# *.answer.toml (check_answer.cpp). After a full build, either command rewrites
+# them all from the current code (then review and commit the diff):
+#   cmake --build build --target regenerate_answers
+#   SEGFLUX_REGENERATE=1 ctest --test-dir build -L answer
+add_custom_target(regenerate_answers
+  COMMAND ${CMAKE_COMMAND} -E env SEGFLUX_REGENERATE=1
+          ${CMAKE_CTEST_COMMAND} --test-dir ${PROJECT_BINARY_DIR} -L answer --output-on-failure
+  USES_TERMINAL
+  COMMENT "Rewriting every *.answer.toml from a run of the current build")
+add_dependencies(regenerate_answers segflux check_answer check_profile make_law_file)
 
 set(SEGFLUX_RUN_CASE ${CMAKE_CURRENT_SOURCE_DIR}/run_case.cmake CACHE INTERNAL "")
 set(SCENES ${CMAKE_CURRENT_SOURCE_DIR}/scenes)
 
 # segflux_cli_case(<name> <label> RC <0|nonzero> ARGS <a|b|c> [REGEX re] [NO_FILE f]
-#                  [HAS_FILES a|b] [THEN exe|args] [FIXTURE name] [CMD exe])
+#                  [HAS_FILES a|b] [THEN exe|args] [FIXTURE name] [CMD exe]
+#                  [ANSWER file.answer.toml|input|...])
+# ANSWER: check_answer compares the run's inputs (relative to the work directory,
+# e.g. out/summary.toml|profile=out/profile.csv) with the answer file; the test
+# gets the label `answer` too.
 function(segflux_cli_case name label)
-  cmake_parse_arguments(C "" "RC;ARGS;REGEX;NO_FILE;HAS_FILES;THEN;FIXTURE;CMD" "" ${ARGN})
+  cmake_parse_arguments(C "" "RC;ARGS;REGEX;NO_FILE;HAS_FILES;THEN;FIXTURE;CMD;ANSWER" "" ${ARGN})
   if(NOT C_CMD)
     set(C_CMD $<TARGET_FILE:segflux>)
   endif()
   set(defs -DCMD=${C_CMD} -DARGS=${C_ARGS} -DEXPECT_RC=${C_RC}
            -DWORKDIR=${CMAKE_CURRENT_BINARY_DIR}/work/${name})
-  foreach(k REGEX NO_FILE HAS_FILES THEN)
+  foreach(k REGEX NO_FILE HAS_FILES THEN ANSWER)
     if(DEFINED C_${k})
       list(APPEND defs "-D${k}=${C_${k}}")
     endif()
   endforeach()
+  if(DEFINED C_ANSWER)
+    list(APPEND defs -DCHECK_ANSWER=${SEGFLUX_CHECK_ANSWER})
+    set(label "${label};answer")
+  endif()
   add_test(NAME ${name} COMMAND ${CMAKE_COMMAND} ${defs} -P ${SEGFLUX_RUN_CASE})
-  set_tests_properties(${name} PROPERTIES LABELS ${label})
+  set_tests_properties(${name} PROPERTIES LABELS "${label}")
   if(C_FIXTURE)
     set_tests_properties(${name} PROPERTIES FIXTURES_REQUIRED ${C_FIXTURE})
   endif()
@@ -39,7 +64,8 @@ set_tests_properties(cli.make_law_file_without_G PROPERTIES LABELS unit FIXTURES
 segflux_cli_case(cli.predict_default unit RC 0 ARGS predict
   REGEX "scene 'default: paper cell.*\\(plane_shear\\), 200 cells.*laws: built-in \\(laws/data/default_laws\\.h5\\): campaign .*paper\\.toml.*steady: c_bottom = [0-9.e+-]+, c_top = [0-9.e+-]+"
   HAS_FILES segflux-out/profile.csv|segflux-out/profile.h5|segflux-out/summary.toml
-  THEN $<TARGET_FILE:check_profile>|segflux-out/profile.csv|top)
+  THEN $<TARGET_FILE:check_profile>|segflux-out/profile.csv|top
+  ANSWER ${CMAKE_CURRENT_SOURCE_DIR}/predict_default.answer.toml|segflux-out/summary.toml|profile=segflux-out/profile.csv)
 segflux_cli_case(cli.predict_transient unit RC 0 ARGS predict|-o|out|--transient|2|--method|implicit
   REGEX "transient \\(implicit, t = 2 s\\): c_bottom = .*steps = [1-9][0-9]*"
   HAS_FILES out/profile.csv|out/profile.h5|out/summary.toml)

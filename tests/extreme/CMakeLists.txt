@@ -2,7 +2,7 @@
 # (the solver-only extremes are in tests/solvers/test_extreme.cpp).
 segflux_add_gtest(test_extreme_scenes unit
   SOURCES test_extreme_scenes.cpp
-  LIBS segflux::flux segflux::solvers)
+  LIBS segflux::scenes segflux::solvers segflux_bench_solvers)
 
 # `segflux bench dem --quick` end to end (issue 4; needs the segflux executable).
 if(TARGET segflux)

@@ -1,5 +1,5 @@
 // Issue 4's stiff and extreme cases through the whole pipeline: a scene
-// (flux::build_scene) evaluates the laws (laws::LawSet, eq. 3.3 + drag +
+// (scenes::build_scene) evaluates the laws (laws::LawSet, eq. 3.3 + drag +
 // diffusivity) into a solvers::Problem, which the steady and transient solvers
 // then solve. The solver-only extremes (synthetic w, D) are in
 // tests/solvers/test_extreme.cpp; here every w and D comes from a real scene.
@@ -26,12 +26,14 @@
 #include <string>
 #include <vector>
 
-#include "segflux/flux/scene.hpp"
 #include "segflux/laws/law_set.hpp"
+#include "segflux/scenes/scene.hpp"
 #include "segflux/solvers/steady.hpp"
 #include "segflux/solvers/transient.hpp"
+#include "work_precision.hpp"
 
-namespace flux = segflux::flux;
+namespace bench = segflux::bench;
+namespace scenes = segflux::scenes;
 namespace laws = segflux::laws;
 namespace solvers = segflux::solvers;
 
@@ -46,7 +48,7 @@ double G4(double mu) { return -(2.0 + 5.5 * std::exp(-(mu - kMuC) / 0.076)); }
 double area(double dc) { return std::numbers::pi * dc * dc / 4.0; }
 
 // w/D × Δ from local state (DESIGN.md "Segregation velocity and flux").
-double pe_formula(const flux::Grain& g, double F, double G, double mu, double P, double dPdz, double dabstau_dz,
+double pe_formula(const scenes::Grain& g, double F, double G, double mu, double P, double dPdz, double dabstau_dz,
                   double gz, double dz) {
   const double A = area(g.dc);
   const double F_net = -A * (F * dPdz + G * dabstau_dz) + g.rho * A * gz;
@@ -66,16 +68,6 @@ std::vector<double> centre_gaps(const solvers::Problem& p) {
   std::vector<double> g(zc.size() - 1);
   for (std::size_t j = 0; j < g.size(); ++j) g[j] = zc[j + 1] - zc[j];
   return g;
-}
-
-double rel_l1(const solvers::Problem& p, const std::vector<double>& a, const std::vector<double>& b) {
-  const std::vector<double> h = p.widths();
-  double num = 0, den = 0;
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    num += std::fabs(a[i] - b[i]) * h[i];
-    den += std::fabs(b[i]) * h[i];
-  }
-  return num / den;
 }
 
 // No NaN, c ≥ 0, mass of c equal to m0 to 1e-12 relative (computed here, not
@@ -140,7 +132,7 @@ void expect_transient_reaches_steady(const solvers::Problem& p, const std::vecto
   ASSERT_FALSE(o.refused) << what << " " << m << ": " << o.message;
   expect_sane(p, o.r.c, solvers::mass(p, c0), what + " " + m);
   const solvers::SteadyResult s = solvers::solve_steady(p, c0);
-  EXPECT_LT(rel_l1(p, o.r.c, s.c), tol) << what << " " << m;
+  EXPECT_LT(bench::rel_l1(p, o.r.c, s.c), tol) << what << " " << m;
 }
 
 double max_of(const std::vector<double>& v) { return *std::max_element(v.begin(), v.end()); }
@@ -151,10 +143,10 @@ double min_positive(const std::vector<double>& v) {
   return m;
 }
 
-flux::SceneSpec chute_spec(double eps, int cells) {
-  flux::SceneSpec s;
+scenes::SceneSpec chute_spec(double eps, int cells) {
+  scenes::SceneSpec s;
   s.name = "chute";
-  flux::Chute c;
+  scenes::Chute c;
   c.theta_deg = std::atan(kMuC * (1.0 + eps)) * 180.0 / std::numbers::pi;
   s.params = c;
   s.cells = cells;
@@ -164,13 +156,13 @@ flux::SceneSpec chute_spec(double eps, int cells) {
 // Analytic chute (DESIGN.md "Scenes"): μ = tanθ, I = (μ − μ_c)/b, φ = φ_c − a_φ I,
 // P = ρφ g cosθ (h − z); ∂P/∂z = −ρφ g cosθ, ∂|τ|/∂z = μ ∂P/∂z, g_z = −g cosθ, so
 // w/D = K/(h − z), K = (π d_c²/4)[φ(F + Gμ) − 1] / (C_d a μ φ d²): c ∝ (h − z)^(−K).
-std::vector<double> chute_pe_analytic(const flux::SceneSpec& spec, const solvers::Problem& p) {
-  const auto& c = std::get<flux::Chute>(spec.params);
+std::vector<double> chute_pe_analytic(const scenes::SceneSpec& spec, const solvers::Problem& p) {
+  const auto& c = std::get<scenes::Chute>(spec.params);
   const laws::Rheology rh;  // the built-in linear rheology (rheology.hpp)
   const double th = c.theta_deg * std::numbers::pi / 180.0;
   const double mu = std::tan(th);
   const double phi = rh.phi_c - rh.a_phi * (mu - rh.mu_c) / rh.b;
-  const flux::Grain& g = spec.grain;
+  const scenes::Grain& g = spec.grain;
   const std::vector<double> dz = centre_gaps(p);
   std::vector<double> pe(dz.size());
   for (std::size_t j = 0; j < pe.size(); ++j) {
@@ -183,9 +175,9 @@ std::vector<double> chute_pe_analytic(const flux::SceneSpec& spec, const solvers
 }
 
 // Plane shear with vertical gravity: ∂|τ|/∂z = 0, ∂P/∂z = ρφ g_z at each face.
-std::vector<double> plane_shear_pe(const flux::SceneSpec& spec, const flux::SceneResult& r,
+std::vector<double> plane_shear_pe(const scenes::SceneSpec& spec, const scenes::SceneResult& r,
                                    double (*F)(double mu, double R)) {
-  const auto& ps = std::get<flux::PlaneShear>(spec.params);
+  const auto& ps = std::get<scenes::PlaneShear>(spec.params);
   const std::vector<double> dz = centre_gaps(r.problem);
   std::vector<double> pe(dz.size());
   for (std::size_t j = 0; j < pe.size(); ++j) {
@@ -206,8 +198,8 @@ double F4_of(double mu, double) { return F4(mu); }
 TEST(ExtremeScene, ChuteApproachingMuC) {
   for (double eps : {1e-2, 1e-4, 1e-6, 1e-8}) {
     const std::string what = "chute eps = " + std::to_string(eps);
-    const flux::SceneSpec spec = chute_spec(eps, 200);
-    const flux::SceneResult r = flux::build_scene(spec, laws::paper_law_set());
+    const scenes::SceneSpec spec = chute_spec(eps, 200);
+    const scenes::SceneResult r = scenes::build_scene(spec, laws::paper_law_set());
     const solvers::Problem& p = r.problem;
     const std::vector<double> pe = chute_pe_analytic(spec, p), got = face_pe(p);
     for (std::size_t j = 0; j < pe.size(); ++j) EXPECT_NEAR(got[j], pe[j], 1e-6 * std::fabs(pe[j])) << what << " face " << j;
@@ -228,9 +220,9 @@ TEST(ExtremeScene, ChuteApproachingMuC) {
 // plug cell), then below it, where a plug (γ̇ = D = w = 0) covers the bottom.
 // Pe against the formula with F from the paper wherever the grid flows.
 namespace {
-flux::SceneSpec plane_shear_spec(double V, int cells) {
-  flux::SceneSpec spec;
-  flux::PlaneShear ps;
+scenes::SceneSpec plane_shear_spec(double V, int cells) {
+  scenes::SceneSpec spec;
+  scenes::PlaneShear ps;
   ps.V = V;
   spec.params = ps;
   spec.cells = cells;
@@ -241,7 +233,7 @@ flux::SceneSpec plane_shear_spec(double V, int cells) {
 TEST(ExtremeScene, PlaneShearBottomApproachingPlug) {
   double lo = 0.5, hi = 2.5;  // plug at lo, none at hi (checked)
   auto plugged = [](double V) {
-    return flux::build_scene(plane_shear_spec(V, 200), laws::paper_law_set()).diagnostic("plug_cells") > 0;
+    return scenes::build_scene(plane_shear_spec(V, 200), laws::paper_law_set()).diagnostic("plug_cells") > 0;
   };
   ASSERT_TRUE(plugged(lo));
   ASSERT_FALSE(plugged(hi));
@@ -250,8 +242,8 @@ TEST(ExtremeScene, PlaneShearBottomApproachingPlug) {
   for (double eta : {1e-1, 1e-3, 1e-6, 1e-9, -0.3}) {
     const double V = hi * (1.0 + eta);
     const std::string what = "plane shear V = V_c(1 + " + std::to_string(eta) + ")";
-    const flux::SceneSpec spec = plane_shear_spec(V, 200);
-    const flux::SceneResult r = flux::build_scene(spec, laws::paper_law_set());
+    const scenes::SceneSpec spec = plane_shear_spec(V, 200);
+    const scenes::SceneResult r = scenes::build_scene(spec, laws::paper_law_set());
     const double mu_min = *std::min_element(r.cells.mu.begin(), r.cells.mu.end());
     const solvers::Problem& p = r.problem;
     if (eta > 0) {
@@ -294,8 +286,8 @@ TEST(ExtremeScene, PlaneShearBottomApproachingPlug) {
 // calibrated range; under clamp it runs with the edge values F(μ_c), G(μ_c).
 // A chute with tanθ < μ_c does not flow at all: an error under both policies.
 namespace {
-flux::UserProfile linear_profile(double mu_bottom, double mu_top) {
-  flux::UserProfile u;
+scenes::UserProfile linear_profile(double mu_bottom, double mu_top) {
+  scenes::UserProfile u;
   u.source = "extreme-mu-profile";
   for (int k = 0; k <= 40; ++k) {
     const double z = 0.04 * k / 40.0, s = z / 0.04;
@@ -312,12 +304,12 @@ flux::UserProfile linear_profile(double mu_bottom, double mu_top) {
 }  // namespace
 
 TEST(ExtremeScene, MuBelowMuCUnderEachPolicy) {
-  flux::SceneSpec spec;
+  scenes::SceneSpec spec;
   spec.params = linear_profile(0.25, 0.60);
   spec.cells = 40;
   spec.policy = laws::OutOfRange::error;
   try {
-    (void)flux::build_scene(spec, laws::paper_law_set());
+    (void)scenes::build_scene(spec, laws::paper_law_set());
     ADD_FAILURE() << "mu = 0.25 < mu_c accepted under policy 'error'";
   } catch (const laws::OutOfRangeError& e) {
     const std::string msg = e.what();
@@ -326,7 +318,7 @@ TEST(ExtremeScene, MuBelowMuCUnderEachPolicy) {
     EXPECT_NE(msg.find("z = "), std::string::npos) << msg;
   }
   spec.policy = laws::OutOfRange::clamp;
-  const flux::SceneResult r = flux::build_scene(spec, laws::paper_law_set());
+  const scenes::SceneResult r = scenes::build_scene(spec, laws::paper_law_set());
   const double A = area(spec.grain.dc);
   int below = 0, above = 0;
   for (std::size_t i = 0; i < r.cells.size(); ++i) {
@@ -350,10 +342,10 @@ TEST(ExtremeScene, MuBelowMuCUnderEachPolicy) {
   for (const std::string m : {"implicit", "cvode"}) expect_transient_reaches_steady(p, c0, m, t_end, 1e-6, "clamped");
 
   for (auto policy : {laws::OutOfRange::error, laws::OutOfRange::clamp}) {
-    flux::SceneSpec c = chute_spec(-1e-3, 20);
+    scenes::SceneSpec c = chute_spec(-1e-3, 20);
     c.policy = policy;
     try {
-      (void)flux::build_scene(c, laws::paper_law_set());
+      (void)scenes::build_scene(c, laws::paper_law_set());
       ADD_FAILURE() << "chute with tan(theta) < mu_c accepted";
     } catch (const std::invalid_argument& e) {
       const std::string msg = e.what();
@@ -405,9 +397,9 @@ TEST(ExtremeScene, SizeRatioEdgesAndReversal) {
   const laws::LawSet L = synthetic_ratio_laws();
   for (double R : {0.5, 3.0, 10.0}) {
     const std::string what = "R = " + std::to_string(R);
-    flux::SceneSpec spec = plane_shear_spec(2.5, 200);
+    scenes::SceneSpec spec = plane_shear_spec(2.5, 200);
     spec.grain.dc = R * spec.grain.d;
-    const flux::SceneResult r = flux::build_scene(spec, L);
+    const scenes::SceneResult r = scenes::build_scene(spec, L);
     const solvers::Problem& p = r.problem;
     const std::vector<double> pe = plane_shear_pe(spec, r, F_syn), got = face_pe(p);
     for (std::size_t j = 0; j < pe.size(); ++j) {
@@ -426,10 +418,10 @@ TEST(ExtremeScene, SizeRatioEdgesAndReversal) {
   }
   // Beyond the edges: an error naming R and the calibrated ratios, or the edge row under clamp.
   for (double R : {0.4, 12.0}) {
-    flux::SceneSpec spec = plane_shear_spec(2.5, 50);
+    scenes::SceneSpec spec = plane_shear_spec(2.5, 50);
     spec.grain.dc = R * spec.grain.d;
     try {
-      (void)flux::build_scene(spec, L);
+      (void)scenes::build_scene(spec, L);
       ADD_FAILURE() << "R = " << R << " accepted under policy 'error'";
     } catch (const laws::OutOfRangeError& e) {
       const std::string msg = e.what();
@@ -437,7 +429,7 @@ TEST(ExtremeScene, SizeRatioEdgesAndReversal) {
       EXPECT_NE(msg.find("[0.5, 10]"), std::string::npos) << msg;
     }
     spec.policy = laws::OutOfRange::clamp;
-    const flux::SceneResult r = flux::build_scene(spec, L);
+    const scenes::SceneResult r = scenes::build_scene(spec, L);
     const double A = area(spec.grain.dc), edge = R < 1 ? 0.5 : 10.0;
     for (std::size_t i = 0; i < r.cells.size(); ++i) {
       const double F = r.cells.F_pressure[i] / (-A * r.cells.dPdz[i]);
@@ -471,13 +463,13 @@ TEST(ExtremeScene, HugePecletThroughAScene) {
   };
   for (const Case k : {Case{100, 1e6, false}, Case{4, 1e8, true}}) {
     const std::string what = std::string(k.per_cell ? "Pe per cell " : "Pe across ") + std::to_string(k.target);
-    const flux::SceneSpec spec = plane_shear_spec(2.5, k.cells);
-    const flux::SceneResult base = flux::build_scene(spec, laws::paper_law_set());
+    const scenes::SceneSpec spec = plane_shear_spec(2.5, k.cells);
+    const scenes::SceneResult base = scenes::build_scene(spec, laws::paper_law_set());
     const std::vector<double> pe0 = face_pe(base.problem);
     double sum0 = 0;
     for (double v : pe0) sum0 += v;
     const double scale = (k.per_cell ? max_of(pe0) : sum0) / k.target;
-    const flux::SceneResult r = flux::build_scene(spec, with_diffusivity(laws::kProvisionalDiffusivityA * scale));
+    const scenes::SceneResult r = scenes::build_scene(spec, with_diffusivity(laws::kProvisionalDiffusivityA * scale));
     const solvers::Problem& p = r.problem;
     const std::vector<double> got = face_pe(p);
     double sum = 0;
@@ -506,7 +498,7 @@ TEST(ExtremeScene, HugePecletThroughAScene) {
       }
       expect_sane(p, o.r.c, m0, what + " " + m);
       EXPECT_NEAR(o.r.c.back() * top / m0, 1.0, 1e-8) << what << " " << m;
-      EXPECT_LT(rel_l1(p, o.r.c, s.c), 1e-8) << what << " " << m;
+      EXPECT_LT(bench::rel_l1(p, o.r.c, s.c), 1e-8) << what << " " << m;
     }
   }
 }
@@ -516,11 +508,11 @@ TEST(ExtremeScene, HugePecletThroughAScene) {
 // grains go to the walls. Each flowing region keeps its initial mass, the plug
 // cells keep c0 exactly; Pe against the formula with G from the paper.
 TEST(ExtremeScene, VerticalChutePlug) {
-  flux::SceneSpec spec;
-  spec.params = flux::VerticalChute{};
+  scenes::SceneSpec spec;
+  spec.params = scenes::VerticalChute{};
   spec.cells = 120;
-  const flux::SceneResult r = flux::build_scene(spec, laws::paper_law_set());
-  const auto& vc = std::get<flux::VerticalChute>(spec.params);
+  const scenes::SceneResult r = scenes::build_scene(spec, laws::paper_law_set());
+  const auto& vc = std::get<scenes::VerticalChute>(spec.params);
   const solvers::Problem& p = r.problem;
   const std::size_t nf = p.w.size();
   EXPECT_GT(r.diagnostic("plug_cells"), 10);
@@ -557,7 +549,7 @@ TEST(ExtremeScene, VerticalChutePlug) {
     const Outcome o = run(p, c0, m, t_end);
     ASSERT_FALSE(o.refused) << m << ": " << o.message;
     expect_sane(p, o.r.c, solvers::mass(p, c0), "silo " + m);
-    EXPECT_LT(rel_l1(p, o.r.c, s.c), 1e-6) << m;
+    EXPECT_LT(bench::rel_l1(p, o.r.c, s.c), 1e-6) << m;
     // Mass of the region next to the wall z = 0 (cells 0..first), computed from c0 here.
     const std::vector<double> h = p.widths();
     double m_left0 = 0, m_left = 0;
@@ -578,8 +570,8 @@ TEST(ExtremeScene, VerticalChutePlug) {
 // (ii) τ steps (μ 0.35 → 0.45): a spike of ∂|τ|/∂z one node wide; away from it
 //     Pe follows the formula on each side, and both transients reach the steady state.
 namespace {
-flux::UserProfile step_profile(double gd_lo, double gd_hi, double mu_lo, double mu_hi) {
-  flux::UserProfile u;
+scenes::UserProfile step_profile(double gd_lo, double gd_hi, double mu_lo, double mu_hi) {
+  scenes::UserProfile u;
   u.source = "extreme-step-profile";
   for (int k = 0; k <= 200; ++k) {
     const double z = 0.05 * k / 200.0, P = 3000.0 - 40000.0 * z;
@@ -596,12 +588,12 @@ flux::UserProfile step_profile(double gd_lo, double gd_hi, double mu_lo, double 
 }  // namespace
 
 TEST(ExtremeScene, CoefficientJumps) {
-  flux::SceneSpec spec;
+  scenes::SceneSpec spec;
   spec.cells = 150;
   spec.params = step_profile(1.0, 100.0, 0.4, 0.4);
-  const flux::SceneResult jump = flux::build_scene(spec, laws::paper_law_set());
+  const scenes::SceneResult jump = scenes::build_scene(spec, laws::paper_law_set());
   spec.params = step_profile(1.0, 1.0, 0.4, 0.4);
-  const flux::SceneResult flat = flux::build_scene(spec, laws::paper_law_set());
+  const scenes::SceneResult flat = scenes::build_scene(spec, laws::paper_law_set());
   const solvers::Problem& p = jump.problem;
   EXPECT_GT(max_of(p.D), 50.0 * min_positive(p.D));
   const std::vector<double> pe = face_pe(p), pe_flat = face_pe(flat.problem), dz = centre_gaps(p);
@@ -615,12 +607,12 @@ TEST(ExtremeScene, CoefficientJumps) {
   for (double z : p.centres()) c0.push_back(1.0 + 0.5 * std::cos(120.0 * z));
   const solvers::SteadyResult s = solvers::solve_steady(p, c0), sf = solvers::solve_steady(flat.problem, c0);
   expect_sane(p, s.c, solvers::mass(p, c0), "gammadot jump steady");
-  EXPECT_LT(rel_l1(p, s.c, sf.c), 1e-12);
+  EXPECT_LT(bench::rel_l1(p, s.c, sf.c), 1e-12);
   const double t_end = 1e3 * 0.05 * 0.05 / min_positive(p.D);
   for (const std::string m : {"implicit", "cvode"}) expect_transient_reaches_steady(p, c0, m, t_end, 1e-6, "gammadot jump");
 
   spec.params = step_profile(10.0, 10.0, 0.35, 0.45);
-  const flux::SceneResult tj = flux::build_scene(spec, laws::paper_law_set());
+  const scenes::SceneResult tj = scenes::build_scene(spec, laws::paper_law_set());
   const solvers::Problem& q = tj.problem;
   const std::vector<double> pq = face_pe(q);
   double spike = 0;
@@ -649,8 +641,8 @@ TEST(ExtremeScene, CoefficientJumps) {
 TEST(ExtremeScene, CoarseAndFineGrids) {
   for (int n : {4, 100000}) {
     const std::string what = "chute N = " + std::to_string(n);
-    const flux::SceneSpec spec = chute_spec(0.2, n);
-    const flux::SceneResult r = flux::build_scene(spec, laws::paper_law_set());
+    const scenes::SceneSpec spec = chute_spec(0.2, n);
+    const scenes::SceneResult r = scenes::build_scene(spec, laws::paper_law_set());
     const solvers::Problem& p = r.problem;
     const std::vector<double> pe = chute_pe_analytic(spec, p), got = face_pe(p);
     for (std::size_t j = 0; j < pe.size(); ++j) ASSERT_NEAR(got[j], pe[j], 1e-6 * std::fabs(pe[j])) << what << " face " << j;
@@ -670,7 +662,7 @@ TEST(ExtremeScene, CoarseAndFineGrids) {
           continue;
         }
         expect_sane(p, o.r.c, m0, what + " " + m);
-        EXPECT_LT(rel_l1(p, o.r.c, s.c), 1e-6) << what << " " << m;
+        EXPECT_LT(bench::rel_l1(p, o.r.c, s.c), 1e-6) << what << " " << m;
       }
       continue;
     }
@@ -681,8 +673,8 @@ TEST(ExtremeScene, CoarseAndFineGrids) {
       expect_sane(p, o.r.c, m0, what + " " + m);
       answers.push_back(o.r.c);
     }
-    EXPECT_LT(rel_l1(p, answers[0], answers[1]), 100 * 1e-6) << what;
-    EXPECT_GT(rel_l1(p, answers[0], c0), 1e-2) << what;
+    EXPECT_LT(bench::rel_l1(p, answers[0], answers[1]), 100 * 1e-6) << what;
+    EXPECT_GT(bench::rel_l1(p, answers[0], c0), 1e-2) << what;
   }
 }
 
@@ -690,8 +682,8 @@ TEST(ExtremeScene, CoarseAndFineGrids) {
 // state: Δt ≤ Δz²/(2D) needs ~1e8 steps): it must refuse fast with a message
 // naming the limit and suggesting "implicit", or finish with the right answer.
 TEST(ExtremeScene, ExplicitMethodOnAStiffScene) {
-  const flux::SceneSpec spec = chute_spec(1e-2, 400);
-  const solvers::Problem p = flux::build_scene(spec, laws::paper_law_set()).problem;
+  const scenes::SceneSpec spec = chute_spec(1e-2, 400);
+  const solvers::Problem p = scenes::build_scene(spec, laws::paper_law_set()).problem;
   const std::vector<double> c0(p.cells(), 1.0);
   const double t_end = 1e3 * 0.03 * 0.03 / min_positive(p.D);
   for (const std::string m : {"dopri5", "arkode-imex"}) {
@@ -704,7 +696,7 @@ TEST(ExtremeScene, ExplicitMethodOnAStiffScene) {
       continue;
     }
     expect_sane(p, o.r.c, solvers::mass(p, c0), m);
-    EXPECT_LT(rel_l1(p, o.r.c, solvers::solve_steady(p, c0).c), 1e-6) << m;
+    EXPECT_LT(bench::rel_l1(p, o.r.c, solvers::solve_steady(p, c0).c), 1e-6) << m;
   }
 }
 

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "segflux/solvers/problem.hpp"
+#include "work_precision.hpp"
 
 namespace segflux::solvers::test {
 
@@ -29,16 +30,8 @@ inline Problem make_problem(std::vector<double> faces, const std::function<doubl
   return p;
 }
 
-/// Σ|a − b| h / Σ|b| h (relative L1, the norm for a concentration).
-inline double rel_l1(const Problem& p, const std::vector<double>& a, const std::vector<double>& b) {
-  double num = 0, den = 0;
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    const double h = p.faces[i + 1] - p.faces[i];
-    num += std::fabs(a[i] - b[i]) * h;
-    den += std::fabs(b[i]) * h;
-  }
-  return num / den;
-}
+/// Σ|a − b| h / Σ|b| h (relative L1): the bench's, one definition for both.
+using bench::rel_l1;
 
 /// max_i |a_i − b_i| / max_i |b_i|
 inline double rel_max(const std::vector<double>& a, const std::vector<double>& b) {

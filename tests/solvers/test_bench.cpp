@@ -10,7 +10,7 @@
 #include <sstream>
 #include <string>
 
-#include "../../bench/solvers/work_precision.hpp"
+#include "work_precision.hpp"
 
 namespace fs = std::filesystem;
 

@@ -20,7 +20,7 @@
 
 #include "mechanics.hpp"
 
-namespace segflux::flux::detail {
+namespace segflux::scenes::detail {
 
 std::string num(double v) {
   std::array<char, 64> buf{};
@@ -144,7 +144,7 @@ void check_grain(const std::string& scene, const Grain& g) {
 
 }  // namespace
 
-Mechanics plane_shear(const PlaneShear& s, const Grain& g, const laws::Rheology& rh, int cells) {
+Mechanics mechanics(const PlaneShear& s, const Grain& g, const laws::Rheology& rh, int cells) {
   const std::string scene = "plane_shear";
   check_grain(scene, g);
   check_positive(scene, "h", s.h);
@@ -233,7 +233,7 @@ Mechanics plane_shear(const PlaneShear& s, const Grain& g, const laws::Rheology&
   return m;
 }
 
-Mechanics chute(const Chute& s, const Grain& g, const laws::Rheology& rh, int cells) {
+Mechanics mechanics(const Chute& s, const Grain& g, const laws::Rheology& rh, int cells) {
   const std::string scene = "chute";
   check_grain(scene, g);
   check_positive(scene, "h", s.h);
@@ -272,7 +272,7 @@ Mechanics chute(const Chute& s, const Grain& g, const laws::Rheology& rh, int ce
   return m;
 }
 
-Mechanics vertical_chute(const VerticalChute& s, const Grain& g, const laws::Rheology& rh, int cells) {
+Mechanics mechanics(const VerticalChute& s, const Grain& g, const laws::Rheology& rh, int cells) {
   const std::string scene = "vertical_chute";
   check_grain(scene, g);
   check_positive(scene, "W", s.W);
@@ -301,4 +301,4 @@ Mechanics vertical_chute(const VerticalChute& s, const Grain& g, const laws::Rhe
   return m;
 }
 
-}  // namespace segflux::flux::detail
+}  // namespace segflux::scenes::detail

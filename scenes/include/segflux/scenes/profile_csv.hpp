@@ -8,12 +8,12 @@
 // opposite sign of tau (γ̇ = du/dz has the sign of τ = σ_xz).
 #include <string>
 
-#include "segflux/flux/scene.hpp"
+#include "segflux/scenes/scene.hpp"
 
-namespace segflux::flux {
+namespace segflux::scenes {
 
 /// Throws std::runtime_error "file:line: ..." (file unreadable, bad header,
 /// wrong number of fields, bad value). The returned profile has gz = 0.
 UserProfile read_profile_csv(const std::string& path);
 
-}  // namespace segflux::flux
+}  // namespace segflux::scenes

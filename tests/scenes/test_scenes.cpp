@@ -17,9 +17,9 @@
 
 #include <boost/math/quadrature/gauss_kronrod.hpp>
 
-#include "segflux/flux/profile_csv.hpp"
-#include "segflux/flux/scene.hpp"
 #include "segflux/laws/law_set.hpp"
+#include "segflux/scenes/profile_csv.hpp"
+#include "segflux/scenes/scene.hpp"
 
 namespace {
 
@@ -40,7 +40,7 @@ double G4(double mu) { return -(2.0 + 5.5 * std::exp(-(mu - 0.28) / 0.076)); }
 constexpr double kCd = 3.0 * kPi, kA = 0.04;
 
 // Segregation velocity by hand: w = F_net γ̇/(C_d μ P), F_net = −A(F P' + G |τ|') + ρ A g_z.
-double w_by_hand(double mu, double P, double gd, double dPdz, double dabstau, double gz, const flux::Grain& g) {
+double w_by_hand(double mu, double P, double gd, double dPdz, double dabstau, double gz, const scenes::Grain& g) {
   const double A = kPi * g.dc * g.dc / 4.0;
   const double Fp = dPdz != 0.0 ? F4(mu) * dPdz : 0.0;
   const double Gs = dabstau != 0.0 ? G4(mu) * dabstau : 0.0;
@@ -52,10 +52,10 @@ void expect_rel(double got, double want, double rel, const std::string& what) {
   EXPECT_LE(std::abs(got - want), rel * std::abs(want)) << what << ": got " << got << ", want " << want;
 }
 
-flux::SceneSpec plane_shear_spec(double gx, double gz, double P0, int cells = 100) {
-  flux::SceneSpec s;
+scenes::SceneSpec plane_shear_spec(double gx, double gz, double P0, int cells = 100) {
+  scenes::SceneSpec s;
   s.name = "test";
-  flux::PlaneShear p;
+  scenes::PlaneShear p;
   p.h = 0.06;
   p.P0 = P0;
   p.V = 2.5;
@@ -68,7 +68,7 @@ flux::SceneSpec plane_shear_spec(double gx, double gz, double P0, int cells = 10
 
 // ∫₀ʰ γ̇ dz for plane shear with vertical gravity and constant φ, by quadrature.
 double flow_vertical(double tau_h, double P0, double gz, double h, double phi, const laws::Rheology& rh,
-                     const flux::Grain& g) {
+                     const scenes::Grain& g) {
   auto P = [&](double z) { return P0 - g.rho * phi * gz * (h - z); };
   auto gd = [&](double z) {
     const double mu = tau_h / P(z);
@@ -85,7 +85,7 @@ TEST(FluxPlaneShear, VerticalGravityFieldsMatchHandFormulas) {
   const laws::LawSet L = constant_phi_laws();
   const double gz = -7.5, P0 = 1600.0, h = 0.06, V = 2.5;
   const auto spec = plane_shear_spec(0.0, gz, P0);
-  const auto r = flux::build_scene(spec, L);
+  const auto r = scenes::build_scene(spec, L);
   const double phi = L.rheology.phi_c, rho = spec.grain.rho;
   const double tau_h = r.diagnostic("tau_top");
   ASSERT_EQ(r.cells.size(), 100u);
@@ -137,7 +137,7 @@ TEST(FluxPlaneShear, VariablePhiIsSelfConsistent) {
   // at each point against the finite difference of the P the scene returns.
   const laws::LawSet& L = laws::paper_law_set();
   const auto spec = plane_shear_spec(0.0, -7.5, 1600.0, 400);
-  const auto r = flux::build_scene(spec, L);
+  const auto r = scenes::build_scene(spec, L);
   for (std::size_t i = 1; i + 1 < r.cells.size(); ++i) {
     const double I = r.cells.I[i];
     expect_rel(r.cells.phi[i], L.rheology.phi(I), 1e-12, "phi = phi(I)");
@@ -155,7 +155,7 @@ TEST(FluxPlaneShear, JopRheologyReachesV) {
   L.rheology.mu_2 = 0.6;
   L.rheology.I_0 = 0.3;
   const auto spec = plane_shear_spec(0.0, -7.5, 1600.0, 100);
-  const auto r = flux::build_scene(spec, L);
+  const auto r = scenes::build_scene(spec, L);
   EXPECT_LE(r.diagnostic("velocity_residual"), 1e-10);
   for (std::size_t i = 0; i < r.cells.size(); ++i) {
     const double mu = r.cells.mu[i];
@@ -167,15 +167,15 @@ TEST(FluxPlaneShear, JopRheologyReachesV) {
   // finite I is still reachable (I → ∞ as μ → μ_2): V = 40 m/s must not throw a
   // domain error, only leave the calibrated range of the tables (I > 0.25).
   auto fast = spec;
-  std::get<flux::PlaneShear>(fast.params).V = 40.0;
-  EXPECT_THROW(flux::build_scene(fast, L), laws::OutOfRangeError);
+  std::get<scenes::PlaneShear>(fast.params).V = 40.0;
+  EXPECT_THROW(scenes::build_scene(fast, L), laws::OutOfRangeError);
 }
 
 TEST(FluxPlaneShear, HorizontalGravityLinearShearStressAndTopPlug) {
   const laws::LawSet L = constant_phi_laws();
   const double gx = 7.5, P0 = 4500.0, h = 0.06;
   const auto spec = plane_shear_spec(gx, 0.0, P0);
-  const auto r = flux::build_scene(spec, L);
+  const auto r = scenes::build_scene(spec, L);
   const double phi = L.rheology.phi_c, rho = spec.grain.rho, tau_h = r.diagnostic("tau_top");
   int plug = 0;
   for (std::size_t i = 0; i < r.cells.size(); ++i) {
@@ -208,7 +208,7 @@ TEST(FluxSignConventions, MomentumBalanceAndForceDirections) {
   // Gravity towards −z: P decreases upwards to P₀ at the top plate; V > 0 gives τ > 0, γ̇ > 0;
   // large grains (R = 4) are pushed up (F_seg > 0, towards low pressure).
   {
-    const auto r = flux::build_scene(plane_shear_spec(0.0, -7.5, 1600.0), L);
+    const auto r = scenes::build_scene(plane_shear_spec(0.0, -7.5, 1600.0), L);
     for (std::size_t i = 0; i < r.cells.size(); ++i) {
       EXPECT_LT(r.cells.dPdz[i], 0.0);
       EXPECT_GT(r.cells.tau[i], 0.0);
@@ -223,8 +223,8 @@ TEST(FluxSignConventions, MomentumBalanceAndForceDirections) {
   // g_x > 0: dτ/dz = −ρφ g_x < 0; g_x < 0: dτ/dz > 0 and |τ| grows upwards, so
   // F_seg points up. Reversing g_x and V together mirrors τ: same |τ|, same force.
   {
-    const auto a = flux::build_scene(plane_shear_spec(5.0, 0.0, 4500.0), L);
-    const auto b = flux::build_scene(plane_shear_spec(-5.0, 0.0, 4500.0), L);
+    const auto a = scenes::build_scene(plane_shear_spec(5.0, 0.0, 4500.0), L);
+    const auto b = scenes::build_scene(plane_shear_spec(-5.0, 0.0, 4500.0), L);
     for (std::size_t i = 0; i < a.cells.size(); ++i) {
       expect_rel(a.cells.dabstau_dz[i], -2500 * 0.82 * 5.0, 1e-12, "g_x > 0: dtau/dz");
       if (a.cells.gammadot[i] > 0) {
@@ -246,14 +246,14 @@ TEST(FluxSignConventions, MomentumBalanceAndForceDirections) {
 
 TEST(FluxChute, BagnoldProfile) {
   const laws::LawSet& L = laws::paper_law_set();
-  flux::SceneSpec s;
-  flux::Chute c;
+  scenes::SceneSpec s;
+  scenes::Chute c;
   c.h = 0.03;
   c.theta_deg = 22.0;
   c.g = 9.81;
   s.params = c;
   s.cells = 60;
-  const auto r = flux::build_scene(s, L);
+  const auto r = scenes::build_scene(s, L);
   const double th = 22.0 * kPi / 180.0, mu = std::tan(th);
   const double I = (mu - 0.28) / 1.1, phi = 0.82 - 0.31 * I, rho = 2500.0, d = s.grain.d;
   const double gammadot0 = I * std::sqrt(phi * 9.81 * std::cos(th)) / d;  // γ̇ / √(h − z)
@@ -278,21 +278,21 @@ TEST(FluxChute, BagnoldProfile) {
   // tanθ ≤ μ_c: no steady flow.
   c.theta_deg = 15.0;
   s.params = c;
-  EXPECT_THROW(flux::build_scene(s, L), std::invalid_argument);
+  EXPECT_THROW(scenes::build_scene(s, L), std::invalid_argument);
 }
 
 TEST(FluxVerticalChute, SymmetryPlugWidthAndLinearShearStress) {
   for (const double a_phi : {0.0, 0.31}) {
     laws::LawSet L = laws::paper_law_set();
     L.rheology.a_phi = a_phi;
-    flux::SceneSpec s;
-    flux::VerticalChute v;
+    scenes::SceneSpec s;
+    scenes::VerticalChute v;
     v.W = 0.06;
     v.P_wall = 1200.0;  // μ at the walls ≈ 0.49, inside the calibrated [0.28, 0.55]
     v.g = 9.81;
     s.params = v;
     s.cells = 200;
-    const auto r = flux::build_scene(s, L);
+    const auto r = scenes::build_scene(s, L);
     const double rho = 2500.0, phic = 0.82;
     const double half = 0.28 * 1200.0 / (rho * phic * 9.81);  // plug half-width, φ = φ_c in the plug
     expect_rel(r.diagnostic("plug_half_width"), half, 1e-14, "plug half-width");
@@ -336,24 +336,24 @@ TEST(FluxTables, SceneNeedsOnlyWhatItUses) {
   laws::LawSet noF = laws::paper_law_set();
   noF.F.reset();
   // Vertical gravity: no shear-stress gradient, so no G is needed.
-  EXPECT_NO_THROW(flux::build_scene(plane_shear_spec(0.0, -7.5, 1600.0), noG));
+  EXPECT_NO_THROW(scenes::build_scene(plane_shear_spec(0.0, -7.5, 1600.0), noG));
   // Horizontal gravity needs G and says so.
   try {
-    flux::build_scene(plane_shear_spec(7.5, 0.0, 4500.0), noG);
+    scenes::build_scene(plane_shear_spec(7.5, 0.0, 4500.0), noG);
     ADD_FAILURE() << "expected a missing-table error";
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("needs the G table"), std::string::npos) << e.what();
   }
   try {
-    flux::build_scene(plane_shear_spec(0.0, -7.5, 1600.0), noF);
+    scenes::build_scene(plane_shear_spec(0.0, -7.5, 1600.0), noF);
     ADD_FAILURE() << "expected a missing-table error";
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("needs the F table"), std::string::npos) << e.what();
   }
   // The vertical chute has no pressure gradient: no F needed.
-  flux::SceneSpec s;
-  s.params = flux::VerticalChute{};
-  EXPECT_NO_THROW(flux::build_scene(s, noF));
+  scenes::SceneSpec s;
+  s.params = scenes::VerticalChute{};
+  EXPECT_NO_THROW(scenes::build_scene(s, noF));
 }
 
 TEST(FluxErrors, OutOfRangeNamesThePoint) {
@@ -361,15 +361,15 @@ TEST(FluxErrors, OutOfRangeNamesThePoint) {
   auto spec = plane_shear_spec(0.0, -7.5, 1600.0);
   spec.grain.dc = 2.0 * spec.grain.d;
   try {
-    flux::build_scene(spec, laws::paper_law_set());
+    scenes::build_scene(spec, laws::paper_law_set());
     ADD_FAILURE() << "expected OutOfRangeError";
   } catch (const laws::OutOfRangeError& e) {
     EXPECT_NE(std::string(e.what()).find("at z = "), std::string::npos) << e.what();
   }
   auto bad = plane_shear_spec(0.0, -7.5, -3.0);
-  EXPECT_THROW(flux::build_scene(bad, laws::paper_law_set()), std::invalid_argument);
+  EXPECT_THROW(scenes::build_scene(bad, laws::paper_law_set()), std::invalid_argument);
   auto lift = plane_shear_spec(0.0, 7.5, 100.0);  // gravity to the top plate outweighs P₀
-  EXPECT_THROW(flux::build_scene(lift, laws::paper_law_set()), std::invalid_argument);
+  EXPECT_THROW(scenes::build_scene(lift, laws::paper_law_set()), std::invalid_argument);
 }
 
 class FluxProfileCsv : public ::testing::Test {
@@ -385,7 +385,7 @@ class FluxProfileCsv : public ::testing::Test {
   void expect_error(const std::string& text, const std::string& needle) {
     const std::string p = write("bad.csv", text);
     try {
-      flux::read_profile_csv(p);
+      scenes::read_profile_csv(p);
       ADD_FAILURE() << "expected an error for:\n" << text;
     } catch (const std::runtime_error& e) {
       EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
@@ -406,16 +406,16 @@ TEST_F(FluxProfileCsv, QuadraticProfileOnNonUniformNodes) {
     std::snprintf(buf, sizeof buf, "%.17g,%.17g,%.17g,%.17g\n", 20.0 + 100 * z, z, T(z), P(z));
     text += buf;
   }
-  const auto prof = flux::read_profile_csv(write("p.csv", text));
+  const auto prof = scenes::read_profile_csv(write("p.csv", text));
   ASSERT_EQ(prof.z.size(), zs.size());
   EXPECT_TRUE(prof.phi.empty());
-  flux::UserProfile up = prof;
+  scenes::UserProfile up = prof;
   up.gz = -9.81;
-  flux::SceneSpec s;
+  scenes::SceneSpec s;
   s.params = up;
   s.cells = 50;
   s.policy = laws::OutOfRange::clamp;  // the test profile is not a flow curve: μ may leave the table
-  const auto r = flux::build_scene(s, laws::paper_law_set());
+  const auto r = scenes::build_scene(s, laws::paper_law_set());
   for (std::size_t i = 0; i < r.cells.size(); ++i) {
     const double z = r.cells.z[i];
     expect_rel(r.cells.dPdz[i], -1.5e4 + 8e4 * z, 1e-9, "dP/dz");
@@ -437,7 +437,7 @@ TEST_F(FluxProfileCsv, MalformedFilesNameTheLine) {
   expect_error("z,P,tau,gammadot\n0,1000,300,nan\n", "bad.csv:2: column 'gammadot' = nan must be finite");
   expect_error("z,P,tau,gammadot\n0,1000,300,10\n0.01,1000,300,10\n", "at least 3");
   expect_error("z,P,tau,gammadot,phi\n0,1000,300,10,1.5\n", "bad.csv:2: phi = 1.5 must be in (0, 1]");
-  EXPECT_THROW(flux::read_profile_csv((dir / "missing.csv").string()), std::runtime_error);
+  EXPECT_THROW(scenes::read_profile_csv((dir / "missing.csv").string()), std::runtime_error);
 }
 
 }  // namespace

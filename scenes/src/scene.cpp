@@ -5,18 +5,13 @@
 #include <stdexcept>
 
 #include "mechanics.hpp"
-#include "segflux/flux/scene.hpp"
+#include "segflux/scenes/scene.hpp"
+#include "segflux/scenes/traits.hpp"
 
-namespace segflux::flux {
+namespace segflux::scenes {
 
 std::string scene_kind(const SceneParams& p) {
-  struct V {
-    std::string operator()(const PlaneShear&) const { return "plane_shear"; }
-    std::string operator()(const Chute&) const { return "chute"; }
-    std::string operator()(const VerticalChute&) const { return "vertical_chute"; }
-    std::string operator()(const UserProfile&) const { return "profile"; }
-  };
-  return std::visit(V{}, p);
+  return std::visit([](const auto& s) -> std::string { return SceneTraits<std::decay_t<decltype(s)>>::name; }, p);
 }
 
 double SceneResult::diagnostic(const std::string& key) const {
@@ -29,8 +24,8 @@ namespace {
 
 double sign(double x) { return x > 0.0 ? 1.0 : (x < 0.0 ? -1.0 : 0.0); }
 
-LocalState local_state(const detail::Mechanics& m, std::size_t k) {
-  LocalState s;
+flux::LocalState local_state(const detail::Mechanics& m, std::size_t k) {
+  flux::LocalState s;
   s.P = m.P[k];
   s.mu = std::abs(m.tau[k]) / m.P[k];
   s.dPdz = m.dPdz[k];
@@ -40,7 +35,7 @@ LocalState local_state(const detail::Mechanics& m, std::size_t k) {
   return s;
 }
 
-void push(Fields& f, const detail::Mechanics& m, std::size_t k, const LocalState& s, const LocalFlux& l) {
+void push(Fields& f, const detail::Mechanics& m, std::size_t k, const flux::LocalState& s, const flux::LocalFlux& l) {
   f.z.push_back(m.z[k]);
   f.P.push_back(m.P[k]);
   f.tau.push_back(m.tau[k]);
@@ -64,7 +59,7 @@ std::vector<std::string> require_tables(const std::string& kind, const detail::M
                                         const laws::LawSet& laws) {
   bool flowing = false, pressure = false, shear = false;
   for (std::size_t k = 1; k + 1 < m.z.size(); ++k) {
-    const LocalState s = local_state(m, k);
+    const flux::LocalState s = local_state(m, k);
     if (s.gammadot == 0.0) continue;
     flowing = true;
     pressure = pressure || s.dPdz != 0.0;
@@ -89,14 +84,14 @@ std::vector<std::string> require_tables(const std::string& kind, const detail::M
   return names;
 }
 
-LocalFlux evaluate_at(const std::string& kind, const laws::LawSet& laws, const Grain& g, const LocalState& s,
+flux::LocalFlux evaluate_at(const std::string& kind, const laws::LawSet& laws, const Grain& g, const flux::LocalState& s,
                       laws::OutOfRange policy, const char* where, std::size_t index, double z) {
   auto ctx = [&] {
     return kind + ": at z = " + detail::num(z) + " m (" + where + " " + std::to_string(index) +
            ", mu = " + detail::num(s.mu) + ", P = " + detail::num(s.P) + " Pa): ";
   };
   try {
-    return evaluate_local(laws, g, s, policy);
+    return flux::evaluate_local(laws, g, s, policy);
   } catch (const laws::OutOfRangeError& e) {
     throw laws::OutOfRangeError(ctx() + e.what());
   } catch (const std::invalid_argument& e) {
@@ -113,17 +108,8 @@ SceneResult build_scene(const SceneSpec& spec, const laws::LawSet& laws) {
     throw std::invalid_argument("grid.cells = " + std::to_string(spec.cells) + ": must be in [2, 1000000]");
   laws.rheology.validate();
   const std::string kind = scene_kind(spec.params);
-  struct Build {
-    const SceneSpec& sp;
-    const laws::Rheology& rh;
-    detail::Mechanics operator()(const PlaneShear& p) const { return detail::plane_shear(p, sp.grain, rh, sp.cells); }
-    detail::Mechanics operator()(const Chute& p) const { return detail::chute(p, sp.grain, rh, sp.cells); }
-    detail::Mechanics operator()(const VerticalChute& p) const {
-      return detail::vertical_chute(p, sp.grain, rh, sp.cells);
-    }
-    detail::Mechanics operator()(const UserProfile& p) const { return detail::profile(p, sp.grain, rh, sp.cells); }
-  };
-  const detail::Mechanics m = std::visit(Build{spec, laws.rheology}, spec.params);
+  const detail::Mechanics m = std::visit(
+      [&](const auto& p) { return detail::mechanics(p, spec.grain, laws.rheology, spec.cells); }, spec.params);
 
   SceneResult r;
   r.kind = kind;
@@ -134,7 +120,7 @@ SceneResult build_scene(const SceneSpec& spec, const laws::LawSet& laws) {
   int plug = 0;
   for (std::size_t i = 0; i < n; ++i) {
     const std::size_t k = 2 * i + 1;
-    const LocalState s = local_state(m, k);
+    const flux::LocalState s = local_state(m, k);
     push(r.cells, m, k, s, evaluate_at(kind, laws, spec.grain, s, spec.policy, "cell", i, m.z[k]));
     plug += s.gammadot == 0.0;
   }
@@ -142,7 +128,7 @@ SceneResult build_scene(const SceneSpec& spec, const laws::LawSet& laws) {
   for (std::size_t j = 0; j <= n; ++j) r.problem.faces[j] = m.z[2 * j];
   for (std::size_t j = 1; j < n; ++j) {
     const std::size_t k = 2 * j;
-    const LocalState s = local_state(m, k);
+    const flux::LocalState s = local_state(m, k);
     push(r.faces, m, k, s, evaluate_at(kind, laws, spec.grain, s, spec.policy, "face", j, m.z[k]));
   }
   r.problem.w = r.faces.w;
@@ -152,4 +138,4 @@ SceneResult build_scene(const SceneSpec& spec, const laws::LawSet& laws) {
   return r;
 }
 
-}  // namespace segflux::flux
+}  // namespace segflux::scenes

@@ -14,9 +14,9 @@
 #include <stdexcept>
 
 #include "mechanics.hpp"
-#include "segflux/flux/profile_csv.hpp"
+#include "segflux/scenes/profile_csv.hpp"
 
-namespace segflux::flux {
+namespace segflux::scenes {
 namespace {
 
 std::string trim(const std::string& s) {
@@ -140,7 +140,7 @@ double lerp_at(const std::vector<double>& z, const std::vector<double>& f, doubl
 
 }  // namespace
 
-Mechanics profile(const UserProfile& s, const Grain& g, const laws::Rheology& rh, int cells) {
+Mechanics mechanics(const UserProfile& s, const Grain& g, const laws::Rheology& rh, int cells) {
   const std::string scene = "profile " + s.source;
   const std::size_t n = s.z.size();
   if (n < 3 || s.P.size() != n || s.tau.size() != n || s.gammadot.size() != n || (!s.phi.empty() && s.phi.size() != n))
@@ -176,4 +176,4 @@ Mechanics profile(const UserProfile& s, const Grain& g, const laws::Rheology& rh
 }
 
 }  // namespace detail
-}  // namespace segflux::flux
+}  // namespace segflux::scenes

@@ -3,7 +3,7 @@
 // segregation problem (w, D at the faces) they imply for dilute large grains.
 //
 // Sign conventions (DESIGN.md "Units and conventions"), the same for every scene
-// and tested in tests/flux/test_scenes.cpp ("SignConventions"):
+// and tested in tests/scenes/test_scenes.cpp ("SignConventions"):
 //   * z is the coordinate across the shear (normal to the plates, the bed or the
 //     walls), x is along the flow; u(z) is the velocity along x;
 //   * P = −σ_zz > 0 in compression, τ = σ_xz;
@@ -16,7 +16,8 @@
 //   * F_seg, w > 0 point towards +z; ∂|τ|/∂z = sgn(τ) ∂τ/∂z.
 // φ = φ(I(|τ|/P)) everywhere (self-consistent), from the LawSet's rheology.
 //
-// The scenes (formulas derived in README.md):
+// The scenes (formulas derived in README.md; each type's name, TOML reader and
+// echo in scenes/traits.hpp):
 //   plane_shear     plates at z = 0 (fixed) and h (velocity V > 0, pressure P₀), any g
 //                   in the x–z plane. (P, τ, u) integrated from z = h downwards (RK4),
 //                   τ_h = τ(h) found by a bracketing root finder (TOMS 748) from
@@ -27,7 +28,7 @@
 //   vertical_chute  walls at z = 0 and W, gravity g along x (g_z = 0): P = P_w uniform,
 //                   τ(W/2) = 0 by symmetry, dτ/dz = −ρφ g, so |τ| grows towards both
 //                   walls; plug |z − W/2| ≤ μ_c P_w/(ρ φ_c |g|) (φ = φ_c in the plug).
-//   profile         z, P, τ, γ̇ [, φ] given at nodes (CSV, flux/profile_csv.hpp);
+//   profile         z, P, τ, γ̇ [, φ] given at nodes (CSV, scenes/profile_csv.hpp);
 //                   values linearly interpolated, gradients by the second-order
 //                   three-point finite difference on the non-uniform nodes, then
 //                   linearly interpolated; g_z only for the intruder's weight.
@@ -46,7 +47,9 @@
 #include "segflux/laws/law_set.hpp"
 #include "segflux/solvers/problem.hpp"
 
-namespace segflux::flux {
+namespace segflux::scenes {
+
+using flux::Grain;
 
 struct PlaneShear {
   double h = 0.06;      ///< gap between the plates [m]
@@ -75,6 +78,8 @@ struct UserProfile {
   double gz = 0.0;                 ///< gravity along z for the intruder's weight [m/s²]
 };
 
+/// The scene types, the one list of them: a new type is appended here, with its
+/// SceneTraits (traits.hpp) and its mechanics (src/mechanics.hpp).
 using SceneParams = std::variant<PlaneShear, Chute, VerticalChute, UserProfile>;
 
 struct SceneSpec {
@@ -85,7 +90,7 @@ struct SceneSpec {
   laws::OutOfRange policy = laws::OutOfRange::error;
 };
 
-/// "plane_shear", "chute", "vertical_chute", "profile".
+/// SceneTraits<type>::name: "plane_shear", "chute", "vertical_chute", "profile".
 std::string scene_kind(const SceneParams& p);
 
 /// The fields at a set of points (cell centres or interior faces).
@@ -121,4 +126,4 @@ struct SceneResult {
 /// the calibrated range.
 SceneResult build_scene(const SceneSpec& spec, const laws::LawSet& laws);
 
-}  // namespace segflux::flux
+}  // namespace segflux::scenes
