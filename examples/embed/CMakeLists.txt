@@ -10,6 +10,12 @@ set(SEGFLUX_EMBED_STAGE ${PROJECT_BINARY_DIR}/embed-stage)
 add_test(NAME embed_install
   COMMAND ${CMAKE_COMMAND} --install ${PROJECT_BINARY_DIR} --prefix ${SEGFLUX_EMBED_STAGE})
 set_tests_properties(embed_install PROPERTIES FIXTURES_SETUP segflux_stage LABELS regression)
+# In the installed package, neither the static C ABI nor the local evaluator
+# links the solvers or SUNDIALS (tests/flux/check_link_closure.cmake).
+add_test(NAME capi.no_solvers_linked
+  COMMAND ${CMAKE_COMMAND} -DTARGETS=${SEGFLUX_EMBED_STAGE}/${CMAKE_INSTALL_LIBDIR}/cmake/segflux/segfluxTargets.cmake
+          -P ${PROJECT_SOURCE_DIR}/tests/flux/check_link_closure.cmake)
+set_tests_properties(capi.no_solvers_linked PROPERTIES FIXTURES_REQUIRED segflux_stage LABELS regression)
 
 function(segflux_embed_consumer name)
   set(src ${CMAKE_CURRENT_SOURCE_DIR}/${name})
