@@ -233,7 +233,8 @@ int check(const fs::path& path, const Values& run) {
       ++bad;
       continue;
     }
-    const Tolerance& tk = tol[key];
+    const auto ti = tol.find(key);
+    const Tolerance tk = ti == tol.end() ? Tolerance{} : ti->second;
     if (!agrees(it->second, answer, tk)) {
       std::printf("%s: %s = %s, answer %s (%s)\n", shown(path).c_str(), key.c_str(), it->second.repr.c_str(),
                   answer.repr.c_str(), describe(answer, tk).c_str());
