@@ -241,8 +241,9 @@ int check(const fs::path& path, const Values& run) {
       ++bad;
     }
   }
-  for (const auto& [key, t] : tol)
-    if (!expected.count(key)) throw std::runtime_error(shown(path) + ": [tolerance] for " + key + ", which has no answer");
+  for (const auto& entry : tol)
+    if (!expected.count(entry.first))
+      throw std::runtime_error(shown(path) + ": [tolerance] for " + entry.first + ", which has no answer");
   if (bad) {
     std::printf("ANSWER CHECK FAILED: %d of %zu keys differ from %s. If the change is intended, regenerate the "
                 "answers (cmake --build BUILD --target regenerate_answers) and commit the diff.\n",
