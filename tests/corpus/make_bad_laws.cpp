@@ -1,0 +1,399 @@
+// make_bad_laws OUTDIR — the law files of the bad-input corpus (tests/corpus/laws.toml).
+//
+// OUTDIR/valid.h5 is the built-in default law set written by laws::write_law_file;
+// every other OUTDIR/<name>.h5 is a copy of it with one defect made through the HDF5
+// C++ API: a missing attribute, group or dataset, a wrong type or shape, a NaN, Inf or
+// 1e308 value, a non-monotone grid. Byte-level defects (truncated files, random bytes,
+// an empty file) are made by the manifest itself from valid.h5 (`truncate`, `xor`).
+// The program checks that valid.h5 reads back and that each mutation changed the file.
+#include <H5Cpp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <functional>
+#include <limits>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "segflux/laws/law_set.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const double kNaN = std::numeric_limits<double>::quiet_NaN();
+const double kInf = std::numeric_limits<double>::infinity();
+
+struct Data {
+  std::vector<hsize_t> dims;
+  std::vector<double> v;
+};
+
+Data read(H5::Group& g, const std::string& name) {
+  H5::DataSet ds = g.openDataSet(name);
+  H5::DataSpace sp = ds.getSpace();
+  Data d;
+  d.dims.resize(static_cast<std::size_t>(sp.getSimpleExtentNdims()));
+  sp.getSimpleExtentDims(d.dims.data());
+  d.v.resize(static_cast<std::size_t>(sp.getSimpleExtentNpoints()));
+  ds.read(d.v.data(), H5::PredType::NATIVE_DOUBLE);
+  return d;
+}
+
+// Replace dataset `name` of g (unlinked if present) by `d` stored as `type`.
+void write(H5::Group& g, const std::string& name, const Data& d,
+           const H5::PredType& type = H5::PredType::NATIVE_DOUBLE) {
+  if (g.nameExists(name)) g.unlink(name);
+  const H5::DataSpace sp(static_cast<int>(d.dims.size()), d.dims.data());
+  H5::DataSet ds = g.createDataSet(name, type, sp);
+  if (type == H5::PredType::NATIVE_INT) {
+    std::vector<int> iv(d.v.begin(), d.v.end());
+    ds.write(iv.data(), H5::PredType::NATIVE_INT);
+  } else {
+    ds.write(d.v.data(), H5::PredType::NATIVE_DOUBLE);
+  }
+}
+
+void set_value(H5::Group& g, const std::string& name, std::size_t at, double v) {
+  Data d = read(g, name);
+  d.v.at(at) = v;
+  write(g, name, d, name == "count" ? H5::PredType::NATIVE_INT : H5::PredType::NATIVE_DOUBLE);
+}
+
+void set_string_attr(H5::H5Object& o, const std::string& name, const std::string& v) {
+  if (o.attrExists(name)) o.removeAttr(name);
+  const H5::StrType st(H5::PredType::C_S1, H5T_VARIABLE);
+  H5::Attribute a = o.createAttribute(name, st, H5::DataSpace(H5S_SCALAR));
+  a.write(st, v);
+}
+void set_int_attr(H5::H5Object& o, const std::string& name, int v) {
+  if (o.attrExists(name)) o.removeAttr(name);
+  H5::Attribute a = o.createAttribute(name, H5::PredType::NATIVE_INT, H5::DataSpace(H5S_SCALAR));
+  a.write(H5::PredType::NATIVE_INT, &v);
+}
+void set_double_attr(H5::H5Object& o, const std::string& name, double v) {
+  if (o.attrExists(name)) o.removeAttr(name);
+  H5::Attribute a = o.createAttribute(name, H5::PredType::NATIVE_DOUBLE, H5::DataSpace(H5S_SCALAR));
+  a.write(H5::PredType::NATIVE_DOUBLE, &v);
+}
+void set_double_array_attr(H5::H5Object& o, const std::string& name, std::vector<double> v) {
+  if (o.attrExists(name)) o.removeAttr(name);
+  const hsize_t n = v.size();
+  H5::Attribute a = o.createAttribute(name, H5::PredType::NATIVE_DOUBLE, H5::DataSpace(1, &n));
+  a.write(H5::PredType::NATIVE_DOUBLE, v.data());
+}
+
+// Keep only the first `nx` nodes of every dataset of a table (nx = 1: a one-node grid).
+void keep_nodes(H5::Group& g, hsize_t nx) {
+  Data x = read(g, "x");
+  x.v.resize(nx);
+  x.dims = {nx};
+  write(g, "x", x);
+  for (const char* n : {"value", "stderr", "count"}) {
+    Data d = read(g, n);
+    const hsize_t nr = d.dims[0], old = d.dims[1];
+    Data e;
+    e.dims = {nr, nx};
+    for (hsize_t r = 0; r < nr; ++r)
+      for (hsize_t i = 0; i < nx; ++i) e.v.push_back(d.v[r * old + i]);
+    write(g, n, e, std::string(n) == "count" ? H5::PredType::NATIVE_INT : H5::PredType::NATIVE_DOUBLE);
+  }
+}
+
+// Drop every ratio row but the first `nr` (nr = 0: no row).
+void keep_rows(H5::Group& g, hsize_t nr) {
+  Data r = read(g, "ratio");
+  r.v.resize(nr);
+  r.dims = {nr};
+  write(g, "ratio", r);
+  for (const char* n : {"value", "stderr", "count"}) {
+    Data d = read(g, n);
+    d.v.resize(nr * d.dims[1]);
+    d.dims[0] = nr;
+    write(g, n, d, std::string(n) == "count" ? H5::PredType::NATIVE_INT : H5::PredType::NATIVE_DOUBLE);
+  }
+}
+
+using Mutation = std::function<void(H5::H5File&)>;
+
+H5::Group grp(H5::H5File& f, const char* name) { return f.openGroup(name); }
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc != 2) {
+    std::fprintf(stderr, "usage: make_bad_laws OUTDIR\n");
+    return 2;
+  }
+  try {
+    H5::Exception::dontPrint();
+    const fs::path dir = argv[1];
+    fs::create_directories(dir);
+    const fs::path valid = dir / "valid.h5";
+    segflux::laws::LawSet l = segflux::laws::default_law_set();
+    l.provenance.source = "corpus: the built-in default law set";
+    l.provenance.command = "tests/corpus/make_bad_laws";
+    segflux::laws::write_law_file(valid.string(), l);
+    (void)segflux::laws::read_law_file(valid.string());  // the base must be good
+
+    std::vector<std::pair<std::string, Mutation>> m;
+    // --- root attributes
+    m.push_back({"no_format", [](H5::H5File& f) { f.removeAttr("format"); }});
+    m.push_back({"format_other", [](H5::H5File& f) { set_string_attr(f, "format", "netcdf-laws"); }});
+    m.push_back({"format_int", [](H5::H5File& f) { set_int_attr(f, "format", 1); }});
+    m.push_back({"no_format_version", [](H5::H5File& f) { f.removeAttr("format_version"); }});
+    m.push_back({"format_version_2", [](H5::H5File& f) { set_int_attr(f, "format_version", 2); }});
+    m.push_back({"format_version_0", [](H5::H5File& f) { set_int_attr(f, "format_version", 0); }});
+    m.push_back({"format_version_string", [](H5::H5File& f) { set_string_attr(f, "format_version", "1"); }});
+    m.push_back({"format_version_double", [](H5::H5File& f) { set_double_attr(f, "format_version", 1.0); }});
+    m.push_back({"no_provisional", [](H5::H5File& f) { f.removeAttr("provisional"); }});
+    m.push_back({"no_provenance_source", [](H5::H5File& f) { f.removeAttr("provenance_source"); }});
+    m.push_back({"provenance_date_int", [](H5::H5File& f) { set_int_attr(f, "provenance_date", 2026); }});
+    // --- rheology
+    m.push_back({"no_rheology", [](H5::H5File& f) { f.unlink("rheology"); }});
+    m.push_back({"rheology_form_cubic", [](H5::H5File& f) { auto g = grp(f, "rheology"); set_string_attr(g, "form", "cubic"); }});
+    m.push_back({"rheology_no_form", [](H5::H5File& f) { grp(f, "rheology").removeAttr("form"); }});
+    m.push_back({"rheology_no_mu_c", [](H5::H5File& f) { grp(f, "rheology").removeAttr("mu_c"); }});
+    m.push_back({"rheology_mu_c_nan", [](H5::H5File& f) { auto g = grp(f, "rheology"); set_double_attr(g, "mu_c", kNaN); }});
+    m.push_back({"rheology_mu_c_inf", [](H5::H5File& f) { auto g = grp(f, "rheology"); set_double_attr(g, "mu_c", kInf); }});
+    m.push_back({"rheology_mu_c_negative", [](H5::H5File& f) { auto g = grp(f, "rheology"); set_double_attr(g, "mu_c", -0.3); }});
+    m.push_back({"rheology_mu_c_string", [](H5::H5File& f) { auto g = grp(f, "rheology"); set_string_attr(g, "mu_c", "0.26"); }});
+    m.push_back({"rheology_mu_c_array", [](H5::H5File& f) { auto g = grp(f, "rheology"); set_double_array_attr(g, "mu_c", {0.26, 0.27}); }});
+    m.push_back({"rheology_phi_c_2", [](H5::H5File& f) { auto g = grp(f, "rheology"); set_double_attr(g, "phi_c", 2.0); }});
+    m.push_back({"rheology_phi_c_0", [](H5::H5File& f) { auto g = grp(f, "rheology"); set_double_attr(g, "phi_c", 0.0); }});
+    m.push_back({"rheology_b_negative", [](H5::H5File& f) { auto g = grp(f, "rheology"); set_double_attr(g, "b", -1.0); }});
+    m.push_back({"rheology_b_1e308", [](H5::H5File& f) { auto g = grp(f, "rheology"); set_double_attr(g, "b", 1e308); }});
+    m.push_back({"rheology_a_phi_nan", [](H5::H5File& f) { auto g = grp(f, "rheology"); set_double_attr(g, "a_phi", kNaN); }});
+    m.push_back({"rheology_mu_c_err_negative", [](H5::H5File& f) { auto g = grp(f, "rheology"); set_double_attr(g, "mu_c_err", -0.01); }});
+    m.push_back({"rheology_jop_bad_mu_2", [](H5::H5File& f) {
+                   auto g = grp(f, "rheology");
+                   set_string_attr(g, "form", "jop");
+                   set_double_attr(g, "mu_2", 0.1);
+                 }});
+    // --- F: group and datasets
+    m.push_back({"F_is_dataset", [](H5::H5File& f) {
+                   f.unlink("F");
+                   H5::Group root = f.openGroup("/");
+                   write(root, "F", Data{{3}, {1, 2, 3}});
+                 }});
+    for (const char* ds : {"x", "ratio", "value", "stderr", "count"}) {
+      const std::string d = ds;
+      m.push_back({"F_no_" + d, [d](H5::H5File& f) { grp(f, "F").unlink(d); }});
+    }
+    m.push_back({"F_value_short", [](H5::H5File& f) {
+                   auto g = grp(f, "F");
+                   Data d = read(g, "value");
+                   Data e{{d.dims[0], d.dims[1] - 1}, {}};
+                   for (hsize_t r = 0; r < d.dims[0]; ++r)
+                     for (hsize_t i = 0; i + 1 < d.dims[1]; ++i) e.v.push_back(d.v[r * d.dims[1] + i]);
+                   write(g, "value", e);
+                 }});
+    m.push_back({"F_value_transposed", [](H5::H5File& f) {
+                   auto g = grp(f, "F");
+                   Data d = read(g, "value");
+                   write(g, "value", Data{{d.dims[1], d.dims[0]}, d.v});
+                 }});
+    m.push_back({"F_value_1d", [](H5::H5File& f) {
+                   auto g = grp(f, "F");
+                   Data d = read(g, "value");
+                   write(g, "value", Data{{d.v.size()}, d.v});
+                 }});
+    m.push_back({"F_value_3d", [](H5::H5File& f) {
+                   auto g = grp(f, "F");
+                   Data d = read(g, "value");
+                   write(g, "value", Data{{d.dims[0], d.dims[1], 1}, d.v});
+                 }});
+    m.push_back({"F_x_2d", [](H5::H5File& f) {
+                   auto g = grp(f, "F");
+                   Data d = read(g, "x");
+                   write(g, "x", Data{{1, d.v.size()}, d.v});
+                 }});
+    m.push_back({"F_x_longer", [](H5::H5File& f) {
+                   auto g = grp(f, "F");
+                   Data d = read(g, "x");
+                   d.v.push_back(d.v.back() + 0.01);
+                   d.dims = {d.v.size()};
+                   write(g, "x", d);
+                 }});
+    m.push_back({"F_stderr_short", [](H5::H5File& f) {
+                   auto g = grp(f, "F");
+                   Data d = read(g, "stderr");
+                   d.v.resize(d.v.size() - d.dims[1]);
+                   d.dims[0] -= 1;
+                   write(g, "stderr", d);
+                 }});
+    m.push_back({"F_count_double", [](H5::H5File& f) {
+                   auto g = grp(f, "F");
+                   write(g, "count", read(g, "count"));
+                 }});
+    m.push_back({"F_value_string", [](H5::H5File& f) {
+                   auto g = grp(f, "F");
+                   g.unlink("value");
+                   const H5::StrType st(H5::PredType::C_S1, H5T_VARIABLE);
+                   H5::DataSet ds = g.createDataSet("value", st, H5::DataSpace(H5S_SCALAR));
+                   ds.write(std::string("2.4"), st);
+                 }});
+    m.push_back({"F_x_one_node", [](H5::H5File& f) { auto g = grp(f, "F"); keep_nodes(g, 1); }});
+    m.push_back({"F_no_rows", [](H5::H5File& f) { auto g = grp(f, "F"); keep_rows(g, 0); }});
+    // --- F: values
+    m.push_back({"F_value_nan", [](H5::H5File& f) { auto g = grp(f, "F"); set_value(g, "value", 3, kNaN); }});
+    m.push_back({"F_value_inf", [](H5::H5File& f) { auto g = grp(f, "F"); set_value(g, "value", 3, kInf); }});
+    m.push_back({"F_value_neginf", [](H5::H5File& f) { auto g = grp(f, "F"); set_value(g, "value", 0, -kInf); }});
+    m.push_back({"F_value_1e308", [](H5::H5File& f) {
+                   auto g = grp(f, "F");
+                   Data d = read(g, "value");
+                   for (double& v : d.v) v = 1e308;
+                   write(g, "value", d);
+                 }});
+    m.push_back({"F_value_one_1e308", [](H5::H5File& f) {
+                   auto g = grp(f, "F");
+                   Data d = read(g, "value");
+                   const Data r = read(g, "ratio");
+                   for (std::size_t k = 0; k < r.v.size(); ++k)  // the R = 4 row, every node
+                     if (r.v[k] == 4.0)
+                       for (hsize_t i = 0; i < d.dims[1]; ++i) d.v[k * d.dims[1] + i] = 1e308;
+                   write(g, "value", d);
+                 }});
+    m.push_back({"F_value_neg1e308", [](H5::H5File& f) {
+                   auto g = grp(f, "F");
+                   Data d = read(g, "value");
+                   for (double& v : d.v) v = -1e308;
+                   write(g, "value", d);
+                 }});
+    m.push_back({"F_x_nan", [](H5::H5File& f) { auto g = grp(f, "F"); set_value(g, "x", 2, kNaN); }});
+    m.push_back({"F_x_inf", [](H5::H5File& f) {
+                   auto g = grp(f, "F");
+                   Data d = read(g, "x");
+                   d.v.back() = kInf;
+                   write(g, "x", d);
+                 }});
+    m.push_back({"F_x_swapped", [](H5::H5File& f) {
+                   auto g = grp(f, "F");
+                   Data d = read(g, "x");
+                   std::swap(d.v[1], d.v[2]);
+                   write(g, "x", d);
+                 }});
+    m.push_back({"F_x_repeated", [](H5::H5File& f) {
+                   auto g = grp(f, "F");
+                   Data d = read(g, "x");
+                   d.v[2] = d.v[1];
+                   write(g, "x", d);
+                 }});
+    m.push_back({"F_x_decreasing", [](H5::H5File& f) {
+                   auto g = grp(f, "F");
+                   Data d = read(g, "x");
+                   std::reverse(d.v.begin(), d.v.end());
+                   write(g, "x", d);
+                 }});
+    m.push_back({"F_ratio_zero", [](H5::H5File& f) { auto g = grp(f, "F"); set_value(g, "ratio", 0, 0.0); }});
+    m.push_back({"F_ratio_negative", [](H5::H5File& f) { auto g = grp(f, "F"); set_value(g, "ratio", 0, -1.0); }});
+    m.push_back({"F_ratio_nan", [](H5::H5File& f) { auto g = grp(f, "F"); set_value(g, "ratio", 1, kNaN); }});
+    m.push_back({"F_ratio_swapped", [](H5::H5File& f) {
+                   auto g = grp(f, "F");
+                   Data d = read(g, "ratio");
+                   std::swap(d.v[0], d.v[1]);
+                   write(g, "ratio", d);
+                 }});
+    m.push_back({"F_stderr_negative", [](H5::H5File& f) { auto g = grp(f, "F"); set_value(g, "stderr", 4, -0.5); }});
+    m.push_back({"F_stderr_inf", [](H5::H5File& f) { auto g = grp(f, "F"); set_value(g, "stderr", 4, kInf); }});
+    m.push_back({"F_count_negative", [](H5::H5File& f) { auto g = grp(f, "F"); set_value(g, "count", 4, -3); }});
+    // --- F: attributes
+    m.push_back({"F_no_x_name", [](H5::H5File& f) { grp(f, "F").removeAttr("x_name"); }});
+    m.push_back({"F_interp_cubic", [](H5::H5File& f) {
+                   auto g = grp(f, "F");
+                   set_string_attr(g, "ratio_interpolation", "cubic");
+                 }});
+    m.push_back({"F_no_ratio_interpolation", [](H5::H5File& f) { grp(f, "F").removeAttr("ratio_interpolation"); }});
+    m.push_back({"F_ratio_independent_many_rows", [](H5::H5File& f) {
+                   auto g = grp(f, "F");
+                   set_int_attr(g, "ratio_independent", 1);
+                 }});
+    // --- the other tables
+    m.push_back({"no_F", [](H5::H5File& f) { f.unlink("F"); }});
+    m.push_back({"no_G", [](H5::H5File& f) { f.unlink("G"); }});
+    m.push_back({"no_drag", [](H5::H5File& f) { f.unlink("drag"); }});
+    m.push_back({"no_diffusivity", [](H5::H5File& f) { f.unlink("diffusivity"); }});
+    m.push_back({"G_value_nan", [](H5::H5File& f) { auto g = grp(f, "G"); set_value(g, "value", 1, kNaN); }});
+    m.push_back({"G_value_1e308", [](H5::H5File& f) {
+                   auto g = grp(f, "G");
+                   Data d = read(g, "value");
+                   for (double& v : d.v) v = -1e308;
+                   write(g, "value", d);
+                 }});
+    m.push_back({"G_x_swapped", [](H5::H5File& f) {
+                   auto g = grp(f, "G");
+                   Data d = read(g, "x");
+                   std::swap(d.v[0], d.v[1]);
+                   write(g, "x", d);
+                 }});
+    m.push_back({"G_value_short", [](H5::H5File& f) {
+                   auto g = grp(f, "G");
+                   Data d = read(g, "value");
+                   d.v.pop_back();
+                   d.dims = {d.dims[0], d.dims[1] - 1};
+                   write(g, "value", d);
+                 }});
+    m.push_back({"drag_value_nan", [](H5::H5File& f) { auto g = grp(f, "drag"); set_value(g, "value", 0, kNaN); }});
+    m.push_back({"drag_value_1e308", [](H5::H5File& f) {
+                   auto g = grp(f, "drag");
+                   Data d = read(g, "value");
+                   for (double& v : d.v) v = 1e308;
+                   write(g, "value", d);
+                 }});
+    m.push_back({"drag_value_zero", [](H5::H5File& f) {
+                   auto g = grp(f, "drag");
+                   Data d = read(g, "value");
+                   for (double& v : d.v) v = 0.0;
+                   write(g, "value", d);
+                 }});
+    m.push_back({"drag_value_negative", [](H5::H5File& f) {
+                   auto g = grp(f, "drag");
+                   Data d = read(g, "value");
+                   for (double& v : d.v) v = -3.0;
+                   write(g, "value", d);
+                 }});
+    m.push_back({"drag_x_nan", [](H5::H5File& f) { auto g = grp(f, "drag"); set_value(g, "x", 1, kNaN); }});
+    m.push_back({"diffusivity_value_inf", [](H5::H5File& f) { auto g = grp(f, "diffusivity"); set_value(g, "value", 0, kInf); }});
+    m.push_back({"diffusivity_value_1e308", [](H5::H5File& f) {
+                   auto g = grp(f, "diffusivity");
+                   Data d = read(g, "value");
+                   for (double& v : d.v) v = 1e308;
+                   write(g, "value", d);
+                 }});
+    m.push_back({"diffusivity_value_negative", [](H5::H5File& f) {
+                   auto g = grp(f, "diffusivity");
+                   Data d = read(g, "value");
+                   for (double& v : d.v) v = -0.2;
+                   write(g, "value", d);
+                 }});
+    m.push_back({"diffusivity_no_value", [](H5::H5File& f) { grp(f, "diffusivity").unlink("value"); }});
+    // --- an HDF5 file that is not a law file
+    m.push_back({"empty_hdf5", [](H5::H5File& f) {
+                   for (const char* a : {"format", "format_version", "provisional", "provisional_parts", "provenance_source",
+                                         "provenance_command", "provenance_version", "provenance_date"})
+                     f.removeAttr(a);
+                   for (const char* g : {"rheology", "F", "G", "drag", "diffusivity"})
+                     if (f.nameExists(g)) f.unlink(g);
+                 }});
+
+    for (const auto& [name, mutate] : m) {
+      const fs::path out = dir / (name + ".h5");
+      fs::copy_file(valid, out, fs::copy_options::overwrite_existing);
+      try {
+        H5::H5File f(out.string(), H5F_ACC_RDWR);
+        mutate(f);
+        f.close();
+      } catch (const H5::Exception& e) {
+        throw std::runtime_error(name + ": HDF5: " + e.getFuncName() + ": " + e.getDetailMsg());
+      }
+    }
+    std::printf("make_bad_laws: %s/valid.h5 and %zu mutated law files\n", dir.c_str(), m.size());
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "make_bad_laws: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
