@@ -326,14 +326,16 @@ int main(int argc, char** argv) {
         }
       }
       // sentinels: known content at the names a successful run would write
-      const std::vector<std::string> sentinels =
-          c->contains("sentinels") ? strings(c->get("sentinels"), "sentinels") : default_sentinels;
+      const bool want_success = (*c)["rc"].value_or(int64_t{-1}) == 0;
+      // a case that must succeed writes the outputs: no sentinels unless the case names some
+      const std::vector<std::string> sentinels = c->contains("sentinels") ? strings(c->get("sentinels"), "sentinels")
+                                                 : want_success           ? std::vector<std::string>{}
+                                                                          : default_sentinels;
       for (const auto& s : sentinels) {
         bool is_input = false;
         for (const auto& f : inputs) is_input |= f == s;
         if (!is_input) write_file(work / s, "segflux corpus sentinel: " + s + " (must be left untouched)\n");
       }
-      const bool want_success = (*c)["rc"].value_or(int64_t{-1}) == 0;
       const std::string known = (*c)["known"].value_or(std::string());
       std::vector<std::string> expect = strings(c->get("expect"), "expect");
       if (expect.empty() && !want_success) throw std::runtime_error("no `expect` fragment");
