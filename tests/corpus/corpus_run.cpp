@@ -83,7 +83,8 @@ std::vector<std::string> strings(const toml::node* n, const char* what) {
   return v;
 }
 
-// One input file of a case: a string (its text) or a table
+// One input file of a case: a string (its text) or a table (the placeholders {data},
+// {src}, {work}, {segflux} are replaced in text and templates, not in copies)
 //   { template = "name" | text = "..." | copy = "{data}/..." ,
 //     replace = [["old", "new"], ...]   (each `old` must occur; every occurrence replaced)
 //     drop_lines = ["substring", ...]   (lines containing it are removed; must match one)
@@ -93,16 +94,16 @@ std::vector<std::string> strings(const toml::node* n, const char* what) {
 //     dir = true    (a directory instead of a file) }
 std::string make_content(const std::string& case_name, const std::string& file, const toml::node& spec,
                          const toml::table& templates, const Paths& p, const fs::path& work) {
-  if (auto s = spec.value<std::string>()) return *s;
+  if (auto s = spec.value<std::string>()) return subst(*s, p, work);
   const toml::table* t = spec.as_table();
   if (!t) throw std::runtime_error(case_name + ": files." + file + ": expected a string or a table");
   std::string c;
   if (auto tn = (*t)["template"].value<std::string>()) {
     auto tv = templates[*tn].value<std::string>();
     if (!tv) throw std::runtime_error(case_name + ": no template '" + *tn + "'");
-    c = *tv;
+    c = subst(*tv, p, work);
   } else if (auto tx = (*t)["text"].value<std::string>()) {
-    c = *tx;
+    c = subst(*tx, p, work);
   } else if (auto cp = (*t)["copy"].value<std::string>()) {
     c = read_file(subst(*cp, p, work));
   }

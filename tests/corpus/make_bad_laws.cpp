@@ -11,7 +11,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdint>
 #include <filesystem>
+#include <fstream>
 #include <functional>
 #include <limits>
 #include <stdexcept>
@@ -390,7 +392,16 @@ int main(int argc, char** argv) {
         throw std::runtime_error(name + ": HDF5: " + e.getFuncName() + ": " + e.getDetailMsg());
       }
     }
-    std::printf("make_bad_laws: %s/valid.h5 and %zu mutated law files\n", dir.c_str(), m.size());
+    {  // 4096 bytes from a fixed-seed LCG: a file that is not HDF5 at all
+      std::string bytes(4096, '\0');
+      std::uint64_t x = 15;
+      for (char& ch : bytes) {
+        x = x * 6364136223846793005ull + 1442695040888963407ull;
+        ch = static_cast<char>(x >> 56);
+      }
+      std::ofstream(dir / "random_bytes.h5", std::ios::binary) << bytes;
+    }
+    std::printf("make_bad_laws: %s/valid.h5, random_bytes.h5 and %zu mutated law files\n", dir.c_str(), m.size());
   } catch (const std::exception& e) {
     std::fprintf(stderr, "make_bad_laws: %s\n", e.what());
     return 1;
