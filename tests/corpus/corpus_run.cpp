@@ -19,6 +19,7 @@
 #include <fcntl.h>
 #include <fnmatch.h>
 #include <signal.h>
+#include <sys/resource.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -175,7 +176,7 @@ struct Result {
   std::string output;
 };
 
-Result run(const std::vector<std::string>& argv, const fs::path& cwd, double timeout) {
+Result run(const std::vector<std::string>& argv, const fs::path& cwd, double timeout, long memory_mb) {
   const fs::path log = cwd / ".corpus-output";
   Result r;
   const auto t0 = std::chrono::steady_clock::now();
@@ -183,6 +184,11 @@ Result run(const std::vector<std::string>& argv, const fs::path& cwd, double tim
   if (pid < 0) throw std::runtime_error("fork failed");
   if (pid == 0) {
     ::setpgid(0, 0);
+    if (memory_mb > 0) {  // address-space limit: a runaway allocation fails instead of filling the machine
+      const rlim_t b = static_cast<rlim_t>(memory_mb) * 1024 * 1024;
+      const struct rlimit rl = {b, b};
+      ::setrlimit(RLIMIT_AS, &rl);
+    }
     if (::chdir(cwd.c_str()) != 0) ::_exit(126);
     const int in = ::open("/dev/null", O_RDONLY);
     const int out = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
@@ -351,9 +357,10 @@ int main(int argc, char** argv) {
         for (const auto& a : default_prefix) args.push_back(subst(a, p, work));
       for (const auto& a : strings(c->get("args"), "args")) args.push_back(subst(a, p, work));
       const double timeout = (*c)["timeout"].value_or(default_timeout);
+      const long memory_mb = (*c)["memory_mb"].value_or(defaults["memory_mb"].value_or(int64_t{0}));
 
       const auto before = snapshot(work);
-      const Result r = run(args, work, timeout);
+      const Result r = run(args, work, timeout, memory_mb);
       const auto after = snapshot(work);
 
       std::vector<std::string> why;
