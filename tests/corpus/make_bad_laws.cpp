@@ -1,6 +1,7 @@
 // make_bad_laws OUTDIR — the law files of the bad-input corpus (tests/corpus/laws.toml).
 //
-// OUTDIR/valid.h5 is the built-in default law set written by laws::write_law_file;
+// OUTDIR/valid.h5 is the paper law set (builtin:paper: GFP 2016 fits, which do not change
+// when the default law is recalibrated) written by laws::write_law_file;
 // every other OUTDIR/<name>.h5 is a copy of it with one defect made through the HDF5
 // C++ API: a missing attribute, group or dataset, a wrong type or shape, a NaN, Inf or
 // 1e308 value, a non-monotone grid. Byte-level defects (truncated files, random bytes,
@@ -135,8 +136,8 @@ int main(int argc, char** argv) {
     const fs::path dir = argv[1];
     fs::create_directories(dir);
     const fs::path valid = dir / "valid.h5";
-    segflux::laws::LawSet l = segflux::laws::default_law_set();
-    l.provenance.source = "corpus: the built-in default law set";
+    segflux::laws::LawSet l = segflux::laws::paper_law_set();  // fixed fits: stable under recalibration
+    l.provenance.source = "corpus: the paper law set (builtin:paper)";
     l.provenance.command = "tests/corpus/make_bad_laws";
     segflux::laws::write_law_file(valid.string(), l);
     (void)segflux::laws::read_law_file(valid.string());  // the base must be good
@@ -161,7 +162,7 @@ int main(int argc, char** argv) {
     m.push_back({"rheology_no_mu_c", [](H5::H5File& f) { grp(f, "rheology").removeAttr("mu_c"); }});
     m.push_back({"rheology_mu_c_nan", [](H5::H5File& f) { auto g = grp(f, "rheology"); set_double_attr(g, "mu_c", kNaN); }});
     m.push_back({"rheology_mu_c_inf", [](H5::H5File& f) { auto g = grp(f, "rheology"); set_double_attr(g, "mu_c", kInf); }});
-    m.push_back({"rheology_mu_c_negative", [](H5::H5File& f) { auto g = grp(f, "rheology"); set_double_attr(g, "mu_c", -0.3); }});
+    m.push_back({"rheology_mu_c_negative", [](H5::H5File& f) { auto g = grp(f, "rheology"); set_double_attr(g, "mu_c", -0.25); }});
     m.push_back({"rheology_mu_c_string", [](H5::H5File& f) { auto g = grp(f, "rheology"); set_string_attr(g, "mu_c", "0.26"); }});
     m.push_back({"rheology_mu_c_array", [](H5::H5File& f) { auto g = grp(f, "rheology"); set_double_array_attr(g, "mu_c", {0.26, 0.27}); }});
     m.push_back({"rheology_phi_c_2", [](H5::H5File& f) { auto g = grp(f, "rheology"); set_double_attr(g, "phi_c", 2.0); }});
@@ -169,11 +170,11 @@ int main(int argc, char** argv) {
     m.push_back({"rheology_b_negative", [](H5::H5File& f) { auto g = grp(f, "rheology"); set_double_attr(g, "b", -1.0); }});
     m.push_back({"rheology_b_1e308", [](H5::H5File& f) { auto g = grp(f, "rheology"); set_double_attr(g, "b", 1e308); }});
     m.push_back({"rheology_a_phi_nan", [](H5::H5File& f) { auto g = grp(f, "rheology"); set_double_attr(g, "a_phi", kNaN); }});
-    m.push_back({"rheology_mu_c_err_negative", [](H5::H5File& f) { auto g = grp(f, "rheology"); set_double_attr(g, "mu_c_err", -0.01); }});
+    m.push_back({"rheology_mu_c_err_negative", [](H5::H5File& f) { auto g = grp(f, "rheology"); set_double_attr(g, "mu_c_err", -0.0078125); }});
     m.push_back({"rheology_jop_bad_mu_2", [](H5::H5File& f) {
                    auto g = grp(f, "rheology");
                    set_string_attr(g, "form", "jop");
-                   set_double_attr(g, "mu_2", 0.1);
+                   set_double_attr(g, "mu_2", 0.125);
                  }});
     // --- F: group and datasets
     m.push_back({"F_is_dataset", [](H5::H5File& f) {
