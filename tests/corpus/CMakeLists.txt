@@ -27,3 +27,9 @@ foreach(kind cli scene profile_csv laws dem checkpoint campaign output found)
     FIXTURES_REQUIRED "corpus_laws;corpus_ckpt")
 endforeach()
 add_dependencies(corpus_run segflux)
+
+# The runner's own test: each of its checks must be able to fail (selftest.toml).
+add_test(NAME corpus.runner_selftest
+  COMMAND ${CMAKE_COMMAND} -DRUNNER=$<TARGET_FILE:corpus_run> -DMANIFEST=${CMAKE_CURRENT_SOURCE_DIR}/selftest.toml
+          -DWORK=${CORPUS_WORK} -P ${CMAKE_CURRENT_SOURCE_DIR}/run_selftest.cmake)
+set_tests_properties(corpus.runner_selftest PROPERTIES LABELS unit TIMEOUT 60)
