@@ -8,7 +8,9 @@
 // stderr together, a time limit). A failing case is one where
 //   - the command was killed by a signal, timed out, or exited 0 / >= 128 (a bad input
 //     must fail with a status in 1..127; `rc = 0` cases must succeed instead),
-//   - a message fragment (`expect`) is missing from its output, or one of `reject` is in it,
+//   - a message fragment (`expect`) is missing from its output, or one of `reject` is in it
+//     (always rejected: "terminate called", "HDF5-DIAG", "std::bad_alloc", "unexpected
+//     exception of an unknown type"),
 //   - the output holds an invisible character (U+FEFF, U+200B, a control character),
 //   - a file that existed before the run (inputs, sentinels) changed or vanished,
 //   - a new regular file appeared (`allow_new` globs excepted; `rc = 0` cases: any),
@@ -347,7 +349,10 @@ int main(int argc, char** argv) {
       std::vector<std::string> expect = strings(c->get("expect"), "expect");
       if (expect.empty() && !want_success) throw std::runtime_error("no `expect` fragment");
       for (auto& e : expect) e = subst(e, p, work);
-      std::vector<std::string> reject = strings(c->get("reject"), "reject");
+      // always rejected: traces of an exception or a library's diagnostics escaping to the user
+      std::vector<std::string> reject = {"terminate called", "HDF5-DIAG", "unexpected exception of an unknown type",
+                                         "std::bad_alloc"};
+      for (const auto& e : strings(c->get("reject"), "reject")) reject.push_back(e);
       for (auto& e : reject) e = subst(e, p, work);
       std::vector<std::string> allow = default_allow;
       for (const auto& g : strings(c->get("allow_new"), "allow_new")) allow.push_back(g);
