@@ -94,7 +94,8 @@ std::vector<std::string> strings(const toml::node* n, const char* what) {
 //     prepend = "...", append = "...",
 //     truncate = N  (keep the first N bytes; N < 0: drop the last -N),
 //     xor = [[offset, byte], ...]  (offset < 0 counts from the end),
-//     dir = true    (a directory instead of a file) }
+//     dir = true    (a directory instead of a file),
+//     symlink = "target"  (a symbolic link instead of a file) }
 std::string make_content(const std::string& case_name, const std::string& file, const toml::node& spec,
                          const toml::table& templates, const Paths& p, const fs::path& work) {
   if (auto s = spec.value<std::string>()) return subst(*s, p, work);
@@ -329,6 +330,11 @@ int main(int argc, char** argv) {
           inputs.push_back(f);
           if (const toml::table* t = v.as_table(); t && (*t)["dir"].value_or(false)) {
             fs::create_directories(work / f);
+            continue;
+          }
+          if (const toml::table* t = v.as_table(); t && (*t)["symlink"].is_string()) {
+            if ((work / f).has_parent_path()) fs::create_directories((work / f).parent_path());
+            fs::create_symlink(subst(*(*t)["symlink"].value<std::string>(), p, work), work / f);
             continue;
           }
           write_file(work / f, make_content(name, f, v, templates, p, work));
