@@ -36,7 +36,6 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include <toml++/toml.h>
@@ -182,10 +181,16 @@ struct Result {
 Result run(const std::vector<std::string>& argv, const fs::path& cwd, double timeout, long memory_mb) {
   const fs::path log = cwd / ".corpus-output";
   Result r;
+  // SIGCHLD stays blocked in this process and is waited for with a timeout (no polling)
+  sigset_t chld;
+  sigemptyset(&chld);
+  sigaddset(&chld, SIGCHLD);
+  sigprocmask(SIG_BLOCK, &chld, nullptr);
   const auto t0 = std::chrono::steady_clock::now();
   const pid_t pid = ::fork();
   if (pid < 0) throw std::runtime_error("fork failed");
   if (pid == 0) {
+    sigprocmask(SIG_UNBLOCK, &chld, nullptr);
     ::setpgid(0, 0);
     if (memory_mb > 0) {  // address-space limit: a runaway allocation fails instead of filling the machine
       const rlim_t b = static_cast<rlim_t>(memory_mb) * 1024 * 1024;
@@ -209,14 +214,17 @@ Result run(const std::vector<std::string>& argv, const fs::path& cwd, double tim
   for (;;) {
     const pid_t w = ::waitpid(pid, &status, WNOHANG);
     if (w == pid) break;
-    const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    if (el > timeout) {
+    const double left = timeout - std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (left <= 0) {
       ::kill(-pid, SIGKILL);
       ::waitpid(pid, &status, 0);
       r.timed_out = true;
       break;
     }
-    std::this_thread::sleep_for(std::chrono::milliseconds(el < 0.2 ? 2 : 10));
+    struct timespec ts;
+    ts.tv_sec = static_cast<time_t>(left);
+    ts.tv_nsec = static_cast<long>((left - static_cast<double>(ts.tv_sec)) * 1e9);
+    ::sigtimedwait(&chld, nullptr, &ts);  // a SIGCHLD (any child) or the time limit
   }
   ::kill(-pid, SIGKILL);  // anything the command left running in its group
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
