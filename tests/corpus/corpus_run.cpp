@@ -406,7 +406,10 @@ int main(int argc, char** argv) {
         if (!after.count(f)) why.push_back("expected output missing: " + f);
 
       std::string cmd;
-      for (std::size_t i = 0; i < args.size(); ++i) cmd += (i ? " " : "") + quote(i ? args[i] : std::string("segflux"));
+      for (std::size_t i = 0; i < args.size(); ++i) {
+        if (i) cmd += ' ';
+        cmd += quote(i ? args[i] : std::string("segflux"));
+      }
       const std::string status = r.timed_out ? "timeout" : r.signaled ? "signal " + std::to_string(r.code)
                                                                       : "exit " + std::to_string(r.code);
       if (show)
