@@ -33,6 +33,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <set>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -100,6 +101,12 @@ std::string make_content(const std::string& case_name, const std::string& file, 
   if (auto s = spec.value<std::string>()) return subst(*s, p, work);
   const toml::table* t = spec.as_table();
   if (!t) throw std::runtime_error(case_name + ": files." + file + ": expected a string or a table");
+  for (const auto& [k, v] : *t) {
+    static const std::set<std::string> keys = {"template", "text",     "copy",     "replace", "drop_lines",
+                                               "prepend",  "append",   "truncate", "xor",     "dir", "symlink"};
+    if (!keys.count(std::string(k.str())))
+      throw std::runtime_error(case_name + ": files." + file + ": unknown key '" + std::string(k.str()) + "'");
+  }
   std::string c;
   if (auto tn = (*t)["template"].value<std::string>()) {
     auto tv = templates[*tn].value<std::string>();
@@ -325,6 +332,14 @@ int main(int argc, char** argv) {
     try {
       if (name.empty()) throw std::runtime_error("a [[case]] without a name");
       if (seen[name]++) throw std::runtime_error("duplicate case name " + name);
+      for (const auto& [k, v] : *c) {  // a misspelt key would silently weaken the case
+        static const std::set<std::string> known_keys = {"name",     "note",      "args",      "files",     "expect",
+                                                         "reject",   "rc",        "creates",   "known",     "timeout",
+                                                         "memory_mb", "sentinels", "allow_new", "no_prefix"};
+        if (!known_keys.count(std::string(k.str()))) throw std::runtime_error("unknown key '" + std::string(k.str()) + "'");
+      }
+      if (c->contains("rc") && (*c)["rc"].value_or(int64_t{-1}) != 0)
+        throw std::runtime_error("rc: only rc = 0 (must succeed) is supported; leave it out for a bad input");
       if (!only.empty() && name.find(only) == std::string::npos) continue;
       ++n;
       const fs::path work = fs::path(p.work) / kind / name;

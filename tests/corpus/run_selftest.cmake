@@ -31,6 +31,8 @@ set(reason_temporary_file_left_behind "new file left behind by a failed run: out
 set(reason_success_expected "exit status 1, expected 0")
 set(reason_output_not_created "expected output missing: out/profile.csv")
 set(reason_template_replace_not_found "replace: 'b = 2' not found")
+set(reason_misspelt_case_key "unknown key 'sentinel'")
+set(reason_misspelt_file_key "unknown key 'apend'")
 file(STRINGS "${MANIFEST}" names REGEX "^name = ")
 set(n 0)
 foreach(line ${names})
