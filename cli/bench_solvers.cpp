@@ -15,6 +15,7 @@
 #include <stdexcept>
 
 #include "commands.hpp"
+#include "segflux/common/format.hpp"
 #include "segflux/laws/law_set.hpp"
 #include "segflux/scenes/scene.hpp"
 #include "work_precision.hpp"
@@ -59,13 +60,6 @@ std::vector<bench::Scene> flux_scenes() {
   return out;
 }
 
-std::string num(double x) {
-  if (std::isnan(x)) return "nan";
-  std::ostringstream os;
-  os.precision(6);
-  os << x;
-  return os.str();
-}
 
 // Write through a temporary file and rename, so a failed run leaves no
 // complete-looking file behind.
@@ -85,11 +79,11 @@ std::string wp_csv(const std::vector<bench::Row>& rows) {
   os << "method,scene,N,tolerance,error,wall_s,steps,rhs_evals,jac_evals,"
         "kind,t_end,atol,error_time,failed_steps,mass_drift,raw_mass_drift,raw_min_c,status\n";
   for (const auto& r : rows)
-    os << r.method << ',' << r.scene << ',' << r.n << ',' << num(r.rtol) << ',' << num(r.error)
-       << ',' << num(r.wall_s) << ',' << r.steps << ',' << r.rhs_evals << ',' << r.jac_evals << ','
-       << r.kind << ',' << num(r.t_end) << ',' << num(r.atol) << ',' << num(r.error_time) << ','
-       << r.failed_steps << ',' << num(r.mass_drift) << ',' << num(r.raw_mass_drift) << ','
-       << num(r.min_c) << ',' << r.status << '\n';
+    os << r.method << ',' << r.scene << ',' << r.n << ',' << common::sig6(r.rtol) << ',' << common::sig6(r.error)
+       << ',' << common::sig6(r.wall_s) << ',' << r.steps << ',' << r.rhs_evals << ',' << r.jac_evals << ','
+       << r.kind << ',' << common::sig6(r.t_end) << ',' << common::sig6(r.atol) << ',' << common::sig6(r.error_time) << ','
+       << r.failed_steps << ',' << common::sig6(r.mass_drift) << ',' << common::sig6(r.raw_mass_drift) << ','
+       << common::sig6(r.min_c) << ',' << r.status << '\n';
   return os.str();
 }
 
@@ -173,8 +167,8 @@ void run_bench_solvers(const BenchSolversOptions& o) {
         << " (cvode rtol 1e-11))\n";
   table << "  scene            N      steady_err  order   transient_err  order\n";
   for (const auto& r : conv) {
-    cc << r.scene << ',' << r.n << ',' << num(r.steady_error) << ',' << num(r.steady_order) << ','
-       << num(r.transient_error) << ',' << num(r.transient_order) << '\n';
+    cc << r.scene << ',' << r.n << ',' << common::sig6(r.steady_error) << ',' << common::sig6(r.steady_order) << ','
+       << common::sig6(r.transient_error) << ',' << common::sig6(r.transient_order) << '\n';
     char line[200];
     // Below 1e-13 the steady state is exact (w/D constant per region): no order to measure.
     const bool exact = r.steady_error < 1e-13;
@@ -185,7 +179,7 @@ void run_bench_solvers(const BenchSolversOptions& o) {
     table << line;
   }
   table << "  error of the fine transient reference itself (|ref(N) - ref(N/2)|/3):";
-  for (const auto& [s, e] : ref_err) table << ' ' << s << ' ' << num(e);
+  for (const auto& [s, e] : ref_err) table << ' ' << s << ' ' << common::sig6(e);
   table << '\n';
   write_atomic(dir / "convergence.csv", cc.str());
 

@@ -27,6 +27,7 @@
 
 #include "commands.hpp"
 #include "segflux/common/config.hpp"
+#include "segflux/common/format.hpp"
 #include "segflux/common/h5.hpp"
 #include "segflux/common/output.hpp"
 #include "segflux/laws/law_set.hpp"
@@ -202,11 +203,6 @@ double steady_flux_residual(const solvers::Problem& p, const std::vector<double>
   return amax > 0.0 ? jmax / amax : 0.0;
 }
 
-std::string fmt(double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.6g", v);
-  return buf;
-}
 
 std::string csv_num(double v) {
   char buf[64];
@@ -352,7 +348,7 @@ toml::table summary_table(const SceneFile& s, const laws::LawSet& laws, const Ru
   st.insert("regions", r.steady.regions);
   st.insert("flux_residual", r.steady_residual);
   st.insert("accuracy", "largest face flux of the steady profile relative to the largest advective flux |w| c: " +
-                            fmt(r.steady_residual));
+                            common::sig6(r.steady_residual));
   if (!r.steady.note.empty()) st.insert("note", r.steady.note);
   t.insert("steady", std::move(st));
   if (r.transient) {
@@ -370,9 +366,9 @@ toml::table summary_table(const SceneFile& s, const laws::LawSet& laws, const Ru
     tt.insert("failed_steps", static_cast<int64_t>(tr.counters.failed_steps));
     tt.insert("distance_to_steady_l1", r.distance_l1);
     tt.insert("distance_to_steady_max", r.distance_max);
-    tt.insert("accuracy", "rtol = " + fmt(s.rtol) + ", atol = " + fmt(s.atol) +
-                              "; distance to the steady state: L1 " + fmt(r.distance_l1) + " of the mass, max " +
-                              fmt(r.distance_max) + " of max c_steady");
+    tt.insert("accuracy", "rtol = " + common::sig6(s.rtol) + ", atol = " + common::sig6(s.atol) +
+                              "; distance to the steady state: L1 " + common::sig6(r.distance_l1) + " of the mass, max " +
+                              common::sig6(r.distance_max) + " of max c_steady");
     t.insert("transient", std::move(tt));
   }
   toml::table diag;
@@ -489,15 +485,15 @@ void predict(const PredictOptions& o) {
   std::printf("segflux predict: scene '%s' (%s), %zu cells, laws: %s%s\n", s.spec.name.c_str(), r.scene.kind.c_str(),
               c.size(), laws.provenance.source.c_str(), laws.provisional ? " [PROVISIONAL]" : "");
   std::printf("  steady: c_bottom = %s, c_top = %s, regions = %d, mass drift = %s, flux residual = %s\n",
-              fmt(r.c_steady.front()).c_str(), fmt(r.c_steady.back()).c_str(), r.steady.regions,
-              fmt(r.steady_mass_drift).c_str(), fmt(r.steady_residual).c_str());
+              common::sig6(r.c_steady.front()).c_str(), common::sig6(r.c_steady.back()).c_str(), r.steady.regions,
+              common::sig6(r.steady_mass_drift).c_str(), common::sig6(r.steady_residual).c_str());
   if (!r.steady.note.empty()) std::printf("  steady note: %s\n", r.steady.note.c_str());
   if (r.transient) {
     const auto& tr = *r.transient;
     std::printf("  transient (%s, t = %s s): c_bottom = %s, c_top = %s, steps = %ld, mass drift = %s, "
                 "distance to steady (L1) = %s, wall %s s\n",
-                tr.method.c_str(), fmt(s.t_end).c_str(), fmt(tr.c.front()).c_str(), fmt(tr.c.back()).c_str(),
-                tr.counters.steps, fmt(tr.mass_drift).c_str(), fmt(r.distance_l1).c_str(), fmt(tr.wall_s).c_str());
+                tr.method.c_str(), common::sig6(s.t_end).c_str(), common::sig6(tr.c.front()).c_str(), common::sig6(tr.c.back()).c_str(),
+                tr.counters.steps, common::sig6(tr.mass_drift).c_str(), common::sig6(r.distance_l1).c_str(), common::sig6(tr.wall_s).c_str());
   }
   std::printf("  wrote %s/{profile.csv, profile.h5, summary.toml%s} in %.3f s\n", out.dir().string().c_str(),
               o.plot ? ", profile.png" : "", r.wall_s);
@@ -519,7 +515,7 @@ void register_predict(CLI::App& app) {
   sub->callback([o, sub] {
     o->has_transient = sub->count("--transient") > 0;
     if (o->has_transient && !(std::isfinite(o->transient) && o->transient > 0.0))
-      throw std::invalid_argument("--transient " + fmt(o->transient) + ": must be a finite time > 0 [s]");
+      throw std::invalid_argument("--transient " + common::sig6(o->transient) + ": must be a finite time > 0 [s]");
     predict(*o);
   });
 }

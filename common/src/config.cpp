@@ -3,6 +3,8 @@
 #include <cmath>
 #include <sstream>
 
+#include "segflux/common/format.hpp"
+
 namespace segflux::common {
 
 namespace {
@@ -26,6 +28,8 @@ std::string describe(const toml::node& n) {
     os << "(table)";
   else if (n.is_array())
     os << *n.as_array();
+  else if (n.is_floating_point())
+    os << toml_float(n.as_floating_point()->get());
   else
     n.visit([&](const auto& v) { os << v; });
   return os.str();

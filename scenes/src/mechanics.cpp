@@ -9,8 +9,6 @@
 // 4th-order accurate where γ̇ is smooth and 2nd-order across the kink at a plug
 // edge; kMinSteps sub-steps make that error ~1e-9 relative for the paper's cell.
 #include <algorithm>
-#include <array>
-#include <charconv>
 #include <cmath>
 #include <numbers>
 #include <optional>
@@ -21,12 +19,6 @@
 #include "mechanics.hpp"
 
 namespace segflux::scenes::detail {
-
-std::string num(double v) {
-  std::array<char, 64> buf{};
-  auto r = std::to_chars(buf.data(), buf.data() + buf.size(), v);
-  return std::string(buf.data(), r.ptr);
-}
 
 std::vector<double> half_grid(double a, double b, int cells) {
   const int n = 2 * cells;

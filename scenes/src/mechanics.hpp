@@ -7,6 +7,7 @@
 #include <utility>
 #include <vector>
 
+#include "segflux/common/format.hpp"
 #include "segflux/scenes/scene.hpp"
 
 namespace segflux::scenes::detail {
@@ -28,6 +29,6 @@ Mechanics mechanics(const Chute& s, const Grain& g, const laws::Rheology& rh, in
 Mechanics mechanics(const VerticalChute& s, const Grain& g, const laws::Rheology& rh, int cells);
 Mechanics mechanics(const UserProfile& s, const Grain& g, const laws::Rheology& rh, int cells);
 
-std::string num(double v);  // shortest round-trip text of v, for messages
+using common::num;  // shortest round-trip text of v, for messages
 
 }  // namespace segflux::scenes::detail
