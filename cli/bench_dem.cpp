@@ -99,12 +99,6 @@ double cpu_seconds() {
          1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
 }
 
-double value(const dem::RunResult& r, const std::string& key, const std::string& run) {
-  const auto it = r.values.find(key);
-  if (it == r.values.end()) throw std::runtime_error("bench dem: the " + run + " run's summary has no '" + key + "'");
-  return it->second;
-}
-
 struct Run {
   std::string name;
   dem::ExperimentConfig cfg;
@@ -137,11 +131,10 @@ Run run_one(const std::string& name, const std::string& file, const std::string&
   run.result = dem::run_experiment(run.cfg, text, opt);
   run.cpu_s = cpu_seconds() - c0;
   run.h5 = opt.out_dir / "run.h5";
-  const double steps = value(run.result, "steps", name), dt = value(run.result, "dt", name);
-  const double gap = value(run.result, "gap", name), strain = value(run.result, "strain", name);
-  const double measured = value(run.result, "measure_strain", name);
-  run.meas_start = strain - measured;
-  const double steps_per_strain = gap / (run.cfg.V * dt);
+  const dem::FlowSummary& f = dem::flow(run.result.summary);
+  const double steps = static_cast<double>(f.steps), measured = f.measure_strain;
+  run.meas_start = f.strain - measured;
+  const double steps_per_strain = f.gap / (run.cfg.load.V * f.dt);
   run.cpu_per_strain = run.cpu_s / steps * steps_per_strain;
   run.equilibration_cpu_s = std::max(0.0, run.cpu_s - run.cpu_per_strain * measured);
   return run;
@@ -190,14 +183,15 @@ void add_rows(const Run& run, std::size_t n_min, std::vector<Row>& rows) {
     const double st = strain[k - 1] - run.meas_start;
     rows.push_back({q, st, st * run.cpu_per_strain, mean, err, static_cast<long>(k), m.blocks, m.reliable});
   };
-  if (run.cfg.kind == dem::ExperimentKind::segregation) {
+  if (const auto* seg = std::get_if<dem::SegregationSummary>(&run.result.summary)) {
+    const dem::Intruder& in = std::get<dem::SegregationConfig>(run.cfg.kind).intruder;
+    const double trap_k = in.trap ? in.trap->k : dem::Trap{}.k;
     const std::vector<double> z = common::h5::read_dataset(s, "intruder_z");
     const std::vector<double> fz = common::h5::read_dataset(s, "intruder_contact_fz");
     check_series(z, n, "intruder_z", run.h5);
     check_series(fz, n, "intruder_contact_fz", run.h5);
-    const double z0 = value(run.result, "z0", run.name), weight = value(run.result, "weight", run.name);
     std::vector<double> spring(n);
-    for (std::size_t i = 0; i < n; ++i) spring[i] = run.cfg.trap_k * (z[i] - z0) + weight;  // weight = −m_c g_z
+    for (std::size_t i = 0; i < n; ++i) spring[i] = trap_k * (z[i] - seg->z0) + seg->weight;  // weight = −m_c g_z
     for (std::size_t k : prefixes(n, n_min)) {
       const dem::MeanError a = dem::conservative_mean(std::span<const double>(spring.data(), k));
       emit("F_seg_spring", k, a, a.mean, a.stderr_);
@@ -261,11 +255,11 @@ void run_bench(const BenchDemOptions& o) {
   common::write_text_atomic(dir / "dem_error_vs_cost.csv", csv.str());
 
   for (const Run& r : runs) {
+    const dem::FlowSummary& f = dem::flow(r.result.summary);
     std::printf("%s: %ld particles, %.0f steps, CPU %.1f s (equilibration %.1f s, measurement %.3g s/strain "
                 "over %.1f strain), steady: %s\n",
-                r.name.c_str(), static_cast<long>(value(r.result, "particles", r.name)),
-                value(r.result, "steps", r.name), r.cpu_s, r.equilibration_cpu_s, r.cpu_per_strain,
-                value(r.result, "measure_strain", r.name), r.result.flags.at("steady") ? "yes" : "no");
+                r.name.c_str(), f.particles, static_cast<double>(f.steps), r.cpu_s, r.equilibration_cpu_s,
+                r.cpu_per_strain, f.measure_strain, f.steady.value_or(false) ? "yes" : "no");
   }
   std::printf("%-14s %10s %10s %14s %12s %8s %10s %14s\n", "quantity", "strain", "cpu_s", "mean", "stderr",
               "rel_err", "exponent", "cpu_s_for_1%");

@@ -12,6 +12,37 @@
 
 namespace segflux::cli {
 
+namespace {
+void print_kind(const dem::FlowSummary&) {}
+void print_kind(const dem::SegregationSummary& s) {
+  std::printf("  F_seg_spring = %.4g ± %.2g N, F_seg_contact = %.4g ± %.2g N, weight = %.4g N, "
+              "dP/dz = %.4g, d|tau|/dz = %.4g Pa/m\n",
+              s.F_seg_spring, s.F_seg_spring_err, s.F_seg_contact, s.F_seg_contact_err, s.weight, s.dPdz, s.dtaudz);
+  std::printf("  intruder at z/h = %.3f", s.z_mean_over_h);
+  if (s.hold_shift) std::printf(" (the clamp moved the trap centre by %.3g m)", *s.hold_shift);
+  std::printf("\n");
+  if (!s.intruder_settled)
+    std::fprintf(stderr,
+                 "segflux dem: warning: the intruder drifted: k × (second-half − first-half mean extension) = %.3g ± "
+                 "%.2g N; the trap relaxes over ≈ C_d μ P / k strains (intruder_tau_int_strain = %.3g): measure "
+                 "longer or use a stiffer trap\n",
+                 s.F_seg_halves_diff, s.F_seg_halves_diff_err, s.intruder_tau_int_strain);
+}
+void print_kind(const dem::DragSummary& s) { std::printf("  C_d = %.4g ± %.2g\n", s.C_d, s.C_d_err); }
+void print_kind(const dem::DiffusionSummary& s) { std::printf("  a = %.4g ± %.2g\n", s.a, s.a_err); }
+
+// The summary's main numbers on stdout (the kind's own after the flow's).
+void print_summary(const dem::Summary& summary) {
+  const dem::FlowSummary& f = dem::flow(summary);
+  std::printf("%s: %ld particles, %ld steps, %.1f s, %.3g particle-steps/s, strain %.2f (steady: %s)\n",
+              std::string(dem::experiment_name(summary)).c_str(), f.particles, f.steps, f.wall_s,
+              f.particle_steps_per_s, f.strain, f.steady.value_or(false) ? "yes" : "no");
+  std::printf("  I = %.4g ± %.2g, mu = %.4g ± %.2g, phi = %.4g ± %.2g\n", f.I, f.I_err, f.mu, f.mu_err, f.phi,
+              f.phi_err);
+  std::visit([](const auto& s) { print_kind(s); }, summary);
+}
+}  // namespace
+
 void register_dem(CLI::App& app) {
   struct Opts {
     std::string file, out = "dem-out";
@@ -40,33 +71,7 @@ void register_dem(CLI::App& app) {
     opt.resume = o->resume;
     opt.progress = !o->quiet;
     const dem::RunResult r = dem::run_experiment(cfg, ss.str(), opt);
-    auto val = [&](const char* k) {
-      auto it = r.values.find(k);
-      return it == r.values.end() ? std::nan("") : it->second;
-    };
-    std::printf("%s: %ld particles, %ld steps, %.1f s, %.3g particle-steps/s, strain %.2f (steady: %s)\n",
-                cfg.kind_name.c_str(), static_cast<long>(val("particles")), static_cast<long>(val("steps")),
-                val("wall_s"), val("particle_steps_per_s"), val("strain"), r.flags.at("steady") ? "yes" : "no");
-    std::printf("  I = %.4g ± %.2g, mu = %.4g ± %.2g, phi = %.4g ± %.2g\n", val("I"), val("I_err"), val("mu"),
-                val("mu_err"), val("phi"), val("phi_err"));
-    if (cfg.kind == dem::ExperimentKind::segregation)
-      std::printf("  F_seg_spring = %.4g ± %.2g N, F_seg_contact = %.4g ± %.2g N, weight = %.4g N, "
-                  "dP/dz = %.4g, d|tau|/dz = %.4g Pa/m\n",
-                  val("F_seg_spring"), val("F_seg_spring_err"), val("F_seg_contact"), val("F_seg_contact_err"),
-                  val("weight"), val("dPdz"), val("dtaudz"));
-    if (cfg.kind == dem::ExperimentKind::segregation) {
-      std::printf("  intruder at z/h = %.3f", val("z_mean_over_h"));
-      if (r.values.count("hold_shift")) std::printf(" (the clamp moved the trap centre by %.3g m)", val("hold_shift"));
-      std::printf("\n");
-    }
-    if (cfg.kind == dem::ExperimentKind::segregation && !r.flags.at("intruder_settled"))
-      std::fprintf(stderr,
-                   "segflux dem: warning: the intruder drifted: k × (second-half − first-half mean extension) = %.3g ± "
-                   "%.2g N; the trap relaxes over ≈ C_d μ P / k strains (intruder_tau_int_strain = %.3g): measure "
-                   "longer or use a stiffer trap\n",
-                   val("F_seg_halves_diff"), val("F_seg_halves_diff_err"), val("intruder_tau_int_strain"));
-    if (cfg.kind == dem::ExperimentKind::drag) std::printf("  C_d = %.4g ± %.2g\n", val("C_d"), val("C_d_err"));
-    if (cfg.kind == dem::ExperimentKind::diffusion) std::printf("  a = %.4g ± %.2g\n", val("a"), val("a_err"));
+    print_summary(r.summary);
     std::printf("  outputs: %s/run.h5, %s/summary.toml\n", o->out.c_str(), o->out.c_str());
   });
 }

@@ -1,7 +1,9 @@
 # segflux::common — the ground floor: strict TOML reading (common::Section), atomic
-# output sets, HDF5 helpers. Used by dem, calibrate and the command line; installed
-# with its headers so that an installed segflux::dem can be linked.
-add_library(segflux_common STATIC src/config.cpp src/output.cpp src/h5.cpp)
+# output sets, HDF5 helpers, and (header only) the FNV-1a hash and the binary
+# checkpoint records. Used by dem, calibrate and the command line; installed with
+# its headers so that an installed segflux::dem can be linked.
+add_library(segflux_common STATIC src/config.cpp src/output.cpp src/h5.cpp
+  include/segflux/common/hash.hpp include/segflux/common/binary.hpp)
 add_library(segflux::common ALIAS segflux_common)
 set_target_properties(segflux_common PROPERTIES EXPORT_NAME common OUTPUT_NAME segflux_common)
 target_include_directories(segflux_common PUBLIC

@@ -3,7 +3,8 @@
 # the engine or an experiment in-process.
 add_library(segflux_dem
   src/stats.cpp src/profiles.cpp
-  src/system.cpp src/build.cpp src/experiment.cpp)
+  src/system.cpp src/build.cpp
+  src/experiment_config.cpp src/experiment.cpp src/summarise.cpp src/summary.cpp)
 add_library(segflux::dem ALIAS segflux_dem)
 set_target_properties(segflux_dem PROPERTIES EXPORT_NAME dem OUTPUT_NAME segflux_dem)
 target_include_directories(segflux_dem PUBLIC

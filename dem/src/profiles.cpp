@@ -1,6 +1,8 @@
 // Slab-averaged profiles of DEM snapshots; definitions and conventions in profiles.hpp.
 #include "segflux/dem/profiles.hpp"
 
+#include "segflux/common/binary.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -81,42 +83,25 @@ void SlabAverager::clear() {
   for (auto* v : {&h_phi_, &h_vx_, &h_P_, &h_tau_}) v->clear();
 }
 
-namespace {
-void put_vec(std::ostream& o, const auto& v) {
-  const std::uint64_t n = v.size();
-  o.write(reinterpret_cast<const char*>(&n), sizeof n);
-  o.write(reinterpret_cast<const char*>(v.data()), static_cast<std::streamsize>(n * sizeof(v[0])));
-}
-void get_vec(std::istream& in, auto& v, std::size_t expect, const char* what) {
-  std::uint64_t n = 0;
-  in.read(reinterpret_cast<char*>(&n), sizeof n);
-  if (!in || (expect != SIZE_MAX && n != expect))
-    throw std::runtime_error(std::string("slab averager checkpoint: bad length of ") + what);
-  v.resize(n);
-  in.read(reinterpret_cast<char*>(v.data()), static_cast<std::streamsize>(n * sizeof(v[0])));
-  if (!in) throw std::runtime_error(std::string("slab averager checkpoint: truncated in ") + what);
-}
-}  // namespace
-
 void SlabAverager::save(std::ostream& o) const {
-  const std::uint64_t ns = nsnap_;
-  o.write(reinterpret_cast<const char*>(&ns), sizeof ns);
+  common::BinaryWriter w(o);
+  w.put(static_cast<std::uint64_t>(nsnap_));
   for (const auto* v : {&vref_x_, &vref_z_, &sum_phi_, &sum_vx_, &sum_vz_, &sum_cxx_, &sum_cxz_, &sum_czz_,
                         &sum_kxx_, &sum_kxz_, &sum_kzz_, &h_phi_, &h_vx_, &h_P_, &h_tau_})
-    put_vec(o, *v);
-  put_vec(o, nvel_);
+    w.put(*v);
+  w.put(nvel_);
 }
 
 void SlabAverager::load(std::istream& in) {
+  common::BinaryReader r(in, "slab averager checkpoint");
   std::uint64_t ns = 0;
-  in.read(reinterpret_cast<char*>(&ns), sizeof ns);
-  if (!in) throw std::runtime_error("slab averager checkpoint: truncated");
+  r.get(ns);
   nsnap_ = ns;
   for (auto* v : {&vref_x_, &vref_z_, &sum_phi_, &sum_vx_, &sum_vz_, &sum_cxx_, &sum_cxz_, &sum_czz_, &sum_kxx_,
                   &sum_kxz_, &sum_kzz_})
-    get_vec(in, *v, n_, "the running sums");
-  for (auto* v : {&h_phi_, &h_vx_, &h_P_, &h_tau_}) get_vec(in, *v, nsnap_ * n_, "the snapshot history");
-  get_vec(in, nvel_, n_, "the velocity counts");
+    r.get(*v, n_, "the running sums");
+  for (auto* v : {&h_phi_, &h_vx_, &h_P_, &h_tau_}) r.get(*v, nsnap_ * n_, "the snapshot history");
+  r.get(nvel_, n_, "the velocity counts");
 }
 
 void SlabAverager::reset_snapshot() {

@@ -2,6 +2,8 @@
 // See system.hpp for the model and contact.hpp for the contact law.
 #include "segflux/dem/system.hpp"
 
+#include "segflux/common/binary.hpp"
+
 #include <omp.h>
 
 #include <algorithm>
@@ -1033,50 +1035,20 @@ double System::kinetic_energy() const {
   return e;
 }
 
-// --- checkpoint state: raw binary, versioned ------------------------------
+// --- checkpoint state: raw binary (common/binary.hpp), versioned ----------
 namespace {
 constexpr char kMagic[8] = {'S', 'F', 'D', 'E', 'M', 'S', 'T', '2'};  // 2: disk ids, sort_every
-template <class T>
-void put(std::ostream& o, const T& v) {
-  o.write(reinterpret_cast<const char*>(&v), sizeof(T));
-}
-template <class T>
-void put(std::ostream& o, const std::vector<T>& v) {
-  const std::uint64_t n = v.size();
-  put(o, n);
-  if (n) o.write(reinterpret_cast<const char*>(v.data()), static_cast<std::streamsize>(n * sizeof(T)));
-}
-template <class T>
-void get(std::istream& in, T& v) {
-  in.read(reinterpret_cast<char*>(&v), sizeof(T));
-  if (!in) throw std::runtime_error("dem checkpoint: truncated state");
-}
-template <class T>
-void get(std::istream& in, std::vector<T>& v) {
-  std::uint64_t n = 0;
-  get(in, n);
-  if (n > (1ull << 34)) throw std::runtime_error("dem checkpoint: corrupt array length " + std::to_string(n));
-  v.resize(n);
-  if (n) in.read(reinterpret_cast<char*>(v.data()), static_cast<std::streamsize>(n * sizeof(T)));
-  if (!in) throw std::runtime_error("dem checkpoint: truncated state");
-}
 }  // namespace
 
 void System::save(std::ostream& o) const {
   o.write(kMagic, sizeof kMagic);
-  put(o, p_);
-  put(o, P_.x); put(o, P_.z); put(o, P_.vx); put(o, P_.vz); put(o, P_.w);
-  put(o, P_.r); put(o, P_.m); put(o, P_.inertia); put(o, P_.fx); put(o, P_.fz); put(o, P_.tq);
-  put(o, P_.kind); put(o, P_.id);
-  put(o, S_.step); put(o, S_.time); put(o, S_.strain);
-  put(o, top_idx_); put(o, top_zref_);
-  put(o, S_.plate_z); put(o, S_.plate_vz); put(o, plate_mass_); put(o, bottom_surface_); put(o, top_ref_surface_);
-  put(o, intruder_);
-  put(o, first_); put(o, nbr_); put(o, shift_); put(o, spring_); put(o, xb_); put(o, zb_);
-  put(o, rebuilds_); put(o, r_small_max_);
-  put(o, S_.top_fx); put(o, S_.top_fz); put(o, S_.bottom_fx); put(o, S_.bottom_fz);
-  put(o, intruder_fx_); put(o, intruder_fz_); put(o, S_.max_seen);
-  if (!o) throw std::runtime_error("dem checkpoint: write failed");
+  common::BinaryWriter w(o);
+  w.all(p_, P_.x, P_.z, P_.vx, P_.vz, P_.w, P_.r, P_.m, P_.inertia, P_.fx, P_.fz, P_.tq, P_.kind, P_.id);
+  w.all(S_.step, S_.time, S_.strain, top_idx_, top_zref_);
+  w.all(S_.plate_z, S_.plate_vz, plate_mass_, bottom_surface_, top_ref_surface_, intruder_);
+  w.all(first_, nbr_, shift_, spring_, xb_, zb_, rebuilds_, r_small_max_);
+  w.all(S_.top_fx, S_.top_fz, S_.bottom_fx, S_.bottom_fz, intruder_fx_, intruder_fz_, S_.max_seen);
+  if (!w.ok()) throw std::runtime_error("dem checkpoint: write failed");
 }
 
 void System::load(std::istream& in) {
@@ -1084,18 +1056,12 @@ void System::load(std::istream& in) {
   in.read(magic, sizeof magic);
   if (!in || std::memcmp(magic, kMagic, sizeof kMagic) != 0)
     throw std::runtime_error("dem checkpoint: not a segflux DEM state of this version (bad magic; states before disk ids, SFDEMST1, are not read)");
-  get(in, p_);
-  get(in, P_.x); get(in, P_.z); get(in, P_.vx); get(in, P_.vz); get(in, P_.w);
-  get(in, P_.r); get(in, P_.m); get(in, P_.inertia); get(in, P_.fx); get(in, P_.fz); get(in, P_.tq);
-  get(in, P_.kind); get(in, P_.id);
-  get(in, S_.step); get(in, S_.time); get(in, S_.strain);
-  get(in, top_idx_); get(in, top_zref_);
-  get(in, S_.plate_z); get(in, S_.plate_vz); get(in, plate_mass_); get(in, bottom_surface_); get(in, top_ref_surface_);
-  get(in, intruder_);
-  get(in, first_); get(in, nbr_); get(in, shift_); get(in, spring_); get(in, xb_); get(in, zb_);
-  get(in, rebuilds_); get(in, r_small_max_);
-  get(in, S_.top_fx); get(in, S_.top_fz); get(in, S_.bottom_fx); get(in, S_.bottom_fz);
-  get(in, intruder_fx_); get(in, intruder_fz_); get(in, S_.max_seen);
+  common::BinaryReader r(in, "dem checkpoint: the engine state");
+  r.all(p_, P_.x, P_.z, P_.vx, P_.vz, P_.w, P_.r, P_.m, P_.inertia, P_.fx, P_.fz, P_.tq, P_.kind, P_.id);
+  r.all(S_.step, S_.time, S_.strain, top_idx_, top_zref_);
+  r.all(S_.plate_z, S_.plate_vz, plate_mass_, bottom_surface_, top_ref_surface_, intruder_);
+  r.all(first_, nbr_, shift_, spring_, xb_, zb_, rebuilds_, r_small_max_);
+  r.all(S_.top_fx, S_.top_fz, S_.bottom_fx, S_.bottom_fz, intruder_fx_, intruder_fz_, S_.max_seen);
   index_ids();
   set_threads(threads_);
 }

@@ -12,59 +12,124 @@
 //   diffusion    mean squared displacement of bulk grains along z:
 //                  D = [MSD(Δ2) − MSD(Δ1)] / (2 (Δ2 − Δ1)),  a = D / (γ̇ d²)
 //
-// Phases: build → compaction under P0 (V = 0) → shear until steady (the plate
+// Steps: build → compaction under P0 (V = 0) → shear until steady (the plate
 // height and the wall shear stress stop drifting, tested over sliding windows)
-// → measurement. Each phase can be checkpointed and resumed bit-for-bit.
+// → measurement → summary. Each phase can be checkpointed and resumed bit-for-bit.
+//
+// The configuration is the settings every kind shares (material and cell,
+// contact, numerics, run control, measurement) and one struct per kind in a
+// variant (ExperimentKind); the result is one typed summary per kind (summary.hpp).
 #include <filesystem>
 #include <limits>
-#include <map>
+#include <optional>
 #include <string>
+#include <string_view>
+#include <variant>
 
 #include "segflux/dem/build.hpp"
+#include "segflux/dem/summary.hpp"
 #include "segflux/dem/system.hpp"
 
 namespace segflux::dem {
 
-enum class ExperimentKind { rheology, segregation, drag, diffusion };
+/// [cell]: the load and the gravity (the cell's geometry and the material are CellSpec).
+struct Loading {
+  double P0 = 1600;  ///< confining pressure [Pa]
+  double V = 2.5;    ///< top plate velocity [m/s]
+  double gx = 0, gz = 0;
+};
 
-struct ExperimentConfig {
-  ExperimentKind kind = ExperimentKind::rheology;
-  std::string kind_name = "rheology";
-  unsigned long long seed = 1;
-  CellSpec cell;
-  ContactParams contact;
-  double P0 = 1600, V = 2.5, gx = 0, gz = 0;
-  double dt_fraction = 0.02;     ///< Δt = dt_fraction · t_c(lightest pair)
-  double skin_d = 0.3;           ///< Verlet skin in units of d
-  int sort_every = 8;            ///< reorder the disks by cell every this many neighbour builds (0: never)
-  double max_overlap = 0.3;      ///< blow-up threshold on δ / d_min of the pair (an impact at 7 m/s reaches ~0.25)
-  IntruderMode intruder_mode = IntruderMode::none;
-  double trap_k = 70;            ///< [N/m]
-  double z0_frac = 0.5;          ///< trap centre (or drag start) as a fraction of the gap
-  /// trap only: the height (fraction of the gap) where the intruder is built and held,
-  /// weight compensated, until the shear starts; NaN: built at mid-packing, held by the
-  /// trap itself (centre z0), sagging by m_c g / k
-  double start_frac = std::numeric_limits<double>::quiet_NaN();
-  /// trap only: a position clamp. From the shear's start the trap centre moves by
-  /// dz0/dγ = (hold·h − z̄_intruder)/hold_strain (an integral controller on the height), so
-  /// the intruder's mean height stays at hold·h while its motion faster than hold_strain
-  /// is set by k alone; F_seg_spring uses the centre of each sample. NaN: a fixed centre.
-  double hold_frac = std::numeric_limits<double>::quiet_NaN();
-  double hold_strain = std::numeric_limits<double>::quiet_NaN();  ///< the clamp's time, in strains
-  double pull_force = 0;         ///< drag: constant force along z [N]
-  double drag_stop_frac = 0.8;   ///< drag: stop when the intruder reaches this fraction of the gap
-  // run control (strains are γ = ∫ V/h dt)
+/// [numerics]
+struct Numerics {
+  double dt_fraction = 0.02;  ///< Δt = dt_fraction · t_c(lightest pair)
+  double skin_d = 0.3;        ///< Verlet skin in units of d
+  int sort_every = 8;         ///< reorder the disks by cell every this many neighbour builds (0: never)
+  double max_overlap = 0.3;   ///< blow-up threshold on δ / d_min of the pair (an impact at 7 m/s reaches ~0.25)
+  long compact_max_steps = 2000000;
+  double compact_plate_vmax = 0.25;  ///< [m/s] cap on the plate speed during compaction only
+};
+
+/// [run]; strains are γ = ∫ V/h dt.
+struct RunControl {
   double steady_window = 1.0, steady_min = 2.0, steady_max = 20.0;
   double ramp_strain = 0.2;        ///< the plate velocity ramps from 0 to V over this strain
   double steady_tol_gap_d = 0.05;  ///< allowed drift of the gap over the test span, in d
   double steady_tol_tau = 0.03;    ///< allowed relative drift of the wall shear stress
   double measure_strain = 10;
   double sample_strain = 0.02;
-  long compact_max_steps = 2000000;
-  double compact_plate_vmax = 0.25;  ///< [m/s] cap on the plate speed during compaction only
-  // measurements
+};
+
+/// The diffusion's two lags, in strain.
+struct MsdLags {
+  double lag1 = 0.5, lag2 = 2.0;
+};
+
+/// [measure]
+struct MeasureConfig {
   double bin_width_d = 1.0, fit_half_width_d = 6.0, wall_skip_d = 3.0, exclusion_margin_d = 1.5;
-  double msd_lag1 = 0.5, msd_lag2 = 2.0;  ///< diffusion lags, in strain
+  /// Used by the diffusion only, but read (and recorded in the summary's [config]) for
+  /// every kind: a campaign's [base.measure] is shared by all its kinds' runs.
+  MsdLags msd;
+};
+
+/// A harmonic trap along z, F = −k (z − z0).
+struct Trap {
+  double k = 70;  ///< [N/m]
+  /// The height (fraction of the gap) where the intruder is built and held, weight
+  /// compensated, until the shear starts; NaN: built at mid-packing, held by the trap
+  /// itself (centre z0), sagging by m_c g / k.
+  double start = std::numeric_limits<double>::quiet_NaN();
+  /// A position clamp. From the shear's start the trap centre moves by
+  /// dz0/dγ = (hold·h − z̄_intruder)/hold_strain (an integral controller on the height), so
+  /// the intruder's mean height stays at hold·h while its motion faster than hold_strain
+  /// is set by k alone; F_seg_spring uses the centre of each sample. NaN: a fixed centre.
+  double hold = std::numeric_limits<double>::quiet_NaN();
+  double hold_strain = std::numeric_limits<double>::quiet_NaN();  ///< the clamp's time, in strains
+  bool clamped() const { return std::isfinite(hold); }
+};
+
+/// [intruder] of a trapped or free intruder.
+struct Intruder {
+  double diameter_d = 4.0;
+  double z0 = 0.5;            ///< trap centre, a fraction of the gap
+  std::optional<Trap> trap;   ///< none: free
+};
+
+struct RheologyConfig {
+  std::optional<Intruder> intruder;  ///< optional passenger (trapped or free)
+};
+struct SegregationConfig {
+  Intruder intruder{4.0, 0.5, Trap{}};
+};
+/// [intruder] of the drag: held by a trap at z0 until the measurement, then pulled.
+struct DragConfig {
+  double diameter_d = 4.0;
+  double z0 = 0.5;     ///< start height, a fraction of the gap
+  double k = 70;       ///< the holding trap [N/m]
+  double force = 0;    ///< constant force along z [N]
+  double stop = 0.8;   ///< stop when the intruder reaches this fraction of the gap
+};
+struct DiffusionConfig {
+  std::optional<Intruder> intruder;
+};
+
+/// The kind of experiment and its own settings (the index is the kind).
+using ExperimentKind = std::variant<RheologyConfig, SegregationConfig, DragConfig, DiffusionConfig>;
+
+/// "rheology" | "segregation" | "drag" | "diffusion" (the file's `experiment`).
+std::string_view kind_name(const ExperimentKind& k);
+
+struct ExperimentConfig {
+  unsigned long long seed = 1;
+  /// [material] and the geometry of [cell]; dc_d and intruder_height are left 0/0.5
+  /// here and set from the kind's intruder when the cell is built.
+  CellSpec cell;
+  ContactParams contact;
+  Loading load;
+  Numerics numerics;
+  RunControl run;
+  MeasureConfig measure;
+  ExperimentKind kind;
 };
 
 /// Parse an experiment file; errors name file:line and key (segflux::common rules).
@@ -80,11 +145,10 @@ struct RunOptions {
   long stop_after_steps = 0;    ///< testing: stop (as if killed) once this many steps are done, after a checkpoint
 };
 
-/// Summary values (the keys of summary.toml).
 struct RunResult {
-  std::map<std::string, double> values;
-  std::map<std::string, std::string> text;
-  std::map<std::string, bool> flags;
+  /// The run's summary (summary.toml). Stopped early: only the flow's state_checksum
+  /// and steps are set.
+  Summary summary;
   bool stopped_early = false;  ///< stop_after_steps reached
 };
 
@@ -92,8 +156,8 @@ struct RunResult {
 /// The source text of the experiment file is stored with the outputs and in checkpoints.
 RunResult run_experiment(const ExperimentConfig& cfg, const std::string& source_text, const RunOptions& opt);
 
-/// FNV-1a checksum of the dynamic state (positions, velocities, springs): for
-/// bit-for-bit comparisons of trajectories.
+/// FNV-1a checksum of the dynamic state (positions, velocities, plate, time; the
+/// disks in identity order): for bit-for-bit comparisons of trajectories.
 std::string state_checksum(const System& s);
 
 }  // namespace segflux::dem

@@ -167,7 +167,8 @@ class System {
   /// of parameters); it advances no spring (s untouched).
   void refresh_forces();
 
-  // --- state for checkpoints (see checkpoint.hpp) ---
+  // --- state for checkpoints (raw binary, common/binary.hpp; the experiment driver
+  // writes it into its own checkpoint, experiment.cpp) ---
   void save(std::ostream& out) const;
   void load(std::istream& in);
 

@@ -1,0 +1,112 @@
+#pragma once
+// The summary of a DEM run: one typed struct per experiment kind, all sharing the
+// flow's values (FlowSummary), and the ONE mapping between them and the keys of
+// summary.toml (to_toml / from_toml; the run.h5 /summary attributes are the same
+// leaves). The DEM writes summaries, `segflux dem` prints them, calibrate reads them
+// back: a key renamed here is renamed for all of them at compile time.
+//
+// Reading (from_toml) is lenient where older summaries are: a number it does not
+// find reads as NaN, a flag as false, an optional as unset; only the keys a
+// calibration needs (marked required below) are an error when missing.
+#include <array>
+#include <cmath>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <utility>
+#include <variant>
+
+#include <toml++/toml.h>
+
+namespace segflux::dem {
+
+/// Values of every kind: the run, the walls, the bulk profile, μ and I.
+struct FlowSummary {
+  std::string state_checksum;
+  long particles = 0, steps = 0, samples = 0, profile_snapshots = 0;
+  double wall_s = 0, particle_steps_per_s = 0, dt = 0;
+  double strain = 0, measure_strain = 0, steady_strain = -1;
+  std::optional<bool> steady;  ///< unset: the summary does not say (a fake's)
+  double max_overlap = 0;
+  double gap = NAN, gap_err = NAN;
+  double P_wall = NAN, P_wall_err = NAN, tau_wall = NAN, tau_wall_err = NAN;
+  double mu_wall = NAN, mu_wall_err = NAN;
+  bool mu_wall_err_reliable = false;
+  double gamma_dot = NAN, gamma_dot_err = NAN, gamma_dot_global = NAN;
+  double phi = NAN, phi_err = NAN;  ///< mean over bulk bins; error: mean bin error (bins fully correlated)
+  double mu_bulk = NAN, mu_bulk_err = NAN, P_bulk = NAN, P_bulk_err = NAN;
+  /// μ and I of the experiment: at the top wall, except for the segregation (at the intruder)
+  double mu = NAN, mu_err = NAN, I = NAN, I_err = NAN;
+  /// The [config] table: the configuration the run used, as the DEM recorded it.
+  toml::table config;
+};
+
+struct RheologySummary : FlowSummary {};
+
+struct SegregationSummary : FlowSummary {
+  double z0 = NAN;                   ///< trap centre at the end [m]
+  std::optional<double> hold_shift;  ///< the clamp's move of the centre [m] (only with the clamp)
+  double z_mean = NAN, z_mean_err = NAN, z_mean_over_h = NAN;
+  double F_seg_spring = NAN, F_seg_spring_err = NAN, F_seg_contact = NAN, F_seg_contact_err = NAN;
+  /// false: the run is too short for the errors to be trusted (few correlation times)
+  bool F_seg_spring_err_reliable = false, F_seg_contact_err_reliable = false;
+  double intruder_tau_int_strain = NAN;
+  /// k × (mean extension of the second half − of the first): a drifting intruder
+  double F_seg_halves_diff = NAN, F_seg_halves_diff_err = NAN;
+  bool intruder_settled = false;
+  double weight = NAN;  ///< −m_c g_z (> 0 for g downward)
+  double m_c = NAN, dc = NAN;
+  /// stresses and their gradients at z̄, measured away from the intruder
+  double P = NAN, P_err = NAN, tau = NAN, tau_err = NAN;
+  double dPdz = NAN, dPdz_err = NAN, dtaudz = NAN, dtaudz_err = NAN;
+};
+
+struct DragSummary : FlowSummary {
+  double v_rel = NAN, v_rel_err = NAN;  ///< ⟨v_z,intruder − v_z,bulk⟩
+  bool v_rel_err_reliable = false;
+  double xi = NAN, xi_err = NAN, C_d = NAN, C_d_err = NAN;
+  double force = NAN, dc = NAN;
+};
+
+struct DiffusionSummary : FlowSummary {
+  double D = NAN, D_err = NAN;
+  bool D_err_reliable = false;
+  double a = NAN, a_err = NAN;
+};
+
+/// Alternatives in the order of ExperimentKind (experiment.hpp) and of kExperimentNames.
+using Summary = std::variant<RheologySummary, SegregationSummary, DragSummary, DiffusionSummary>;
+
+/// The values of `experiment` (the file's and the summary's), in variant order.
+inline constexpr std::array<std::string_view, 4> kExperimentNames{"rheology", "segregation", "drag", "diffusion"};
+static_assert(std::variant_size_v<Summary> == kExperimentNames.size());
+
+namespace detail {
+template <class V, std::size_t... I>
+V variant_of_index(std::size_t index, std::index_sequence<I...>) {
+  V v;
+  ((index == I ? void(v.template emplace<I>()) : void()), ...);
+  return v;
+}
+}  // namespace detail
+/// The variant V holding a default-constructed alternative number `index`.
+template <class V>
+V variant_of_index(std::size_t index) {
+  return detail::variant_of_index<V>(index, std::make_index_sequence<std::variant_size_v<V>>{});
+}
+
+const FlowSummary& flow(const Summary& s);
+FlowSummary& flow(Summary& s);
+std::string_view experiment_name(const Summary& s);
+/// The empty summary of kind kExperimentNames[index].
+Summary summary_of_kind(std::size_t index);
+
+/// summary.toml's table: `experiment`, every value, and `config`.
+toml::table to_toml(const Summary& s);
+/// Throws std::runtime_error "SOURCE: missing key 'K' (needed for a KIND run)" (or a
+/// wrong type, or an unknown experiment); SOURCE names the file in messages.
+Summary from_toml(const toml::table& t, const std::string& source);
+/// from_toml of a file (parse errors name file:line).
+Summary read_summary(const std::string& path);
+
+}  // namespace segflux::dem

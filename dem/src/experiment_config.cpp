@@ -1,0 +1,233 @@
+// The experiment file: TOML → ExperimentConfig (every rule of dem/README.md), and
+// back to the [config] table recorded in run.h5 and summary.toml.
+#include <cmath>
+
+#include "experiment_steps.hpp"
+#include "segflux/common/config.hpp"
+
+namespace segflux::dem {
+
+std::string_view kind_name(const ExperimentKind& k) { return kExperimentNames[k.index()]; }
+
+std::optional<Intruder> intruder_of(const ExperimentKind& k) {
+  return std::visit(
+      [](const auto& x) -> std::optional<Intruder> {
+        using T = std::decay_t<decltype(x)>;
+        if constexpr (std::is_same_v<T, SegregationConfig>) return x.intruder;
+        // held by a trap at z0 until the measurement starts pulling it
+        else if constexpr (std::is_same_v<T, DragConfig>) return Intruder{x.diameter_d, x.z0, Trap{x.k}};
+        else return x.intruder;
+      },
+      k);
+}
+
+namespace {
+using common::Section;
+
+void read_material(const Section& m, CellSpec& cell) {
+  cell.d = m.positive("d", cell.d);
+  cell.polydispersity = m.non_negative("polydispersity", cell.polydispersity);
+  if (cell.polydispersity >= 0.5) m.fail("polydispersity", "must be < 0.5");
+  cell.rho = m.positive("rho", cell.rho);
+}
+
+void read_contact(const Section& k, ContactParams& c) {
+  c.kn = k.positive("kn", c.kn);
+  c.kt = k.non_negative("kt", c.kt);
+  c.gamma_n = k.non_negative("gamma_n", c.gamma_n);
+  c.gamma_t = k.non_negative("gamma_t", c.gamma_t);
+  c.mu_g = k.non_negative("mu_g", c.mu_g);
+}
+
+void read_cell(const Section& s, CellSpec& cell, Loading& load) {
+  cell.width_d = s.positive("width_d", cell.width_d);
+  if (cell.width_d < 6) s.fail("width_d", "must be >= 6 (three neighbour cells)");
+  cell.particles = s.integer("particles", cell.particles);
+  if (cell.particles < 10) s.fail("particles", "must be >= 10");
+  cell.roughness = s.non_negative("roughness", cell.roughness);
+  if (cell.roughness > 2) s.fail("roughness", "must be <= 2 (in units of d)");
+  load.P0 = s.positive("P0", load.P0);
+  load.V = s.non_negative("V", load.V);
+  const auto g = s.numbers("gravity", 2, {0.0, 0.0});
+  load.gx = g[0];
+  load.gz = g[1];
+}
+
+void read_numerics(const Section& n, Numerics& c) {
+  c.dt_fraction = n.positive("dt_fraction", c.dt_fraction);
+  if (c.dt_fraction > 0.2) n.fail("dt_fraction", "must be <= 0.2 of the collision time");
+  c.skin_d = n.positive("skin_d", c.skin_d);
+  c.max_overlap = n.positive("max_overlap", c.max_overlap);
+  c.sort_every = static_cast<int>(n.integer("sort_every", c.sort_every));
+  if (c.sort_every < 0) n.fail("sort_every", "must be >= 0 (0: never reorder the disks)");
+  c.compact_max_steps = n.integer("compact_max_steps", c.compact_max_steps);
+  c.compact_plate_vmax = n.positive("compact_plate_vmax", c.compact_plate_vmax);
+  if (c.compact_max_steps < 1) n.fail("compact_max_steps", "must be >= 1");
+}
+
+void read_run(const Section& r, RunControl& c) {
+  c.steady_window = r.positive("steady_window", c.steady_window);
+  c.ramp_strain = r.non_negative("ramp_strain", c.ramp_strain);
+  c.steady_min = r.non_negative("steady_min", c.steady_min);
+  c.steady_max = r.positive("steady_max", c.steady_max);
+  if (c.steady_max < c.steady_min) r.fail("steady_max", "must be >= steady_min");
+  c.steady_tol_gap_d = r.positive("steady_tol_gap_d", c.steady_tol_gap_d);
+  c.steady_tol_tau = r.positive("steady_tol_tau", c.steady_tol_tau);
+  c.measure_strain = r.positive("measure_strain", c.measure_strain);
+  c.sample_strain = r.positive("sample_strain", c.sample_strain);
+  if (c.sample_strain * 4 > c.measure_strain) r.fail("sample_strain", "must be below measure_strain / 4");
+}
+
+void read_measure(const Section& m, MeasureConfig& c) {
+  c.bin_width_d = m.positive("bin_width_d", c.bin_width_d);
+  c.fit_half_width_d = m.positive("fit_half_width_d", c.fit_half_width_d);
+  c.wall_skip_d = m.non_negative("wall_skip_d", c.wall_skip_d);
+  c.exclusion_margin_d = m.non_negative("exclusion_margin_d", c.exclusion_margin_d);
+  c.msd.lag1 = m.positive("msd_lag1", c.msd.lag1);
+  c.msd.lag2 = m.positive("msd_lag2", c.msd.lag2);
+  if (c.msd.lag2 <= c.msd.lag1) m.fail("msd_lag2", "must be > msd_lag1");
+}
+
+// The keys every intruder has: diameter and z0 (trap centre or drag start).
+void read_intruder_place(const Section& in, double width_d, double& diameter_d, double& z0) {
+  diameter_d = in.positive("diameter_d", 4.0);
+  if (diameter_d >= width_d / 2) in.fail("diameter_d", "must be below half the cell width");
+  // a fraction of the gap; a soft trap may need its centre outside the cell (−1..2)
+  // so that the intruder's equilibrium k(z̄ − z0) = F_seg − weight lies inside it
+  z0 = in.number("z0", z0);
+  if (z0 < -1 || z0 > 2) in.fail("z0", "must be in [-1, 2] (a fraction of the gap)");
+}
+
+Trap read_trap(const Section& in) {
+  Trap t;
+  t.k = in.positive("k", t.k);
+  // a soft trap relaxes over ≈ C_d μ P / k strains (hundreds at k/k_n = 1e-5): starting
+  // the intruder near its expected equilibrium height saves most of that transient
+  if (in.has("start")) {
+    t.start = in.number("start");
+    if (!(t.start > 0.05 && t.start < 0.95)) in.fail("start", "must be in (0.05, 0.95) (a fraction of the gap)");
+  }
+  // a soft trap's intruder settles where its own (wandering) force puts it, by
+  // ΔF/k: ±0.2 h for ±0.1 N at k/k_n = 1e-5 in the 40 d cell. The clamp holds its
+  // mean height; its time must exceed the trap's relaxation (≥ 2 C_d μ P / k
+  // strains: an integral controller on a first-order lag, damping ½√(hold_strain/τ))
+  if (in.has("hold")) {
+    t.hold = in.number("hold");
+    if (!(t.hold > 0.05 && t.hold < 0.95)) in.fail("hold", "must be in (0.05, 0.95) (a fraction of the gap)");
+    if (!in.has("hold_strain"))
+      in.fail("hold", "needs hold_strain, the clamp's time in strains (≥ 2 C_d μ P / k, the trap's relaxation)");
+    t.hold_strain = in.positive("hold_strain");
+  }
+  return t;
+}
+
+// A trapped (default) or free intruder; `in` absent: the default trapped one.
+Intruder read_intruder(const std::optional<Section>& in, double width_d) {
+  Intruder i;
+  if (!in) return i;
+  read_intruder_place(*in, width_d, i.diameter_d, i.z0);
+  if (in->choice("mode", {"trap", "free"}, "trap") == "trap")
+    i.trap = read_trap(*in);
+  else
+    i.trap.reset();
+  return i;
+}
+
+DragConfig read_drag(const Section& root, const std::optional<Section>& in, double width_d) {
+  if (!in) root.fail("intruder", "the drag experiment needs [intruder] with force = ... (N)");
+  DragConfig d;
+  read_intruder_place(*in, width_d, d.diameter_d, d.z0);
+  d.force = in->number("force");
+  if (d.force == 0) in->fail("force", "must be non-zero");
+  d.stop = in->positive("stop", d.force > 0 ? 0.8 : 0.2);
+  if (d.stop >= 1) in->fail("stop", "must be in (0, 1)");
+  d.k = in->positive("k", d.k);  // holds it at z0 until the measurement starts
+  return d;
+}
+
+// The kind's own settings; [intruder] is required by segregation (defaults) and
+// drag, optional for the others.
+ExperimentKind read_kind(const std::string& name, const Section& root, double width_d) {
+  const auto in = root.optional_table("intruder");
+  auto passenger = [&]() -> std::optional<Intruder> {
+    if (!in) return std::nullopt;
+    return read_intruder(in, width_d);
+  };
+  if (name == "rheology") return RheologyConfig{passenger()};
+  if (name == "segregation") return SegregationConfig{read_intruder(in, width_d)};
+  if (name == "drag") return read_drag(root, in, width_d);
+  return DiffusionConfig{passenger()};
+}
+
+ExperimentConfig from_document(const common::Document& doc) {
+  ExperimentConfig c;
+  const Section root = doc.root();
+  const std::string kind = root.choice("experiment", {kExperimentNames.begin(), kExperimentNames.end()});
+  c.seed = static_cast<unsigned long long>(root.integer("seed", 1));
+  if (root.integer("seed", 1) < 0) root.fail("seed", "must be >= 0");
+  if (auto m = root.optional_table("material")) read_material(*m, c.cell);
+  if (auto k = root.optional_table("contact")) read_contact(*k, c.contact);
+  if (auto s = root.optional_table("cell")) read_cell(*s, c.cell, c.load);
+  if (auto n = root.optional_table("numerics")) read_numerics(*n, c.numerics);
+  c.kind = read_kind(kind, root, c.cell.width_d);
+  if (auto r = root.optional_table("run")) read_run(*r, c.run);
+  if (auto m = root.optional_table("measure")) read_measure(*m, c.measure);
+  if (c.load.V == 0 && kind != "rheology") root.fail("cell", "V = 0: the experiment needs a shear flow");
+  if (c.load.V == 0) root.fail("cell", "V = 0: no shear, the run would never reach its strain");
+  if (std::holds_alternative<DiffusionConfig>(c.kind) && c.measure.msd.lag2 * 2 > c.run.measure_strain)
+    root.fail("run", "measure_strain must be at least twice measure.msd_lag2");
+  doc.finish();
+  return c;
+}
+
+// [config.intruder]: the flat layout of the summaries written so far (calibrate and
+// the committed runs read it), every key for every kind, the unused ones at their
+// defaults (a free intruder's k, a trap's force and stop).
+toml::table intruder_table(const ExperimentKind& kind, const Intruder& in) {
+  const DragConfig* drag = std::get_if<DragConfig>(&kind);
+  const DragConfig pull = drag ? *drag : DragConfig{};
+  const char* mode = drag ? "force" : in.trap ? "trap" : "free";
+  toml::table t{{"diameter_d", in.diameter_d}, {"mode", mode}, {"k", in.trap ? in.trap->k : Trap{}.k},
+                {"z0", in.z0}, {"force", pull.force}, {"stop", pull.stop}};
+  if (in.trap && std::isfinite(in.trap->start)) t.insert("start", in.trap->start);
+  if (in.trap && in.trap->clamped()) t.insert("hold", in.trap->hold), t.insert("hold_strain", in.trap->hold_strain);
+  return t;
+}
+}  // namespace
+
+ExperimentConfig load_experiment(const std::string& path) { return from_document(common::Document::load(path)); }
+ExperimentConfig parse_experiment(const std::string& text, const std::string& name) {
+  return from_document(common::Document::parse(text, name));
+}
+
+toml::table config_table(const ExperimentConfig& c, int threads) {
+  const CellSpec& cell = c.cell;
+  const Numerics& n = c.numerics;
+  const RunControl& r = c.run;
+  const MeasureConfig& m = c.measure;
+  toml::table t;
+  t.insert("experiment", std::string(kind_name(c.kind)));
+  t.insert("seed", static_cast<int64_t>(c.seed));
+  t.insert("threads", static_cast<int64_t>(threads));
+  t.insert("material", toml::table{{"d", cell.d}, {"polydispersity", cell.polydispersity}, {"rho", cell.rho}});
+  t.insert("contact", toml::table{{"kn", c.contact.kn}, {"kt", c.contact.kt}, {"gamma_n", c.contact.gamma_n},
+                                  {"gamma_t", c.contact.gamma_t}, {"mu_g", c.contact.mu_g}});
+  t.insert("cell", toml::table{{"width_d", cell.width_d}, {"particles", static_cast<int64_t>(cell.particles)},
+                               {"roughness", cell.roughness}, {"P0", c.load.P0}, {"V", c.load.V},
+                               {"gravity", toml::array{c.load.gx, c.load.gz}}});
+  t.insert("numerics", toml::table{{"dt_fraction", n.dt_fraction}, {"skin_d", n.skin_d},
+                                   {"max_overlap", n.max_overlap}, {"sort_every", static_cast<int64_t>(n.sort_every)},
+                                   {"compact_max_steps", static_cast<int64_t>(n.compact_max_steps)},
+                                   {"compact_plate_vmax", n.compact_plate_vmax}});
+  if (const auto in = intruder_of(c.kind)) t.insert("intruder", intruder_table(c.kind, *in));
+  t.insert("run", toml::table{{"steady_window", r.steady_window}, {"ramp_strain", r.ramp_strain},
+                              {"steady_min", r.steady_min}, {"steady_max", r.steady_max},
+                              {"steady_tol_gap_d", r.steady_tol_gap_d}, {"steady_tol_tau", r.steady_tol_tau},
+                              {"measure_strain", r.measure_strain}, {"sample_strain", r.sample_strain}});
+  t.insert("measure", toml::table{{"bin_width_d", m.bin_width_d}, {"fit_half_width_d", m.fit_half_width_d},
+                                  {"wall_skip_d", m.wall_skip_d}, {"exclusion_margin_d", m.exclusion_margin_d},
+                                  {"msd_lag1", m.msd.lag1}, {"msd_lag2", m.msd.lag2}});
+  return t;
+}
+
+}  // namespace segflux::dem

@@ -1,0 +1,249 @@
+// The summary of a finished measurement: the flow's values for every kind, then
+// each kind's own (one summarise_kind overload per kind).
+#include <algorithm>
+#include <cmath>
+
+#include "experiment_steps.hpp"
+#include "segflux/dem/stats.hpp"
+#include "segflux/laws/segregation.hpp"
+
+namespace segflux::dem {
+
+namespace {
+struct Stat {
+  double mean, err;
+  bool reliable = false;  ///< both estimators judged the series long enough
+  double tau_int = NAN;   ///< in samples
+};
+// The conservative error of stats.hpp (larger of blocking and Sokal).
+Stat stat(const std::vector<double>& v) {
+  if (v.size() < 2) return {v.empty() ? NAN : v[0], NAN, false, NAN};
+  const MeanError m = conservative_mean(v);
+  return {m.mean, m.stderr_, m.reliable, m.tau_int};
+}
+
+// What the kinds' summaries use of the flow's: the bulk shear rate, μ and P at the
+// top wall, and I from a pressure.
+struct FlowValues {
+  double d, rho;
+  Stat gap, P_wall, mu_wall;
+  double gdot, gdot_err;
+  Stat inertial(double P, double Perr) const {
+    const double I = gdot * d / std::sqrt(P / rho);
+    const double rel = std::hypot(gdot_err / gdot, 0.5 * Perr / P);
+    return Stat{I, I * rel};
+  }
+};
+
+// μ at the wall as a ratio of means, μ = ⟨|τ|⟩/⟨P⟩ (a sample with the plate briefly out of
+// contact has P = 0, so the mean of ratios is not defined); its error is that of the
+// mean of q_k = |τ_k| − μ P_k divided by ⟨P⟩ (the ratio estimator, correlations kept).
+Stat wall_friction(const FlowSeries& f, const Stat& Pt) {
+  Stat mw{NAN, NAN};
+  if (f.P_top.empty() || !(Pt.mean > 0)) return mw;
+  double tabs = 0;
+  for (double t : f.tau_top) tabs += std::fabs(t);
+  mw.mean = tabs / static_cast<double>(f.tau_top.size()) / Pt.mean;
+  std::vector<double> q(f.P_top.size());
+  for (std::size_t k = 0; k < q.size(); ++k) q[k] = std::fabs(f.tau_top[k]) - mw.mean * f.P_top[k];
+  const Stat sq = stat(q);
+  mw.err = sq.err / Pt.mean;
+  mw.reliable = sq.reliable;
+  return mw;
+}
+
+// The run, the walls, the bulk of the profile (wall_skip_d from either wall), μ and I
+// at the top wall (uniform stress at g = 0; the segregation replaces them).
+FlowValues summarise_flow(const RunFacts& run, const Measurement& m, FlowSummary& s) {
+  const System& sys = run.sys;
+  const ExperimentConfig& c = run.c;
+  s.state_checksum = state_checksum(sys);
+  s.particles = static_cast<long>(sys.particles().size());
+  s.steps = sys.steps();
+  s.wall_s = run.wall_s;
+  s.particle_steps_per_s = run.wall_s > 0 ? static_cast<double>(sys.steps()) *
+                                                static_cast<double>(sys.particles().size()) / run.wall_s
+                                          : 0;
+  s.dt = sys.params().dt;
+  s.strain = sys.strain();
+  s.measure_strain = sys.strain() - m.start;
+  s.steady_strain = run.spin.steady_strain;
+  s.steady = run.spin.steady;
+  s.samples = m.samples;
+  s.profile_snapshots = m.prof ? static_cast<long>(m.prof->snapshots()) : 0;
+  s.max_overlap = sys.max_overlap_ratio();
+  const Stat gap = stat(m.flow.gap), Pt = stat(m.flow.P_top), tt = stat(m.flow.tau_top);
+  s.gap = gap.mean, s.gap_err = gap.err;
+  s.P_wall = Pt.mean, s.P_wall_err = Pt.err;
+  s.tau_wall = tt.mean, s.tau_wall_err = tt.err;
+  const Stat mw = wall_friction(m.flow, Pt);
+  s.mu_wall = mw.mean, s.mu_wall_err = mw.err;
+  s.mu_wall_err_reliable = mw.reliable;
+  // bulk region of the profile
+  const SlabProfile pr = m.prof->result();
+  const double d = run.d;
+  const double zlo = m.prof_lo + c.measure.wall_skip_d * d, zhi = m.prof_hi - c.measure.wall_skip_d * d;
+  std::vector<double> bz, bvx, bvxe;
+  double phi = 0, phie = 0, mub = 0, mube = 0, Pb = 0, Pbe = 0;
+  int nbulk = 0;
+  for (std::size_t k = 0; k < pr.z.size(); ++k)
+    if (pr.z[k] > zlo && pr.z[k] < zhi) {
+      bz.push_back(pr.z[k]);
+      bvx.push_back(pr.vx[k]);
+      bvxe.push_back(pr.vx_err[k] > 0 ? pr.vx_err[k] : 1e-12);
+      phi += pr.phi[k], phie += pr.phi_err[k], mub += pr.mu[k], mube += pr.mu_err[k], Pb += pr.P[k], Pbe += pr.P_err[k];
+      ++nbulk;
+    }
+  double gdot = NAN, gdot_err = NAN;
+  if (nbulk >= 3) {
+    const LinearFit f = weighted_linear_fit(bz, bvx, bvxe);
+    gdot = std::fabs(f.slope);
+    gdot_err = f.slope_err;
+    // the velocity errors are per-bin block averages; scatter about the line also counts
+    const LinearFit fu = weighted_linear_fit(bz, bvx, {});
+    gdot_err = std::max(gdot_err, fu.slope_err);
+    phi /= nbulk, phie /= nbulk, mub /= nbulk, mube /= nbulk, Pb /= nbulk, Pbe /= nbulk;
+  }
+  s.gamma_dot = gdot, s.gamma_dot_err = gdot_err;
+  s.gamma_dot_global = c.load.V / gap.mean;
+  s.phi = phi, s.phi_err = phie;
+  s.mu_bulk = mub, s.mu_bulk_err = mube;
+  s.P_bulk = Pb, s.P_bulk_err = Pbe;
+  s.mu = mw.mean, s.mu_err = mw.err;
+  const FlowValues v{d, c.cell.rho, gap, Pt, mw, gdot, gdot_err};
+  const Stat Iw = v.inertial(Pt.mean, Pt.err);
+  s.I = Iw.mean, s.I_err = Iw.err;
+  return v;
+}
+
+void summarise_kind(const RunFacts&, const Measurement&, const FlowValues&, const RheologyConfig&,
+                    RheologySummary&) {}
+
+// F_seg by the spring and by the contacts, the intruder's drift, and the stresses at
+// its mean height measured away from it.
+void summarise_kind(const RunFacts& run, const Measurement& m, const FlowValues& flow, const SegregationConfig& k,
+                    SegregationSummary& s) {
+  const ExperimentConfig& c = run.c;
+  const IntruderSeries& in = *m.intruder;
+  const double trap_k = k.intruder.trap ? k.intruder.trap->k : Trap{}.k;
+  // the spring's extension z − z0 sample by sample (z0 moves only under the clamp)
+  std::vector<double> ext(in.z.size());
+  for (std::size_t i = 0; i < ext.size(); ++i) ext[i] = in.z[i] - in.trap_z0[i];
+  const Stat zm = stat(in.z), xm = stat(ext), fc = stat(in.contact_fz);
+  const double gz = c.load.gz, rc = run.rc, d = run.d;
+  s.z0 = run.trap.z0;
+  if (k.intruder.trap && k.intruder.trap->clamped()) s.hold_shift = run.trap.hold_shift;
+  s.z_mean = zm.mean, s.z_mean_err = zm.err;
+  s.z_mean_over_h = (zm.mean - run.sys.bottom_surface()) / flow.gap.mean;
+  s.F_seg_spring = trap_k * xm.mean - laws::intruder_weight_z(c.cell.rho, 2 * rc, gz);
+  s.F_seg_spring_err = trap_k * xm.err;
+  s.F_seg_contact = fc.mean, s.F_seg_contact_err = fc.err;
+  s.F_seg_spring_err_reliable = xm.reliable;
+  s.F_seg_contact_err_reliable = fc.reliable;
+  s.intruder_tau_int_strain = xm.tau_int * c.run.sample_strain;
+  // Drift check: the trap relaxes over ≈ C_d μ P / k strains (the intruder's drag
+  // against the spring; ≈ 50 with k = 70 N/m at P = 1900 Pa). A run that starts
+  // before the intruder has settled, or is not much longer than that time, shows it
+  // as a difference between the mean spring forces of its two halves.
+  {
+    const std::size_t h = ext.size() / 2;
+    const Stat a = stat(std::vector<double>(ext.begin(), ext.begin() + static_cast<long>(h)));
+    const Stat b = stat(std::vector<double>(ext.begin() + static_cast<long>(h), ext.end()));
+    const double dz = b.mean - a.mean, dz_err = std::hypot(a.err, b.err);
+    s.F_seg_halves_diff = trap_k * dz, s.F_seg_halves_diff_err = trap_k * dz_err;
+    s.intruder_settled = std::isfinite(dz_err) && std::fabs(dz) <= 3 * dz_err;
+  }
+  s.weight = -laws::intruder_weight_z(c.cell.rho, 2 * rc, gz);  // m_c g_z of the paper (> 0 for g downward)
+  s.m_c = run.m_c;
+  s.dc = 2 * rc;
+  // stresses at z̄ measured away from the intruder
+  const SlabProfile pr = m.prof->result();
+  GradientWindow w;
+  w.fit_half_width = c.measure.fit_half_width_d * d;
+  w.z_wall_lo = m.prof_lo, w.z_wall_hi = m.prof_hi, w.skip_near_walls = c.measure.wall_skip_d * d;
+  std::vector<double> at(pr.tau.size());
+  for (std::size_t i = 0; i < at.size(); ++i) at[i] = std::fabs(pr.tau[i]);
+  const LocalGradient gP = local_gradient(pr.z, pr.P, pr.P_err, zm.mean, w);
+  const LocalGradient gT = local_gradient(pr.z, at, pr.tau_err, zm.mean, w);
+  s.P = gP.value, s.P_err = gP.value_err;
+  s.tau = gT.value, s.tau_err = gT.value_err;
+  s.dPdz = gP.slope, s.dPdz_err = gP.slope_err;
+  s.dtaudz = gT.slope, s.dtaudz_err = gT.slope_err;
+  const double mu = gT.value / gP.value;
+  s.mu = mu, s.mu_err = mu * std::hypot(gT.value_err / gT.value, gP.value_err / gP.value);
+  const Stat Il = flow.inertial(gP.value, gP.value_err);
+  s.I = Il.mean, s.I_err = Il.err;
+}
+
+// ξ = F / ⟨v_z,intruder − v_z,bulk⟩ and C_d = ξ γ̇ / (μ P) with μ, P at the top wall.
+void summarise_kind(const RunFacts& run, const Measurement& m, const FlowValues& flow, const DragConfig& k,
+                    DragSummary& s) {
+  const std::vector<double>& ivz = m.intruder->vz;
+  const std::vector<double>& bvz = std::get<DragMeasure>(m.kind).bulk_vz;
+  std::vector<double> rel(ivz.size());
+  for (std::size_t i = 0; i < rel.size(); ++i) rel[i] = ivz[i] - bvz[i];
+  const Stat v = stat(rel);
+  const double xi = k.force / v.mean;
+  const double xi_err = std::fabs(xi) * v.err / std::fabs(v.mean);
+  s.v_rel = v.mean, s.v_rel_err = v.err;
+  s.v_rel_err_reliable = v.reliable;
+  s.xi = xi, s.xi_err = xi_err;
+  const Stat& mw = flow.mu_wall;
+  const Stat& Pt = flow.P_wall;
+  const double gdot = flow.gdot, gdot_err = flow.gdot_err;
+  const double Cd = xi * gdot / (mw.mean * Pt.mean);
+  s.C_d = Cd;
+  s.C_d_err = std::fabs(Cd) * std::sqrt(std::pow(xi_err / xi, 2) + std::pow(gdot_err / gdot, 2) +
+                                        std::pow(mw.err / mw.mean, 2) + std::pow(Pt.err / Pt.mean, 2));
+  s.force = k.force;
+  s.dc = 2 * run.rc;
+}
+
+// D from the MSD of the bulk grains in the middle half of the gap at two lags,
+// a = D / (γ̇ d²).
+void summarise_kind(const RunFacts& run, const Measurement& m, const FlowValues& flow, const DiffusionConfig&,
+                    DiffusionSummary& s) {
+  const ExperimentConfig& c = run.c;
+  const std::vector<double>& zsnap = std::get<DiffusionMeasure>(m.kind).zsnap;
+  const std::vector<double>& t = m.flow.t;
+  const std::size_t nb = run.bulk_ids.size(), ns = static_cast<std::size_t>(m.samples);
+  const long L1 = std::max(1L, std::lround(c.measure.msd.lag1 / c.run.sample_strain));
+  const long L2 = std::max(L1 + 1, std::lround(c.measure.msd.lag2 / c.run.sample_strain));
+  std::vector<double> Dk;
+  const double zmid = m.prof_lo + 0.5 * (m.prof_hi - m.prof_lo), half = 0.25 * (m.prof_hi - m.prof_lo);
+  for (std::size_t k = 0; k + static_cast<std::size_t>(L2) < ns; ++k) {
+    double m1 = 0, m2 = 0;
+    long cnt = 0;
+    for (std::size_t p = 0; p < nb; ++p) {
+      const double z_0 = zsnap[k * nb + p];
+      if (std::fabs(z_0 - zmid) > half) continue;
+      const double d1 = zsnap[(k + L1) * nb + p] - z_0, d2 = zsnap[(k + L2) * nb + p] - z_0;
+      m1 += d1 * d1, m2 += d2 * d2;
+      ++cnt;
+    }
+    if (!cnt) continue;
+    const double dt1 = t[k + L1] - t[k], dt2 = t[k + L2] - t[k];
+    Dk.push_back((m2 - m1) / static_cast<double>(cnt) / (2 * (dt2 - dt1)));
+  }
+  const Stat D = stat(Dk);
+  s.D = D.mean, s.D_err = D.err;
+  s.D_err_reliable = D.reliable;
+  const double d = run.d;
+  const double a = D.mean / (flow.gdot * d * d);
+  s.a = a;
+  s.a_err = std::fabs(a) * std::hypot(D.err / D.mean, flow.gdot_err / flow.gdot);
+}
+}  // namespace
+
+Summary summarise(const RunFacts& run, const Measurement& m) {
+  Summary out = summary_of_kind(run.c.kind.index());
+  std::visit(
+      [&](auto& s) {
+        const auto& kind = std::get<alternative_index<Summary, std::decay_t<decltype(s)>>()>(run.c.kind);
+        summarise_kind(run, m, summarise_flow(run, m, s), kind, s);
+      },
+      out);
+  return out;
+}
+
+}  // namespace segflux::dem
