@@ -84,7 +84,7 @@ void register_calibrate(CLI::App& app) {
         const bool fin = calibrate::run_finished(runs_dir, r);
         done += fin;
         if (fin) {
-          const double w = calibrate::read_run(runs_dir / r.name, r.name, r.sweep).opt("wall_s");
+          const double w = calibrate::read_run(runs_dir / r.name, r.name, r.sweep).flow().wall_s;
           if (std::isfinite(w)) done_cost += calibrate::relative_cost(r), done_wall += w;
         } else {
           todo_cost += calibrate::relative_cost(r);

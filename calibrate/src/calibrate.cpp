@@ -31,18 +31,6 @@ GravityKind classify_gravity(double gx, double gz, double g_zero) {
   return x && z ? GravityKind::inclined : x ? GravityKind::horizontal : z ? GravityKind::vertical : GravityKind::none;
 }
 
-double RunRecord::get(const std::string& key) const {
-  auto it = values.find(key);
-  if (it == values.end())
-    throw std::runtime_error((dir / "summary.toml").string() + ": missing key '" + key + "' (needed for a " +
-                             experiment + " run)");
-  return it->second;
-}
-double RunRecord::opt(const std::string& key) const {
-  auto it = values.find(key);
-  return it == values.end() ? NAN : it->second;
-}
-
 namespace {
 std::optional<double> number(const toml::node* n) {
   if (!n) return std::nullopt;
@@ -60,50 +48,24 @@ std::string num(double v) {
 
 RunRecord read_run(const fs::path& dir, const std::string& name, const std::string& sweep) {
   const fs::path file = dir / "summary.toml";
-  toml::table t;
-  try {
-    t = toml::parse_file(file.string());
-  } catch (const toml::parse_error& e) {
-    throw std::runtime_error(file.string() + ":" + std::to_string(e.source().begin.line) + ": " +
-                             std::string(e.description()));
-  }
   RunRecord r;
   r.dir = dir;
   r.name = name.empty() ? dir.filename().string() : name;
   r.sweep = sweep;
-  const auto* ex = t.get_as<std::string>("experiment");
-  if (!ex) throw std::runtime_error(file.string() + ": missing key 'experiment' (a string)");
-  r.experiment = ex->get();
-  for (const auto& [k, v] : t)
-    if (auto x = number(&v)) r.values[std::string(k.str())] = *x;
-  if (auto st = t["steady"].value<bool>()) r.steady = *st ? 1 : 0;
-  if (const toml::table* cfg = t.get_as<toml::table>("config")) {
-    if (const toml::array* g = cfg->at_path("cell.gravity").as_array(); g && g->size() == 2) {
-      r.gx = number(g->get(0)).value_or(0.0);
-      r.gz = number(g->get(1)).value_or(0.0);
-    }
-    r.ratio = number(cfg->at_path("intruder.diameter_d").node()).value_or(0.0);
-    r.d = number(cfg->at_path("material.d").node()).value_or(r.d);
-    r.rho = number(cfg->at_path("material.rho").node()).value_or(r.rho);
-    r.P0 = number(cfg->at_path("cell.P0").node()).value_or(NAN);
-    r.V = number(cfg->at_path("cell.V").node()).value_or(NAN);
-  } else {
-    throw std::runtime_error(file.string() + ": missing table [config] (the configuration the run used)");
+  r.summary = dem::read_summary(file.string());
+  const toml::table& cfg = r.flow().config;
+  if (const toml::array* g = cfg.at_path("cell.gravity").as_array(); g && g->size() == 2) {
+    r.gx = number(g->get(0)).value_or(0.0);
+    r.gz = number(g->get(1)).value_or(0.0);
   }
-  std::vector<std::string> need{"particles", "steps", "wall_s", "strain", "I", "mu", "phi"};
-  if (r.experiment == "segregation")
-    need.insert(need.end(), {"F_seg_spring", "F_seg_spring_err", "F_seg_contact", "F_seg_contact_err", "weight",
-                             "dPdz", "dtaudz"});
-  else if (r.experiment == "drag")
-    need.insert(need.end(), {"C_d", "C_d_err"});
-  else if (r.experiment == "diffusion")
-    need.insert(need.end(), {"a", "a_err"});
-  else if (r.experiment != "rheology")
-    throw std::runtime_error(file.string() + ": key 'experiment' = \"" + r.experiment + "\": unknown experiment");
-  for (const auto& k : need) (void)r.get(k);
-  if ((r.experiment == "segregation" || r.experiment == "drag") && !(r.ratio > 0))
+  r.ratio = number(cfg.at_path("intruder.diameter_d").node()).value_or(0.0);
+  r.d = number(cfg.at_path("material.d").node()).value_or(r.d);
+  r.rho = number(cfg.at_path("material.rho").node()).value_or(r.rho);
+  r.P0 = number(cfg.at_path("cell.P0").node()).value_or(NAN);
+  r.V = number(cfg.at_path("cell.V").node()).value_or(NAN);
+  if ((r.as<dem::SegregationSummary>() || r.as<dem::DragSummary>()) && !(r.ratio > 0))
     throw std::runtime_error(file.string() + ": key 'config.intruder.diameter_d' missing or <= 0 for a " +
-                             r.experiment + " run");
+                             r.experiment() + " run");
   return r;
 }
 
@@ -117,20 +79,21 @@ CalibrationResult calibrate_runs(const std::vector<RunRecord>& runs, const FitOp
   std::vector<RheologyPoint> rp;
   for (std::size_t i = 0; i < runs.size(); ++i) {
     const RunRecord& r = runs[i];
-    if (r.experiment != "rheology") continue;
+    if (!r.as<dem::RheologySummary>()) continue;
+    const dem::FlowSummary& f = r.flow();
     RunUse& u = res.uses[i];
     u.role = "rheology";
     if (classify_gravity(r.gx, r.gz, fit.g_zero) != GravityKind::none) {
       u.status = "gravity != 0: profiles only";
       continue;
     }
-    const double I = r.get("I");
+    const double I = f.I;
     if (!(I > fit.I_min && I < fit.I_max)) {
       u.status = "I = " + num(I) + " outside I_range";
       continue;
     }
-    const char* mu_key = fit.rheology_mu_bulk ? "mu_bulk" : "mu";
-    const double mu_err = r.opt(std::string(mu_key) + "_err"), phi_err = r.opt("phi_err");
+    const double mu = fit.rheology_mu_bulk ? f.mu_bulk : f.mu;
+    const double mu_err = fit.rheology_mu_bulk ? f.mu_bulk_err : f.mu_err, phi_err = f.phi_err;
     if (!(mu_err > 0) || !(phi_err > 0)) {
       u.status = "no positive mu_err/phi_err";
       res.notes.push_back("run " + r.name + ": rheology point without errors (mu_err = " + num(mu_err) +
@@ -138,7 +101,7 @@ CalibrationResult calibrate_runs(const std::vector<RunRecord>& runs, const FitOp
       continue;
     }
     u.status = "used";
-    rp.push_back({I, r.opt("I_err"), r.get(mu_key), mu_err, r.get("phi"), phi_err, r.name});
+    rp.push_back({I, f.I_err, mu, mu_err, f.phi, phi_err, r.name});
   }
   res.rheology_mu_column = fit.rheology_mu_bulk ? "mu_bulk" : "mu";
   double mu_c = fit.mu_c_fallback;
@@ -154,18 +117,18 @@ CalibrationResult calibrate_runs(const std::vector<RunRecord>& runs, const FitOp
   for (std::size_t i = 0; i < runs.size(); ++i) {
     const RunRecord& r = runs[i];
     RunUse& u = res.uses[i];
-    if (r.experiment == "segregation") {
-      const double e1 = r.get("F_seg_spring_err"), e2 = r.get("F_seg_contact_err");
+    if (const auto* seg = r.as<dem::SegregationSummary>()) {
+      const double e1 = seg->F_seg_spring_err, e2 = seg->F_seg_contact_err;
       switch (fit.estimator) {
-        case Estimator::spring: u.F_seg = r.get("F_seg_spring"), u.F_seg_err = e1; break;
-        case Estimator::contact: u.F_seg = r.get("F_seg_contact"), u.F_seg_err = e2; break;
+        case Estimator::spring: u.F_seg = seg->F_seg_spring, u.F_seg_err = e1; break;
+        case Estimator::contact: u.F_seg = seg->F_seg_contact, u.F_seg_err = e2; break;
         case Estimator::mean:
           // both come from the same trajectory: errors taken as fully correlated
-          u.F_seg = 0.5 * (r.get("F_seg_spring") + r.get("F_seg_contact")), u.F_seg_err = 0.5 * (e1 + e2);
+          u.F_seg = 0.5 * (seg->F_seg_spring + seg->F_seg_contact), u.F_seg_err = 0.5 * (e1 + e2);
           break;
       }
       const GravityKind k = classify_gravity(r.gx, r.gz, fit.g_zero);
-      const double dc = r.ratio * r.d, mu = r.get("mu");
+      const double dc = r.ratio * r.d, mu = seg->mu;
       if (k == GravityKind::none) {
         u.role = "zero-g", u.status = "check only (F_seg should vanish)";
         res.notes.push_back("g = 0 run " + r.name + ": F_seg = " + num(u.F_seg) + " +- " + num(u.F_seg_err) +
@@ -173,7 +136,7 @@ CalibrationResult calibrate_runs(const std::vector<RunRecord>& runs, const FitOp
         continue;
       }
       // distance of the intruder centre from the nearer wall surface, in d
-      const double zh = r.opt("z_mean_over_h"), gap = r.opt("gap");
+      const double zh = seg->z_mean_over_h, gap = seg->gap;
       const double wall_d = std::min(zh, 1.0 - zh) * gap / r.d;
       const bool near_wall = fit.wall_distance_d > 0 && std::isfinite(wall_d) && wall_d < fit.wall_distance_d;
       const std::string wall_why =
@@ -183,11 +146,11 @@ CalibrationResult calibrate_runs(const std::vector<RunRecord>& runs, const FitOp
         continue;
       }
       u.role = k == GravityKind::vertical ? "F" : "G";
-      double grad = r.get(k == GravityKind::vertical ? "dPdz" : "dtaudz");
-      double grad_err = r.opt(k == GravityKind::vertical ? "dPdz_err" : "dtaudz_err");
+      double grad = k == GravityKind::vertical ? seg->dPdz : seg->dtaudz;
+      double grad_err = k == GravityKind::vertical ? seg->dPdz_err : seg->dtaudz_err;
       if (!std::isfinite(grad_err)) grad_err = 0;
       if (fit.gradients == Gradients::balance) {
-        const double phi = r.get("phi"), phi_err = std::isfinite(r.opt("phi_err")) ? r.opt("phi_err") : 0.0;
+        const double phi = seg->phi, phi_err = std::isfinite(seg->phi_err) ? seg->phi_err : 0.0;
         const double g = k == GravityKind::vertical ? r.gz : std::fabs(r.gx);
         // vertical: ∂P/∂z = ρφg_z; horizontal: ∂|τ|/∂z = ±ρφ|g_x|, the sign the DEM measured
         const double s = k == GravityKind::vertical ? 1.0 : (grad < 0 ? -1.0 : 1.0);
@@ -212,9 +175,9 @@ CalibrationResult calibrate_runs(const std::vector<RunRecord>& runs, const FitOp
       const ScaledForce s = scaled_force(u.F_seg, u.F_seg_err, dc, grad, grad_err);
       u.scaled = s.value, u.scaled_err = s.err, u.status = "used";
       (k == GravityKind::vertical ? Fp : Gp).push_back({mu, r.ratio, s.value, s.err, r.name});
-    } else if (r.experiment == "drag") {
+    } else if (const auto* drag = r.as<dem::DragSummary>()) {
       u.role = "drag";
-      const double v = r.get("C_d"), e = r.get("C_d_err"), I = r.get("I");
+      const double v = drag->C_d, e = drag->C_d_err, I = drag->I;
       if (!(std::isfinite(v) && e > 0 && I > 0)) {
         u.status = "non-finite C_d or zero error: discarded";
         continue;
@@ -231,9 +194,9 @@ CalibrationResult calibrate_runs(const std::vector<RunRecord>& runs, const FitOp
       }
       u.status = "used";
       Cp.push_back({I, r.ratio, v, e, r.name});
-    } else if (r.experiment == "diffusion") {
+    } else if (const auto* diff = r.as<dem::DiffusionSummary>()) {
       u.role = "diffusion";
-      const double v = r.get("a"), e = r.get("a_err"), I = r.get("I");
+      const double v = diff->a, e = diff->a_err, I = diff->I;
       if (!(std::isfinite(v) && e > 0 && I > 0)) {
         u.status = "non-finite a or zero error: discarded";
         continue;
@@ -245,7 +208,8 @@ CalibrationResult calibrate_runs(const std::vector<RunRecord>& runs, const FitOp
     }
   }
   int unsteady = 0;
-  for (std::size_t i = 0; i < runs.size(); ++i) unsteady += runs[i].steady == 0 && res.uses[i].status == "used";
+  for (std::size_t i = 0; i < runs.size(); ++i)
+    unsteady += runs[i].flow().steady == false && res.uses[i].status == "used";
   if (unsteady)
     res.notes.push_back(std::to_string(unsteady) + " fitted run(s) were not found steady by the DEM (steady = false)");
   const auto interp = fit.ratio_interpolation;
@@ -322,7 +286,8 @@ CalibrationResult calibrate_runs(const std::vector<RunRecord>& runs, const FitOp
   // --- additivity (fig. 5): every segregation run with gravity, against eq. (3.3)
   for (std::size_t i = 0; i < runs.size(); ++i) {
     const RunRecord& r = runs[i];
-    if (r.experiment != "segregation") continue;
+    const auto* seg = r.as<dem::SegregationSummary>();
+    if (!seg) continue;
     const GravityKind k = classify_gravity(r.gx, r.gz, fit.g_zero);
     if (k == GravityKind::none) continue;
     if (res.uses[i].status.find("from a wall") != std::string::npos) continue;  // near-wall runs: not a check
@@ -330,11 +295,11 @@ CalibrationResult calibrate_runs(const std::vector<RunRecord>& runs, const FitOp
     a.run = r.name, a.kind = to_string(k);
     a.g = std::hypot(r.gx, r.gz);
     a.theta_deg = std::atan2(r.gx, -r.gz) * 180.0 / std::numbers::pi;
-    a.mu = r.get("mu"), a.ratio = r.ratio;
+    a.mu = seg->mu, a.ratio = r.ratio;
     a.F_seg = res.uses[i].F_seg, a.F_seg_err = res.uses[i].F_seg_err;
-    const double dPdz = r.get("dPdz"), dtdz = r.get("dtaudz");
-    const double sP = std::isfinite(r.opt("dPdz_err")) ? r.opt("dPdz_err") : 0.0;
-    const double sT = std::isfinite(r.opt("dtaudz_err")) ? r.opt("dtaudz_err") : 0.0;
+    const double dPdz = seg->dPdz, dtdz = seg->dtaudz;
+    const double sP = std::isfinite(seg->dPdz_err) ? seg->dPdz_err : 0.0;
+    const double sT = std::isfinite(seg->dtaudz_err) ? seg->dtaudz_err : 0.0;
     const double dc = r.ratio * r.d, A = std::numbers::pi * dc * dc / 4;
     a.status = "ok";
     // The term the gravity does not drive (G for vertical, F for horizontal gravity) multiplies a
@@ -376,6 +341,12 @@ fs::path sibling_path(const fs::path& laws_file, const std::string& suffix) {
 }
 
 namespace {
+// A number of one kind's summary, NaN for a run of another kind.
+template <class S>
+double field(const S* s, double S::*m) {
+  return s ? s->*m : NAN;
+}
+
 std::string csv(double v) {
   if (!std::isfinite(v)) return std::isnan(v) ? "nan" : (v > 0 ? "inf" : "-inf");
   std::ostringstream os;
@@ -401,16 +372,25 @@ void write_outputs(const fs::path& laws_file, const CalibrationResult& res, cons
     for (std::size_t i = 0; i < runs.size(); ++i) {
       const RunRecord& r = runs[i];
       const RunUse& u = res.uses[i];
-      os << quote(r.name) << ',' << quote(r.sweep) << ',' << r.experiment << ','
+      const dem::FlowSummary& f = r.flow();
+      const auto* seg = r.as<dem::SegregationSummary>();
+      const auto* drag = r.as<dem::DragSummary>();
+      const auto* diff = r.as<dem::DiffusionSummary>();
+      os << quote(r.name) << ',' << quote(r.sweep) << ',' << r.experiment() << ','
          << (u.role == "F" ? "vertical" : u.role == "G" ? "horizontal" : to_string(classify_gravity(r.gx, r.gz, 1e-9))) << ',' << csv(r.gx) << ',' << csv(r.gz) << ','
          << csv(r.ratio) << ',' << csv(r.P0) << ',' << csv(r.V);
-      for (const char* k : {"I", "I_err", "mu", "mu_err", "mu_bulk", "mu_bulk_err", "phi", "phi_err"})
-        os << ',' << csv(r.opt(k));
+      for (double v : {f.I, f.I_err, f.mu, f.mu_err, f.mu_bulk, f.mu_bulk_err, f.phi, f.phi_err}) os << ',' << csv(v);
       os << ',' << csv(u.F_seg) << ',' << csv(u.F_seg_err);
-      for (const char* k : {"dPdz", "dPdz_err", "dtaudz", "dtaudz_err", "weight"}) os << ',' << csv(r.opt(k));
+      for (auto m : {&dem::SegregationSummary::dPdz, &dem::SegregationSummary::dPdz_err, &dem::SegregationSummary::dtaudz,
+                     &dem::SegregationSummary::dtaudz_err, &dem::SegregationSummary::weight})
+        os << ',' << csv(field(seg, m));
       os << ',' << csv(u.grad) << ',' << csv(u.grad_err) << ',' << csv(u.scaled) << ',' << csv(u.scaled_err);
-      for (const char* k : {"C_d", "C_d_err", "a", "a_err", "wall_s", "particles"}) os << ',' << csv(r.opt(k));
-      os << ',' << r.steady << ',' << u.role << ',' << quote(u.status) << ',' << quote(r.dir.string()) << '\n';
+      os << ',' << csv(field(drag, &dem::DragSummary::C_d)) << ',' << csv(field(drag, &dem::DragSummary::C_d_err))
+         << ',' << csv(field(diff, &dem::DiffusionSummary::a)) << ',' << csv(field(diff, &dem::DiffusionSummary::a_err))
+         << ',' << csv(f.wall_s) << ',' << csv(static_cast<double>(f.particles));
+      // 1 | 0 | -1: the DEM's steadiness flag, -1 when the summary has none
+      os << ',' << (f.steady ? (*f.steady ? 1 : 0) : -1) << ',' << u.role << ',' << quote(u.status) << ','
+         << quote(r.dir.string()) << '\n';
     }
     common::write_text_atomic(sibling_path(laws_file, "runs.csv"), os.str());
   }

@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "segflux/common/config.hpp"
+#include "segflux/common/hash.hpp"
 
 namespace segflux::calibrate {
 
@@ -17,14 +18,9 @@ using common::ConfigError;
 using common::Section;
 
 std::string fnv1a_hex(const std::string& s) {
-  std::uint64_t h = 14695981039346656037ull;  // FNV-1a 64 offset basis
-  for (unsigned char c : s) {
-    h ^= c;
-    h *= 1099511628211ull;
-  }
-  char buf[17];
-  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
-  return buf;
+  common::Fnv1a h;
+  h.text(s);
+  return h.hex();
 }
 
 namespace {

@@ -604,7 +604,9 @@ void Driver::write_outputs(const Summary& s) const {
     common::h5::dataset(ts, "P_bottom", f.P_bot, "Pa");
     if (const auto& in = meas.intruder) {
       common::h5::dataset(ts, "intruder_z", in->z, "m");
-      if (intruder->trap && !std::holds_alternative<DragConfig>(c.kind)) common::h5::dataset(ts, "trap_z0", in->trap_z0, "m");
+      // the drag's intruder is pulled, not trapped, while it is measured
+      if (intruder->trap && !std::holds_alternative<DragConfig>(c.kind))
+        common::h5::dataset(ts, "trap_z0", in->trap_z0, "m");
       common::h5::dataset(ts, "intruder_contact_fz", in->contact_fz, "N");
       common::h5::dataset(ts, "intruder_contact_fx", in->contact_fx, "N");
       common::h5::dataset(ts, "intruder_vz", in->vz, "m/s");

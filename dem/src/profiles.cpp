@@ -2,6 +2,7 @@
 #include "segflux/dem/profiles.hpp"
 
 #include "segflux/common/binary.hpp"
+#include "segflux/dem/geometry.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -157,8 +158,7 @@ void SlabAverager::add(const ParticleView& p, const ContactView& c, const Exclus
       throw std::invalid_argument("SlabAverager::add: particle " + std::to_string(q) + " at (x, z) = (" +
                                   num(p.x[q]) + ", " + num(zq) + ") is not finite");
     if (has_ex) {
-      double dx = p.x[q] - ex.x;
-      dx -= Lx_ * std::round(dx / Lx_);  // minimum image in x
+      const double dx = minimum_image(p.x[q] - ex.x, Lx_);
       const double dz = zq - ex.z;
       if (dx * dx + dz * dz < ex_r2) continue;
     }

@@ -3,6 +3,7 @@
 #include "segflux/dem/system.hpp"
 
 #include "segflux/common/binary.hpp"
+#include "segflux/dem/geometry.hpp"
 
 #include <omp.h>
 
@@ -332,11 +333,8 @@ void System::build_rows(int t, int i0, int i1) {
   const double skin = p_.skin;
   auto consider = [&](int i, int j) {
     if (is_wall(P_.kind[i]) && is_wall(P_.kind[j])) return;
-    double dx = x[j] - x[i];
-    double s = 0;
-    if (dx > 0.5 * L) s = -L;
-    else if (dx < -0.5 * L) s = L;
-    dx += s;
+    const double s = nearest_image_shift(x[j] - x[i], L);
+    const double dx = x[j] - x[i] + s;  // j − i (not separation(): the lists must not change in round-off)
     const double dz = z[j] - z[i];
     const double rc = r[i] + r[j] + skin;
     if (dx * dx + dz * dz < rc * rc) {
@@ -436,27 +434,22 @@ inline Worst pair_rows_t(int i0, int i1, const double* __restrict x, const doubl
     const int ke = first[i + 1];
     for (int k = first[i]; k < ke; ++k) {
       const int j = nbr[k];
-      const double dx = xi - (x[j] + shift[k]);
-      const double dz = zi - z[j];
+      const Separation sep = separation(xi, zi, x[j] + shift[k], z[j]);
       const double rj = r[j];
       const double rs = ri + rj;
-      const double rsq = dx * dx + dz * dz;
-      if (rsq >= rs * rs) {
+      if (sep.rsq >= rs * rs) {
         if constexpr (Advance) spring[k] = 0.0;
         continue;
       }
-      const double dist = std::sqrt(rsq);
+      const double dist = std::sqrt(sep.rsq);
       const double inv = 1.0 / dist;
-      const double nx = dx * inv, nz = dz * inv;
+      const double nx = sep.dx * inv, nz = sep.dz * inv;
       const double delta = rs - dist;
-      const double dvx = vxi - vx[j], dvz = vzi - vz[j];
-      const double vn = dvx * nx + dvz * nz;
-      const double vt = -dvx * nz + dvz * nx - (wri + rj * w[j]);
+      const SurfaceVelocity v = surface_velocity(vxi - vx[j], vzi - vz[j], nx, nz, wri + rj * w[j]);
       double sp = spring[k];
-      const ContactForce f = hooke_history(cp, delta, vn, vt, dt, sp);
+      const ContactForce f = hooke_history(cp, delta, v.vn, v.vt, dt, sp);
       if constexpr (Advance) spring[k] = sp;
-      const double Fx = f.fn * nx - f.ft * nz;
-      const double Fz = f.fn * nz + f.ft * nx;
+      const auto [Fx, Fz] = force_xz(f.fn, f.ft, nx, nz);
       fxi += Fx;
       fzi += Fz;
       tqi -= ri * f.ft;
@@ -1007,21 +1000,21 @@ std::vector<ContactRecord> System::contacts() const {
   for (std::size_t i = 0; i < n; ++i) {
     for (int k = first_[i]; k < first_[i + 1]; ++k) {
       const int j = nbr_[k];
-      const double xj = P_.x[j] + shift_[k];
-      const double dx = P_.x[i] - xj, dz = P_.z[i] - P_.z[j];
+      const Separation sep = separation(P_.x[i], P_.z[i], P_.x[j] + shift_[k], P_.z[j]);
       const double rs = P_.r[i] + P_.r[j];
-      const double rsq = dx * dx + dz * dz;
-      if (rsq >= rs * rs) continue;
-      const double dist = std::sqrt(rsq);
-      const double nx = dx / dist, nz = dz / dist;
-      const double dvx = P_.vx[i] - P_.vx[j], dvz = P_.vz[i] - P_.vz[j];
-      const double vn = dvx * nx + dvz * nz;
-      const double vt = -dvx * nz + dvz * nx - (P_.r[i] * P_.w[i] + P_.r[j] * P_.w[j]);
+      if (sep.rsq >= rs * rs) continue;
+      const double dist = std::sqrt(sep.rsq);
+      // dx / dist here, dx · (1/dist) in the force loop: the records have always been
+      // computed so (the profiles would change in their last bits otherwise)
+      const double nx = sep.dx / dist, nz = sep.dz / dist;
+      const SurfaceVelocity v = surface_velocity(P_.vx[i] - P_.vx[j], P_.vz[i] - P_.vz[j], nx, nz,
+                                                 P_.r[i] * P_.w[i] + P_.r[j] * P_.w[j]);
       double s = spring_[k];
-      s -= vt * p_.dt;  // the stored spring already includes this step's increment
-      const ContactForce f = hooke_history(p_.contact, rs - dist, vn, vt, p_.dt, s);
-      out.push_back({static_cast<int>(i), j, f.fn * nx - f.ft * nz, f.fn * nz + f.ft * nx, xj - P_.x[i],
-                     P_.z[j] - P_.z[i]});
+      s -= v.vt * p_.dt;  // the stored spring already includes this step's increment
+      const ContactForce f = hooke_history(p_.contact, rs - dist, v.vn, v.vt, p_.dt, s);
+      const ForceXZ F = force_xz(f.fn, f.ft, nx, nz);
+      // the branch vector j − i is −(r_i − r_j) exactly (IEEE subtraction is antisymmetric)
+      out.push_back({static_cast<int>(i), j, F.fx, F.fz, -sep.dx, -sep.dz});
     }
   }
   return out;

@@ -1,7 +1,8 @@
 // A stand-in for `segflux dem` in the calibration tests: same command line
 // (dem RUN.toml -o DIR --threads T [-q] [--checkpoint-every S] [--resume]),
-// writes DIR/summary.toml (atomically, as the DEM does) from KNOWN laws, so the
-// tests can check that the fits recover them:
+// writes DIR/summary.toml (atomically, as the DEM does, and through the DEM's
+// own dem::to_toml) from KNOWN laws, so the tests can check that the fits recover
+// them (the values it does not set are written as the summary's defaults, NaN):
 //   I   = 0.02 (V / 2.5) √(1600 / P0)
 //   μ   = 0.27 + 1.2 I,  φ = 0.81 − 0.35 I                     (bulk, linear rheology)
 //   μ at the intruder: μ + 0.3 (z0 − 0.5)
@@ -23,6 +24,10 @@
 #include <thread>
 
 #include <toml++/toml.h>
+
+#include "segflux/dem/summary.hpp"
+
+namespace dem = segflux::dem;
 
 namespace {
 double num(const toml::table& t, const char* path, double fallback) {
@@ -69,43 +74,44 @@ int main(int argc, char** argv) {
   }
   const double I = 0.02 * (V / 2.5) * std::sqrt(1600.0 / P0);
   const double mu_b = 0.27 + 1.2 * I, phi = 0.81 - 0.35 * I;
-  toml::table s;
-  s.insert("experiment", kind);
-  s.insert("particles", int64_t{500});
-  s.insert("steps", int64_t{1000});
-  s.insert("wall_s", 0.01);
-  s.insert("particle_steps_per_s", 5e7);
-  s.insert("strain", 5.0);
-  s.insert("I", I), s.insert("I_err", 0.0005);
-  s.insert("mu", mu_b), s.insert("mu_err", 0.002);
-  s.insert("phi", phi), s.insert("phi_err", 0.001);
-  if (kind == "segregation") {
+  std::size_t index = 0;
+  while (index < dem::kExperimentNames.size() && dem::kExperimentNames[index] != kind) ++index;
+  if (index == dem::kExperimentNames.size()) {
+    std::cerr << "fake_dem: " << file << ": unknown experiment '" << kind << "'\n";
+    return 2;
+  }
+  dem::Summary summary = dem::summary_of_kind(index);
+  dem::FlowSummary& f = dem::flow(summary);
+  f.particles = 500, f.steps = 1000, f.wall_s = 0.01, f.particle_steps_per_s = 5e7, f.strain = 5.0;
+  f.I = I, f.I_err = 0.0005;
+  f.mu = mu_b, f.mu_err = 0.002;
+  f.phi = phi, f.phi_err = 0.001;
+  if (auto* s = std::get_if<dem::SegregationSummary>(&summary)) {
     const double mu = mu_b + 0.3 * (z0 - 0.5), sR = 0.5 + R / 8;
     const double F = (2.4 + 0.73 * std::exp(-(mu - 0.28) / 0.051)) * sR;
     const double G = -(2 + 5.5 * std::exp(-(mu - 0.28) / 0.076)) * sR;
     const double dPdz = rho * phi * gz, dtdz = rho * phi * gx, dc = R * d, A = std::numbers::pi * dc * dc / 4;
     const double Fs = -A * (F * dPdz + G * dtdz), e = 0.02 * std::fabs(Fs) + 1e-7;
-    s.insert_or_assign("mu", mu), s.insert_or_assign("mu_err", 0.003);
-    s.insert("F_seg_spring", Fs), s.insert("F_seg_spring_err", e);
-    s.insert("F_seg_contact", Fs), s.insert("F_seg_contact_err", e);
-    s.insert("weight", rho * A * std::fabs(gz));
-    s.insert("dPdz", dPdz), s.insert("dPdz_err", 0.0);
-    s.insert("dtaudz", dtdz), s.insert("dtaudz_err", 0.0);
-  } else if (kind == "drag") {
-    s.insert("C_d", 6 + 20 * I), s.insert("C_d_err", 0.1);
-  } else if (kind == "diffusion") {
-    s.insert("a", 0.03 + 0.5 * I), s.insert("a_err", 0.001);
+    s->mu = mu, s->mu_err = 0.003;
+    s->F_seg_spring = Fs, s->F_seg_spring_err = e;
+    s->F_seg_contact = Fs, s->F_seg_contact_err = e;
+    s->weight = rho * A * std::fabs(gz);
+    s->dPdz = dPdz, s->dPdz_err = 0.0;
+    s->dtaudz = dtdz, s->dtaudz_err = 0.0;
+  } else if (auto* dr = std::get_if<dem::DragSummary>(&summary)) {
+    dr->C_d = 6 + 20 * I, dr->C_d_err = 0.1;
+  } else if (auto* df = std::get_if<dem::DiffusionSummary>(&summary)) {
+    df->a = 0.03 + 0.5 * I, df->a_err = 0.001;
   }
-  toml::table cfg{{"material", toml::table{{"d", d}, {"rho", rho}}},
-                  {"cell", toml::table{{"P0", P0}, {"V", V}, {"gravity", toml::array{gx, gz}}}}};
-  if (R > 0) cfg.insert("intruder", toml::table{{"diameter_d", R}, {"z0", z0}});
-  s.insert("config", cfg);
+  f.config = toml::table{{"material", toml::table{{"d", d}, {"rho", rho}}},
+                         {"cell", toml::table{{"P0", P0}, {"V", V}, {"gravity", toml::array{gx, gz}}}}};
+  if (R > 0) f.config.insert("intruder", toml::table{{"diameter_d", R}, {"z0", z0}});
   std::this_thread::sleep_for(std::chrono::milliseconds(20));
   std::filesystem::create_directories(out);
   const std::string tmp = out + "/.summary.toml.tmp", fin = out + "/summary.toml";
   {
-    std::ofstream f(tmp);
-    f << s << "\n";
+    std::ofstream out_file(tmp);
+    out_file << dem::to_toml(summary) << "\n";
   }
   std::filesystem::rename(tmp, fin);
   std::printf("fake_dem: %s done\n", kind.c_str());

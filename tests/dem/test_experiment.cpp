@@ -65,20 +65,27 @@ TEST(Experiment, ResumedRunContinuesTheSameTrajectoryBitForBit) {
       ++interruptions;
       ASSERT_LT(interruptions, 100);
       b.resume = true;
-      b.stop_after_steps = static_cast<long>(rb.values.at("steps")) + 1;
+      b.stop_after_steps = static_cast<long>(flow(rb.summary).steps) + 1;
       rb = run_experiment(cfg, kSmall, b);
     }
     EXPECT_GE(interruptions, 4) << "the run should have been interrupted in both the steady and measurement phases";
-    EXPECT_EQ(rb.text.at("state_checksum"), ra.text.at("state_checksum")) << threads << " threads";
-    EXPECT_EQ(rb.values.at("steps"), ra.values.at("steps"));
+    EXPECT_EQ(flow(rb.summary).state_checksum, flow(ra.summary).state_checksum) << threads << " threads";
+    EXPECT_EQ(flow(rb.summary).steps, flow(ra.summary).steps);
     // quantities from the checkpointed time series are identical
-    EXPECT_EQ(rb.values.at("F_seg_spring"), ra.values.at("F_seg_spring"));
-    EXPECT_EQ(rb.values.at("F_seg_contact"), ra.values.at("F_seg_contact"));
-    EXPECT_EQ(rb.values.at("mu_wall"), ra.values.at("mu_wall"));
+    EXPECT_EQ(std::get<SegregationSummary>(rb.summary).F_seg_spring, std::get<SegregationSummary>(ra.summary).F_seg_spring);
+    EXPECT_EQ(std::get<SegregationSummary>(rb.summary).F_seg_contact, std::get<SegregationSummary>(ra.summary).F_seg_contact);
+    EXPECT_EQ(flow(rb.summary).mu_wall, flow(ra.summary).mu_wall);
     // and so are those from the slab profiles (the averager is in the checkpoint)
-    EXPECT_EQ(rb.values.at("profile_snapshots"), ra.values.at("profile_snapshots"));
-    for (const char* k : {"phi", "phi_err", "P", "dPdz", "dPdz_err", "dtaudz", "gamma_dot", "mu_bulk"})
-      EXPECT_EQ(rb.values.at(k), ra.values.at(k)) << k;
+    EXPECT_EQ(flow(rb.summary).profile_snapshots, flow(ra.summary).profile_snapshots);
+    const auto& sa = std::get<SegregationSummary>(ra.summary);
+    const auto& sb = std::get<SegregationSummary>(rb.summary);
+    using Field = double SegregationSummary::*;
+    const std::pair<const char*, Field> fields[] = {
+        {"phi", &SegregationSummary::phi},       {"phi_err", &SegregationSummary::phi_err},
+        {"P", &SegregationSummary::P},           {"dPdz", &SegregationSummary::dPdz},
+        {"dPdz_err", &SegregationSummary::dPdz_err}, {"dtaudz", &SegregationSummary::dtaudz},
+        {"gamma_dot", &SegregationSummary::gamma_dot}, {"mu_bulk", &SegregationSummary::mu_bulk}};
+    for (const auto& [k, m] : fields) EXPECT_EQ(sb.*m, sa.*m) << k;
     EXPECT_TRUE(fs::exists(b.out_dir / "run.h5"));
     EXPECT_TRUE(fs::exists(b.out_dir / "summary.toml"));
   }
@@ -146,16 +153,16 @@ TEST(Experiment, TrapClampHoldsTheMeanHeight) {
     return run_experiment(cfg, text, o);
   };
   const RunResult fixed = run("", "clamp_off"), held = run("\nhold = 0.6\nhold_strain = 2", "clamp_on");
-  const double zf = fixed.values.at("z_mean_over_h"), zh = held.values.at("z_mean_over_h");
+  const double zf = std::get<SegregationSummary>(fixed.summary).z_mean_over_h, zh = std::get<SegregationSummary>(held.summary).z_mean_over_h;
   std::printf("z/h: fixed centre %.3f, clamped to 0.6: %.3f (centre moved by %.3g m)\n", zf, zh,
-              held.values.at("hold_shift"));
+              std::get<SegregationSummary>(held.summary).hold_shift.value());
   EXPECT_LT(zf, 0.4);
   EXPECT_LT(std::fabs(zh - 0.6), std::fabs(zf - 0.6) / 3);  // the mean includes the transient
-  EXPECT_GT(held.values.at("hold_shift"), 0);
-  EXPECT_EQ(fixed.values.count("hold_shift"), 0u);
+  EXPECT_GT(std::get<SegregationSummary>(held.summary).hold_shift.value(), 0);
+  EXPECT_FALSE(std::get<SegregationSummary>(fixed.summary).hold_shift.has_value());
   // the spring force is measured against the moving centre: both estimators still agree
-  EXPECT_LT(std::fabs(held.values.at("F_seg_spring") - held.values.at("F_seg_contact")),
-            3 * std::hypot(held.values.at("F_seg_spring_err"), held.values.at("F_seg_contact_err")));
+  EXPECT_LT(std::fabs(std::get<SegregationSummary>(held.summary).F_seg_spring - std::get<SegregationSummary>(held.summary).F_seg_contact),
+            3 * std::hypot(std::get<SegregationSummary>(held.summary).F_seg_spring_err, std::get<SegregationSummary>(held.summary).F_seg_contact_err));
 }
 
 TEST(Experiment, BlowUpSaysWhatWhereWhenAndSavesTheState) {

@@ -35,9 +35,9 @@ RunResult run(const std::string& name, const std::string& text) {
   fs::remove_all(o.out_dir);
   o.progress = kFull;
   const RunResult r = run_experiment(cfg, text, o);
-  std::printf("[%s] %ld particles, %.0f steps, %.1f s wall, strain %.1f\n", name.c_str(),
-              static_cast<long>(r.values.at("particles")), r.values.at("steps"), r.values.at("wall_s"),
-              r.values.at("strain"));
+  std::printf("[%s] %ld particles, %ld steps, %.1f s wall, strain %.1f\n", name.c_str(),
+              flow(r.summary).particles, flow(r.summary).steps, flow(r.summary).wall_s,
+              flow(r.summary).strain);
   return r;
 }
 
@@ -75,11 +75,11 @@ TEST(DemValidation, PlaneShearAtZeroGravityHasLinearVelocityAndUniformStress) {
   const fs::path h5 = fs::path(SEGFLUX_BINARY_DIR) / "tests" / "dem" / (std::string(kFull ? "full_" : "smoke_") + "shear_g0");
   ASSERT_TRUE(fs::exists(h5 / "run.h5"));
   // the momentum balance along z: the pressure inside equals the wall pressure
-  EXPECT_NEAR(r.values.at("P_bulk"), r.values.at("P_wall"), 0.05 * r.values.at("P_wall"));
+  EXPECT_NEAR(flow(r.summary).P_bulk, flow(r.summary).P_wall, 0.05 * flow(r.summary).P_wall);
   // top and bottom walls carry the same shear stress (no body force)
-  EXPECT_NEAR(r.values.at("mu_bulk"), r.values.at("mu_wall"), 0.1 * r.values.at("mu_wall"));
-  EXPECT_GT(r.values.at("phi"), 0.74);
-  EXPECT_LT(r.values.at("phi"), 0.84);
+  EXPECT_NEAR(flow(r.summary).mu_bulk, flow(r.summary).mu_wall, 0.1 * flow(r.summary).mu_wall);
+  EXPECT_GT(flow(r.summary).phi, 0.74);
+  EXPECT_LT(flow(r.summary).phi, 0.84);
 }
 
 TEST(DemValidation, ProfilesOfPlaneShearAreLinearAndUniformInTheBulk) {
@@ -93,13 +93,13 @@ TEST(DemValidation, ProfilesOfPlaneShearAreLinearAndUniformInTheBulk) {
   fs::remove_all(o.out_dir);
   o.progress = kFull;
   const RunResult r = run_experiment(cfg, text, o);
-  const double d = cfg.cell.d, V = cfg.V;
-  const double gdot = r.values.at("gamma_dot"), gdot_err = r.values.at("gamma_dot_err");
+  const double d = cfg.cell.d, V = cfg.load.V;
+  const double gdot = flow(r.summary).gamma_dot, gdot_err = flow(r.summary).gamma_dot_err;
   // linear velocity profile in the bulk: the fitted shear rate is well determined
   // (10 %) and not far from the global one V/h (walls slip a little)
   EXPECT_LT(gdot_err, 0.1 * gdot);
-  EXPECT_GT(gdot, 0.6 * V / r.values.at("gap"));
-  EXPECT_LT(gdot, 1.1 * V / r.values.at("gap"));
+  EXPECT_GT(gdot, 0.6 * V / flow(r.summary).gap);
+  EXPECT_LT(gdot, 1.1 * V / flow(r.summary).gap);
   (void)d;
 }
 
@@ -117,10 +117,10 @@ TEST(DemValidation, SegregationForceVanishesWithoutGravity) {
                                     : cell(20, 420, 1600, 1.25, 0, 0) + run_table(3, 6, 12)) +
                              "[intruder]\ndiameter_d = " + (kFull ? "4" : "3") + "\nz0 = 0.5\nk = 810\n";
     const RunResult r = run("segregation_g0_seed" + std::to_string(seed), text);
-    fs_.push_back(r.values.at("F_seg_spring"));
-    fc.push_back(r.values.at("F_seg_contact"));
+    fs_.push_back(std::get<SegregationSummary>(r.summary).F_seg_spring);
+    fc.push_back(std::get<SegregationSummary>(r.summary).F_seg_contact);
     std::printf("seed %d: F_seg_spring = %.4g ± %.2g N, F_seg_contact = %.4g ± %.2g N (own errors)\n", seed, fs_.back(),
-                r.values.at("F_seg_spring_err"), fc.back(), r.values.at("F_seg_contact_err"));
+                std::get<SegregationSummary>(r.summary).F_seg_spring_err, fc.back(), std::get<SegregationSummary>(r.summary).F_seg_contact_err);
   }
   const MeanSd ms = mean_sd(fs_), mc = mean_sd(fc);
   const double ss = ms.sd / std::sqrt(double(n)), sc = mc.sd / std::sqrt(double(n));
@@ -167,16 +167,16 @@ std::string fig1c(double k, int seed, double steady, double measure) {
 
 TEST(DemValidation, Fig1cPointGivesAboutTwiceTheWeightByBothEstimators) {
   const RunResult r = run("fig1c", fig1c(70, 1, 150, 600));  // the paper's k = 70 N/m
-  const double W = r.values.at("weight");
-  const double fs_ = r.values.at("F_seg_spring"), es = r.values.at("F_seg_spring_err");
-  const double fc = r.values.at("F_seg_contact"), ec = r.values.at("F_seg_contact_err");
+  const double W = std::get<SegregationSummary>(r.summary).weight;
+  const double fs_ = std::get<SegregationSummary>(r.summary).F_seg_spring, es = std::get<SegregationSummary>(r.summary).F_seg_spring_err;
+  const double fc = std::get<SegregationSummary>(r.summary).F_seg_contact, ec = std::get<SegregationSummary>(r.summary).F_seg_contact_err;
   std::printf("fig1c: F_spring/W = %.3f ± %.3f, F_contact/W = %.3f ± %.3f, mu = %.3f, z/h = %.3f, tau_int(z) = %.3g\n",
-              fs_ / W, es / W, fc / W, ec / W, r.values.at("mu"), r.values.at("z_mean_over_h"),
-              r.values.at("intruder_tau_int_strain"));
+              fs_ / W, es / W, fc / W, ec / W, flow(r.summary).mu, std::get<SegregationSummary>(r.summary).z_mean_over_h,
+              std::get<SegregationSummary>(r.summary).intruder_tau_int_strain);
   EXPECT_GT(fs_ / W, 1.5);
   EXPECT_LT(fs_ / W, 2.5);
   EXPECT_LT(std::fabs(fs_ - fc), 2 * std::hypot(es, ec));
-  EXPECT_TRUE(r.flags.at("intruder_settled"));
+  EXPECT_TRUE(std::get<SegregationSummary>(r.summary).intruder_settled);
 }
 
 // Trap stiffness, k/k_n = 1e-3 … 1e-5 (the paper's fig. 1c range), at the fig. 1c
@@ -248,21 +248,21 @@ TEST_P(TrapStiffness, SettlesAtMidGapAndBothEstimatorsAgree) {
   std::printf("k/kn = %g seed %d: F_seg = %.4g ± %.2g N (contact %.4g ± %.2g; errors reliable: %d), halves differ "
               "by %.3g ± %.2g N (settled: %d), z/h = %.3f, mu = %.3f, tau_int = %.3g strains, centre moved by "
               "%.3g m\n",
-              k.ratio, k.seed, r.values.at("F_seg_spring"), r.values.at("F_seg_spring_err"),
-              r.values.at("F_seg_contact"), r.values.at("F_seg_contact_err"),
-              static_cast<int>(r.flags.at("F_seg_spring_err_reliable")), r.values.at("F_seg_halves_diff"),
-              r.values.at("F_seg_halves_diff_err"), static_cast<int>(r.flags.at("intruder_settled")),
-              r.values.at("z_mean_over_h"), r.values.at("mu"), r.values.at("intruder_tau_int_strain"),
-              r.values.at("hold_shift"));
+              k.ratio, k.seed, std::get<SegregationSummary>(r.summary).F_seg_spring, std::get<SegregationSummary>(r.summary).F_seg_spring_err,
+              std::get<SegregationSummary>(r.summary).F_seg_contact, std::get<SegregationSummary>(r.summary).F_seg_contact_err,
+              static_cast<int>(std::get<SegregationSummary>(r.summary).F_seg_spring_err_reliable), std::get<SegregationSummary>(r.summary).F_seg_halves_diff,
+              std::get<SegregationSummary>(r.summary).F_seg_halves_diff_err, static_cast<int>(std::get<SegregationSummary>(r.summary).intruder_settled),
+              std::get<SegregationSummary>(r.summary).z_mean_over_h, flow(r.summary).mu, std::get<SegregationSummary>(r.summary).intruder_tau_int_strain,
+              std::get<SegregationSummary>(r.summary).hold_shift.value());
   // The run's own drift check (intruder_settled) is reported, not asserted: it uses the
   // in-run errors; the comparison tests the drift over the ensemble instead.
   // The clamp held the intruder at mid-gap: within 0.1 h (4 d) on average, i.e. its
   // transient and its following of the wandering force took little of the run.
-  EXPECT_GT(r.values.at("z_mean_over_h"), 0.4);
-  EXPECT_LT(r.values.at("z_mean_over_h"), 0.6);
+  EXPECT_GT(std::get<SegregationSummary>(r.summary).z_mean_over_h, 0.4);
+  EXPECT_LT(std::get<SegregationSummary>(r.summary).z_mean_over_h, 0.6);
   // the two estimators measure the same force on the same trajectory
-  EXPECT_LT(std::fabs(r.values.at("F_seg_spring") - r.values.at("F_seg_contact")),
-            2 * std::hypot(r.values.at("F_seg_spring_err"), r.values.at("F_seg_contact_err")));
+  EXPECT_LT(std::fabs(std::get<SegregationSummary>(r.summary).F_seg_spring - std::get<SegregationSummary>(r.summary).F_seg_contact),
+            2 * std::hypot(std::get<SegregationSummary>(r.summary).F_seg_spring_err, std::get<SegregationSummary>(r.summary).F_seg_contact_err));
 }
 
 INSTANTIATE_TEST_SUITE_P(DemValidation, TrapStiffness, ::testing::ValuesIn(stiffness_cases()),

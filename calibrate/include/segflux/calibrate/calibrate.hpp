@@ -10,6 +10,7 @@
 // F and G runs whose intruder sits where μ < μ_c are discarded, as the paper
 // does (μ_c of the fitted rheology). μ, ∂P/∂z, ∂|τ|/∂z are the DEM's values at
 // the intruder's mean height, measured away from it (summary.toml).
+#include <cmath>
 #include <filesystem>
 #include <map>
 #include <optional>
@@ -18,6 +19,7 @@
 
 #include "segflux/calibrate/campaign.hpp"
 #include "segflux/calibrate/fits.hpp"
+#include "segflux/dem/summary.hpp"
 #include "segflux/laws/law_set.hpp"
 
 namespace segflux::calibrate {
@@ -28,19 +30,22 @@ GravityKind classify_gravity(double gx, double gz, double g_zero);
 
 /// One finished run, from RUN_DIR/summary.toml (and its `config` table).
 struct RunRecord {
-  std::string name, sweep, experiment;
+  std::string name, sweep;
   std::filesystem::path dir;
+  dem::Summary summary;    ///< the DEM's summary (segflux/dem/summary.hpp)
+  // from the summary's [config]
   double gx = 0, gz = 0;   ///< gravity [m/s²]
   double ratio = 0;        ///< d_c/d (0: no intruder)
   double d = 1.5e-3;       ///< mean diameter [m]
   double rho = 2500;       ///< grain density [kg/m³]
   double P0 = NAN, V = NAN;
-  int steady = -1;         ///< the DEM's steadiness flag: 1, 0, or -1 when absent
-  std::map<std::string, double> values;  ///< every number of the summary
-  /// A required number; throws std::runtime_error naming summary.toml and the key.
-  double get(const std::string& key) const;
-  /// An optional number (NaN when absent).
-  double opt(const std::string& key) const;
+  const dem::FlowSummary& flow() const { return dem::flow(summary); }
+  std::string experiment() const { return std::string(dem::experiment_name(summary)); }
+  /// The kind's summary, or null for a run of another kind.
+  template <class S>
+  const S* as() const {
+    return std::get_if<S>(&summary);
+  }
 };
 
 /// Throws std::runtime_error naming the file and key when summary.toml is
