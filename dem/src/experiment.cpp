@@ -99,6 +99,7 @@ struct Driver {
   void take_sample();
   void snapshot_profile();
   Summary finish() const;
+  void write_h5(const std::filesystem::path& path, const Summary& s, const toml::table& table) const;
   void write_outputs(const Summary& s) const;
   void run();  // the steps from the current phase to the end (or a requested stop)
 
@@ -581,58 +582,58 @@ void summary_attributes(H5::Group& g, const toml::table& t) {
   }
 }
 
+void Driver::write_h5(const std::filesystem::path& path, const Summary& s, const toml::table& table) const {
+  H5::H5File file(path.string(), H5F_ACC_TRUNC);
+  H5::Group root = file.openGroup("/");
+  common::h5::toml_attributes(root, flow(s).config, "config");
+  common::h5::attr(root, "source", source);
+  common::h5::attr(root, "created", common::utc_now_iso8601());
+  H5::Group sg = file.createGroup("summary");
+  summary_attributes(sg, table);
+  H5::Group ts = file.createGroup("series");
+  const FlowSeries& f = meas.flow;
+  common::h5::dataset(ts, "t", f.t, "s");
+  common::h5::dataset(ts, "strain", f.strain, "1");
+  common::h5::dataset(ts, "gap", f.gap, "m");
+  common::h5::dataset(ts, "tau_top", f.tau_top, "Pa");
+  common::h5::dataset(ts, "P_top", f.P_top, "Pa");
+  common::h5::dataset(ts, "tau_bottom", f.tau_bot, "Pa");
+  common::h5::dataset(ts, "P_bottom", f.P_bot, "Pa");
+  if (const auto& in = meas.intruder) {
+    common::h5::dataset(ts, "intruder_z", in->z, "m");
+    // the drag's intruder is pulled, not trapped, while it is measured
+    if (intruder->trap && !std::holds_alternative<DragConfig>(c.kind))
+      common::h5::dataset(ts, "trap_z0", in->trap_z0, "m");
+    common::h5::dataset(ts, "intruder_contact_fz", in->contact_fz, "N");
+    common::h5::dataset(ts, "intruder_contact_fx", in->contact_fx, "N");
+    common::h5::dataset(ts, "intruder_vz", in->vz, "m/s");
+  }
+  common::h5::dataset(ts, "steady_window_strain", spin.end, "1");
+  common::h5::dataset(ts, "steady_window_gap", spin.gap, "m");
+  common::h5::dataset(ts, "steady_window_tau", spin.tau, "Pa");
+  common::h5::dataset(ts, "steady_window_imbalance", spin.imbalance, "Pa");
+  common::h5::dataset(ts, "steady_window_intruder_z", spin.intruder_z, "m");
+  H5::Group pg = file.createGroup("profiles");
+  const SlabProfile p = meas.prof->result();
+  common::h5::attr(pg, "snapshots", static_cast<long>(meas.prof->snapshots()));
+  const std::pair<const char*, const std::vector<double>*> cols[] = {
+      {"z", &p.z},         {"phi", &p.phi},       {"vx", &p.vx},       {"vz", &p.vz},         {"sxx_c", &p.sxx_c},
+      {"sxz_c", &p.sxz_c}, {"szz_c", &p.szz_c},   {"sxx_k", &p.sxx_k}, {"sxz_k", &p.sxz_k},   {"szz_k", &p.szz_k},
+      {"P", &p.P},         {"tau", &p.tau},       {"mu", &p.mu},       {"I", &p.I},           {"P_err", &p.P_err},
+      {"tau_err", &p.tau_err}, {"mu_err", &p.mu_err}, {"phi_err", &p.phi_err}, {"vx_err", &p.vx_err}};
+  for (const auto& [name, v] : cols) common::h5::dataset(pg, name, *v);
+}
+
+// run.h5 and summary.toml, both or neither (common::OutputSet).
 void Driver::write_outputs(const Summary& s) const {
   common::OutputSet out(opt.out_dir);
   const toml::table table = to_toml(s);
-  {
-    const auto path = out.temp_path("run.h5");
-    H5::H5File file(path.string(), H5F_ACC_TRUNC);
-    H5::Group root = file.openGroup("/");
-    common::h5::toml_attributes(root, flow(s).config, "config");
-    common::h5::attr(root, "source", source);
-    common::h5::attr(root, "created", common::utc_now_iso8601());
-    H5::Group sg = file.createGroup("summary");
-    summary_attributes(sg, table);
-    H5::Group ts = file.createGroup("series");
-    const FlowSeries& f = meas.flow;
-    common::h5::dataset(ts, "t", f.t, "s");
-    common::h5::dataset(ts, "strain", f.strain, "1");
-    common::h5::dataset(ts, "gap", f.gap, "m");
-    common::h5::dataset(ts, "tau_top", f.tau_top, "Pa");
-    common::h5::dataset(ts, "P_top", f.P_top, "Pa");
-    common::h5::dataset(ts, "tau_bottom", f.tau_bot, "Pa");
-    common::h5::dataset(ts, "P_bottom", f.P_bot, "Pa");
-    if (const auto& in = meas.intruder) {
-      common::h5::dataset(ts, "intruder_z", in->z, "m");
-      // the drag's intruder is pulled, not trapped, while it is measured
-      if (intruder->trap && !std::holds_alternative<DragConfig>(c.kind))
-        common::h5::dataset(ts, "trap_z0", in->trap_z0, "m");
-      common::h5::dataset(ts, "intruder_contact_fz", in->contact_fz, "N");
-      common::h5::dataset(ts, "intruder_contact_fx", in->contact_fx, "N");
-      common::h5::dataset(ts, "intruder_vz", in->vz, "m/s");
-    }
-    common::h5::dataset(ts, "steady_window_strain", spin.end, "1");
-    common::h5::dataset(ts, "steady_window_gap", spin.gap, "m");
-    common::h5::dataset(ts, "steady_window_tau", spin.tau, "Pa");
-    common::h5::dataset(ts, "steady_window_imbalance", spin.imbalance, "Pa");
-    common::h5::dataset(ts, "steady_window_intruder_z", spin.intruder_z, "m");
-    H5::Group pg = file.createGroup("profiles");
-    const SlabProfile p = meas.prof->result();
-    common::h5::attr(pg, "snapshots", static_cast<long>(meas.prof->snapshots()));
-    const std::pair<const char*, const std::vector<double>*> cols[] = {
-        {"z", &p.z},         {"phi", &p.phi},       {"vx", &p.vx},       {"vz", &p.vz},         {"sxx_c", &p.sxx_c},
-        {"sxz_c", &p.sxz_c}, {"szz_c", &p.szz_c},   {"sxx_k", &p.sxx_k}, {"sxz_k", &p.sxz_k},   {"szz_k", &p.szz_k},
-        {"P", &p.P},         {"tau", &p.tau},       {"mu", &p.mu},       {"I", &p.I},           {"P_err", &p.P_err},
-        {"tau_err", &p.tau_err}, {"mu_err", &p.mu_err}, {"phi_err", &p.phi_err}, {"vx_err", &p.vx_err}};
-    for (const auto& [name, v] : cols) common::h5::dataset(pg, name, *v);
-  }
-  {
-    std::ostringstream os;
-    os << "# segflux dem summary (" << common::utc_now_iso8601() << ")\n" << table << "\n";
-    std::ofstream f(out.temp_path("summary.toml"));
-    f << os.str();
-    if (!f) throw std::runtime_error("dem: cannot write summary.toml in " + opt.out_dir.string());
-  }
+  write_h5(out.temp_path("run.h5"), s, table);
+  std::ostringstream os;
+  os << "# segflux dem summary (" << common::utc_now_iso8601() << ")\n" << table << "\n";
+  std::ofstream f(out.temp_path("summary.toml"));
+  f << os.str();
+  if (!f) throw std::runtime_error("dem: cannot write summary.toml in " + opt.out_dir.string());
   out.commit();
 }
 }  // namespace

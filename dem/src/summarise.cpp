@@ -52,6 +52,37 @@ Stat wall_friction(const FlowSeries& f, const Stat& Pt) {
   return mw;
 }
 
+// The bulk of the profile, the bins between zlo and zhi: the shear rate (slope of v_x,
+// its error the larger of the weighted and the scatter's) and the bins' mean φ, μ, P
+// (errors: the mean bin error, the bins being fully correlated). Below 3 bins γ̇ is NaN
+// and the others stay the sums over those bins (as the summaries always had them).
+struct Bulk {
+  double gdot = NAN, gdot_err = NAN;
+  double phi = 0, phi_err = 0, mu = 0, mu_err = 0, P = 0, P_err = 0;
+};
+Bulk bulk_of(const SlabProfile& pr, double zlo, double zhi) {
+  Bulk b;
+  std::vector<double> bz, bvx, bvxe;
+  int nbulk = 0;
+  for (std::size_t k = 0; k < pr.z.size(); ++k)
+    if (pr.z[k] > zlo && pr.z[k] < zhi) {
+      bz.push_back(pr.z[k]);
+      bvx.push_back(pr.vx[k]);
+      bvxe.push_back(pr.vx_err[k] > 0 ? pr.vx_err[k] : 1e-12);
+      b.phi += pr.phi[k], b.phi_err += pr.phi_err[k], b.mu += pr.mu[k], b.mu_err += pr.mu_err[k];
+      b.P += pr.P[k], b.P_err += pr.P_err[k];
+      ++nbulk;
+    }
+  if (nbulk < 3) return b;
+  const LinearFit f = weighted_linear_fit(bz, bvx, bvxe);
+  b.gdot = std::fabs(f.slope);
+  // the velocity errors are per-bin block averages; scatter about the line also counts
+  const LinearFit fu = weighted_linear_fit(bz, bvx, {});
+  b.gdot_err = std::max(f.slope_err, fu.slope_err);
+  b.phi /= nbulk, b.phi_err /= nbulk, b.mu /= nbulk, b.mu_err /= nbulk, b.P /= nbulk, b.P_err /= nbulk;
+  return b;
+}
+
 // The run, the walls, the bulk of the profile (wall_skip_d from either wall), μ and I
 // at the top wall (uniform stress at g = 0; the segregation replaces them).
 FlowValues summarise_flow(const RunFacts& run, const Measurement& m, FlowSummary& s) {
@@ -79,38 +110,15 @@ FlowValues summarise_flow(const RunFacts& run, const Measurement& m, FlowSummary
   const Stat mw = wall_friction(m.flow, Pt);
   s.mu_wall = mw.mean, s.mu_wall_err = mw.err;
   s.mu_wall_err_reliable = mw.reliable;
-  // bulk region of the profile
-  const SlabProfile pr = m.prof->result();
-  const double d = run.d;
-  const double zlo = m.prof_lo + c.measure.wall_skip_d * d, zhi = m.prof_hi - c.measure.wall_skip_d * d;
-  std::vector<double> bz, bvx, bvxe;
-  double phi = 0, phie = 0, mub = 0, mube = 0, Pb = 0, Pbe = 0;
-  int nbulk = 0;
-  for (std::size_t k = 0; k < pr.z.size(); ++k)
-    if (pr.z[k] > zlo && pr.z[k] < zhi) {
-      bz.push_back(pr.z[k]);
-      bvx.push_back(pr.vx[k]);
-      bvxe.push_back(pr.vx_err[k] > 0 ? pr.vx_err[k] : 1e-12);
-      phi += pr.phi[k], phie += pr.phi_err[k], mub += pr.mu[k], mube += pr.mu_err[k], Pb += pr.P[k], Pbe += pr.P_err[k];
-      ++nbulk;
-    }
-  double gdot = NAN, gdot_err = NAN;
-  if (nbulk >= 3) {
-    const LinearFit f = weighted_linear_fit(bz, bvx, bvxe);
-    gdot = std::fabs(f.slope);
-    gdot_err = f.slope_err;
-    // the velocity errors are per-bin block averages; scatter about the line also counts
-    const LinearFit fu = weighted_linear_fit(bz, bvx, {});
-    gdot_err = std::max(gdot_err, fu.slope_err);
-    phi /= nbulk, phie /= nbulk, mub /= nbulk, mube /= nbulk, Pb /= nbulk, Pbe /= nbulk;
-  }
-  s.gamma_dot = gdot, s.gamma_dot_err = gdot_err;
+  const Bulk b = bulk_of(m.prof->result(), m.prof_lo + c.measure.wall_skip_d * run.d,
+                         m.prof_hi - c.measure.wall_skip_d * run.d);
+  s.gamma_dot = b.gdot, s.gamma_dot_err = b.gdot_err;
   s.gamma_dot_global = c.load.V / gap.mean;
-  s.phi = phi, s.phi_err = phie;
-  s.mu_bulk = mub, s.mu_bulk_err = mube;
-  s.P_bulk = Pb, s.P_bulk_err = Pbe;
+  s.phi = b.phi, s.phi_err = b.phi_err;
+  s.mu_bulk = b.mu, s.mu_bulk_err = b.mu_err;
+  s.P_bulk = b.P, s.P_bulk_err = b.P_err;
   s.mu = mw.mean, s.mu_err = mw.err;
-  const FlowValues v{d, c.cell.rho, gap, Pt, mw, gdot, gdot_err};
+  const FlowValues v{run.d, c.cell.rho, gap, Pt, mw, b.gdot, b.gdot_err};
   const Stat Iw = v.inertial(Pt.mean, Pt.err);
   s.I = Iw.mean, s.I_err = Iw.err;
   return v;

@@ -3,7 +3,7 @@ segflux_add_gtest(test_dem_stats unit SOURCES test_stats.cpp test_profiles.cpp L
 # Unit tests of the DEM engine (analytic collisions, friction history, trap, periodicity).
 segflux_add_gtest(test_dem_engine unit SOURCES test_engine.cpp LIBS segflux::dem)
 # Experiment driver: checkpoint/resume bit for bit, bad files, blow-ups.
-segflux_add_gtest(test_dem_experiment unit SOURCES test_experiment.cpp LIBS segflux::dem segflux::common)
+segflux_add_gtest(test_dem_experiment unit SOURCES test_experiment.cpp LIBS segflux::dem segflux::common tomlplusplus::tomlplusplus)
 # Physics validation: a smoke version in CI (label validation, < 60 s) and the
 # full one (labels validation;slow), one ctest test per case so that
 # `ctest -L slow -j2` runs them side by side (the trap-stiffness suite is 12 runs,

@@ -4,7 +4,10 @@
 
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <string>
+
+#include <toml++/toml.h>
 
 #include "segflux/common/config.hpp"
 #include "segflux/dem/experiment.hpp"
@@ -88,6 +91,30 @@ TEST(Experiment, ResumedRunContinuesTheSameTrajectoryBitForBit) {
     for (const auto& [k, m] : fields) EXPECT_EQ(sb.*m, sa.*m) << k;
     EXPECT_TRUE(fs::exists(b.out_dir / "run.h5"));
     EXPECT_TRUE(fs::exists(b.out_dir / "summary.toml"));
+    // the summary file reads back into the same typed summary: written again, the same text
+    const std::string file = (b.out_dir / "summary.toml").string();
+    std::ostringstream read_back, on_disk;
+    read_back << to_toml(read_summary(file));
+    on_disk << toml::parse_file(file);
+    EXPECT_EQ(read_back.str(), on_disk.str());
+  }
+}
+
+TEST(Experiment, ResumeRefusesACheckpointOfAnotherVersionNamingIt) {
+  const ExperimentConfig cfg = parse_experiment(kSmall, "small.toml");
+  RunOptions o;
+  o.out_dir = fresh("resume_old_version");
+  o.progress = false;
+  o.resume = true;
+  fs::create_directories(o.out_dir);
+  std::ofstream(o.out_dir / "checkpoint.bin", std::ios::binary) << "SFDEMCK3 and the rest of an older layout";
+  try {
+    run_experiment(cfg, kSmall, o);
+    FAIL() << "expected an error";
+  } catch (const std::runtime_error& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find((o.out_dir / "checkpoint.bin").string()), std::string::npos) << m;
+    EXPECT_NE(m.find("SFDEMCK3"), std::string::npos) << m;
   }
 }
 
