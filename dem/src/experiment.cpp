@@ -25,9 +25,8 @@
 namespace segflux::dem {
 
 std::string state_checksum(const System& s) {
-  // FNV-1a over the bytes of each double (little-endian, as the machines that wrote
-  // the checksums on record)
-  common::Fnv1a h(1469598103934665603ull);
+  // FNV-1a (common/hash.hpp) over the bytes of each value, in native (little-endian) order
+  common::Fnv1a h;
   // in identity order, so that the storage order (SystemParams::sort_every) does not count
   const Particles& P = s.particles();
   auto by_id = [&](const std::vector<double>& v) {
@@ -37,6 +36,8 @@ std::string state_checksum(const System& s) {
   };
   for (const auto* v : {&P.x, &P.z, &P.vx, &P.vz, &P.w}) h.values(by_id(*v));
   h.values(std::vector<double>{s.plate_z(), s.plate_vz(), s.time()});
+  static_assert(sizeof(SpringRecord) == 2 * sizeof(int) + sizeof(double), "no padding bytes to hash");
+  h.values(s.springs());
   return h.hex();
 }
 

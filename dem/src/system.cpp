@@ -17,6 +17,7 @@
 #include <numeric>
 #include <ostream>
 #include <sstream>
+#include <tuple>
 
 namespace segflux::dem {
 
@@ -1017,6 +1018,19 @@ std::vector<ContactRecord> System::contacts() const {
       out.push_back({static_cast<int>(i), j, F.fx, F.fz, -sep.dx, -sep.dz});
     }
   }
+  return out;
+}
+
+std::vector<SpringRecord> System::springs() const {
+  std::vector<SpringRecord> out;
+  for (std::size_t i = 0; i < P_.size(); ++i)
+    for (int k = first_[i]; k < first_[i + 1]; ++k) {
+      if (spring_[k] == 0) continue;  // no contact (its spring is reset) or no history yet
+      const int a = P_.id[i], b = P_.id[static_cast<std::size_t>(nbr_[k])];
+      out.push_back({std::min(a, b), std::max(a, b), spring_[k]});
+    }
+  std::sort(out.begin(), out.end(),
+            [](const SpringRecord& x, const SpringRecord& y) { return std::tie(x.id_lo, x.id_hi) < std::tie(y.id_lo, y.id_hi); });
   return out;
 }
 

@@ -156,8 +156,9 @@ struct RunResult {
 /// The source text of the experiment file is stored with the outputs and in checkpoints.
 RunResult run_experiment(const ExperimentConfig& cfg, const std::string& source_text, const RunOptions& opt);
 
-/// FNV-1a checksum of the dynamic state (positions, velocities, plate, time; the
-/// disks in identity order): for bit-for-bit comparisons of trajectories.
+/// FNV-1a checksum of the dynamic state (positions, velocities and spins of the disks in
+/// identity order, the plate, the time, and the tangential springs by pair of
+/// identities, System::springs): for bit-for-bit comparisons of trajectories.
 std::string state_checksum(const System& s);
 
 }  // namespace segflux::dem

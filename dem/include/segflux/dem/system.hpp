@@ -89,6 +89,13 @@ struct ContactRecord {
   double fx, fz, bx, bz;
 };
 
+/// One tangential spring of the contact history, by disk identity (id_lo < id_hi); the
+/// spring is the same for (i, j) and (j, i) (n and t both change sign).
+struct SpringRecord {
+  int id_lo, id_hi;
+  double s;
+};
+
 /// What the experiment driver accumulates after every step (System::run with records):
 /// the values of time(), strain(), gap(), top_fx() … , particles().z/vz[intruder()],
 /// intruder_contact_fx/fz() right after that step (intruder fields 0 without one).
@@ -158,6 +165,9 @@ class System {
   /// Contacts of the current configuration (recomputes forces without touching
   /// the tangential springs: s is advanced on a copy).
   std::vector<ContactRecord> contacts() const;
+  /// The non-zero tangential springs, sorted by (id_lo, id_hi): independent of the
+  /// storage order of the disks and of the neighbour list (for checksums).
+  std::vector<SpringRecord> springs() const;
   double max_overlap_ratio() const { return S_.max_seen; }  ///< largest δ/d_min since the last reset
   void reset_max_overlap() { S_.max_seen = 0; }
   long rebuilds() const { return rebuilds_; }
