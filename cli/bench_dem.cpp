@@ -184,8 +184,7 @@ void add_rows(const Run& run, std::size_t n_min, std::vector<Row>& rows) {
     rows.push_back({q, st, st * run.cpu_per_strain, mean, err, static_cast<long>(k), m.blocks, m.reliable});
   };
   if (const auto* seg = std::get_if<dem::SegregationSummary>(&run.result.summary)) {
-    const dem::Intruder& in = std::get<dem::SegregationConfig>(run.cfg.kind).intruder;
-    const double trap_k = in.trap ? in.trap->k : dem::Trap{}.k;
+    const double trap_k = std::get<dem::SegregationConfig>(run.cfg.kind).intruder.trap_k();
     const std::vector<double> z = common::h5::read_dataset(s, "intruder_z");
     const std::vector<double> fz = common::h5::read_dataset(s, "intruder_contact_fz");
     check_series(z, n, "intruder_z", run.h5);

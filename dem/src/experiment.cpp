@@ -115,18 +115,15 @@ struct Driver {
     if (!intruder || !intruder->trap || !intruder->trap->clamped()) return 0;
     return dstrain / intruder->trap->hold_strain * (sys.bottom_surface() + intruder->trap->hold * g - z);
   }
-  // f(config, measurement state) of this run's kind
-  template <class F>
-  auto with_kind(F&& f) {
+  // f(config, measurement state) of the run's kind (meas.kind holds the alternative of
+  // c.kind's index); Self: Driver or const Driver
+  template <class Self, class F>
+  static auto with_kind(Self& self, F&& f) {
     return std::visit(
-        [&](const auto& k) { return f(k, std::get<alternative_index<ExperimentKind, std::decay_t<decltype(k)>>()>(meas.kind)); },
-        c.kind);
-  }
-  template <class F>
-  auto with_kind(F&& f) const {
-    return std::visit(
-        [&](const auto& k) { return f(k, std::get<alternative_index<ExperimentKind, std::decay_t<decltype(k)>>()>(meas.kind)); },
-        c.kind);
+        [&](const auto& k) {
+          return f(k, std::get<alternative_index<ExperimentKind, std::decay_t<decltype(k)>>()>(self.meas.kind));
+        },
+        self.c.kind);
   }
 };
 
@@ -185,7 +182,7 @@ void Driver::build() {
   p.max_overlap = c.numerics.max_overlap;
   p.sort_every = c.numerics.sort_every;
   p.intruder_mode = intruder ? IntruderMode::free : IntruderMode::none;
-  p.trap_k = intruder && intruder->trap ? intruder->trap->k : Trap{}.k;
+  p.trap_k = intruder ? intruder->trap_k() : Trap{}.k;
   // Compaction: the plate would otherwise fall freely onto the loose packing and
   // hit it at metres per second (overlaps of ~10 % d); its speed is capped
   // (numerics.compact_plate_vmax, 0.25 m/s by default) during compaction only.
@@ -338,7 +335,7 @@ void Driver::start_measurement() {
   meas.prof_hi = meas.prof_lo + nb * bw;
   meas.prof = std::make_unique<SlabAverager>(meas.prof_lo, meas.prof_hi, bw, Lx, d, c.cell.rho);
   sys.reset_max_overlap();  // report the measurement's largest overlap
-  with_kind([&](const auto& k, auto& m) { start_measuring(*this, k, m); });
+  with_kind(*this, [&](const auto& k, auto& m) { start_measuring(*this, k, m); });
 }
 
 // Shear up to the next sample (whole steps in one region) and take it.
@@ -348,7 +345,7 @@ void Driver::measure() {
   const double into = sys.strain() - meas.start;
   if (into < static_cast<double>(meas.samples + 1) * c.run.sample_strain) return;  // stopped for a checkpoint
   take_sample();
-  const bool done = with_kind([&](const auto& k, const auto& m) { return kind_done(*this, k, m); });
+  const bool done = with_kind(*this, [&](const auto& k, const auto& m) { return kind_done(*this, k, m); });
   if (into >= c.run.measure_strain || done) phase = kDone;
 }
 
@@ -375,7 +372,7 @@ void Driver::take_sample() {
     s->contact_fx.push_back(a.ifx / n);
     s->vz.push_back(a.ivz / n);
   }
-  with_kind([&](const auto& k, auto& m) { sample(*this, k, m); });
+  with_kind(*this, [&](const auto& k, auto& m) { sample(*this, k, m); });
   meas.acc = Accum{};
   ++meas.samples;
   snapshot_profile();
@@ -389,7 +386,7 @@ void Driver::snapshot_profile() {
   for (std::size_t k = 0; k < cs.size(); ++k) {
     ci[k] = cs[k].i, cj[k] = cs[k].j, cfx[k] = cs[k].fx, cfz[k] = cs[k].fz, cbx[k] = cs[k].bx, cbz[k] = cs[k].bz;
   }
-  const Exclusion ex = with_kind([&](const auto& k, const auto& m) { return profile_exclusion(*this, k, m); });
+  const Exclusion ex = with_kind(*this, [&](const auto& k, const auto& m) { return profile_exclusion(*this, k, m); });
   meas.prof->add(ParticleView{P.x, P.z, P.vx, P.vz, P.r, P.m}, ContactView{ci, cj, cfx, cfz, cbx, cbz}, ex);
 }
 

@@ -187,7 +187,7 @@ toml::table intruder_table(const ExperimentKind& kind, const Intruder& in) {
   const DragConfig* drag = std::get_if<DragConfig>(&kind);
   const DragConfig pull = drag ? *drag : DragConfig{};
   const char* mode = drag ? "force" : in.trap ? "trap" : "free";
-  toml::table t{{"diameter_d", in.diameter_d}, {"mode", mode}, {"k", in.trap ? in.trap->k : Trap{}.k},
+  toml::table t{{"diameter_d", in.diameter_d}, {"mode", mode}, {"k", in.trap_k()},
                 {"z0", in.z0}, {"force", pull.force}, {"stop", pull.stop}};
   if (in.trap && std::isfinite(in.trap->start)) t.insert("start", in.trap->start);
   if (in.trap && in.trap->clamped()) t.insert("hold", in.trap->hold), t.insert("hold_strain", in.trap->hold_strain);

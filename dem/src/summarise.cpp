@@ -133,7 +133,7 @@ void summarise_kind(const RunFacts& run, const Measurement& m, const FlowValues&
                     SegregationSummary& s) {
   const ExperimentConfig& c = run.c;
   const IntruderSeries& in = *m.intruder;
-  const double trap_k = k.intruder.trap ? k.intruder.trap->k : Trap{}.k;
+  const double trap_k = k.intruder.trap_k();
   // the spring's extension z − z0 sample by sample (z0 moves only under the clamp)
   std::vector<double> ext(in.z.size());
   for (std::size_t i = 0; i < ext.size(); ++i) ext[i] = in.z[i] - in.trap_z0[i];

@@ -81,9 +81,9 @@ class BinaryReader {
     (get(v), ...);
     return *this;
   }
-  [[noreturn]] void fail(const std::string& why) const { throw std::runtime_error(what_ + ": " + why); }
 
  private:
+  [[noreturn]] void fail(const std::string& why) const { throw std::runtime_error(what_ + ": " + why); }
   std::uint64_t length(std::size_t elem, const char* field) {
     std::uint64_t n = 0;
     get(n);

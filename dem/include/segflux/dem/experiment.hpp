@@ -93,6 +93,9 @@ struct Intruder {
   double diameter_d = 4.0;
   double z0 = 0.5;            ///< trap centre, a fraction of the gap
   std::optional<Trap> trap;   ///< none: free
+  /// The trap's stiffness; a free intruder's is Trap's default (unused by the engine, but
+  /// in SystemParams, in F_seg_spring's k · (z̄ − z0) and in the recorded [config]).
+  double trap_k() const { return trap ? trap->k : Trap{}.k; }
 };
 
 struct RheologyConfig {
