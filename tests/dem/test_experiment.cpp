@@ -100,6 +100,42 @@ TEST(Experiment, ResumedRunContinuesTheSameTrajectoryBitForBit) {
   }
 }
 
+// The kinds with series of their own in the checkpoint (the drag's bulk velocity, the
+// diffusion's heights): interrupted at every checkpoint, they end where an
+// uninterrupted run does.
+TEST(Experiment, ResumedDragAndDiffusionRunsContinueBitForBit) {
+  std::string drag = kSmall, diffusion = kSmall;
+  drag.replace(drag.find("\"segregation\""), 13, "\"drag\"");
+  drag.replace(drag.find("z0 = 0.5"), 8, "z0 = 0.3\nforce = 0.05");
+  diffusion.replace(diffusion.find("\"segregation\""), 13, "\"diffusion\"");
+  diffusion += "msd_lag1 = 0.04\nmsd_lag2 = 0.1\n";
+  for (const auto& [name, text] : {std::pair{"drag", drag}, std::pair{"diffusion", diffusion}}) {
+    const ExperimentConfig cfg = parse_experiment(text, std::string(name) + ".toml");
+    RunOptions a;
+    a.out_dir = fresh(std::string("resume_") + name + "_a");
+    a.progress = false;
+    const RunResult ra = run_experiment(cfg, text, a);
+    RunOptions b = a;
+    b.out_dir = fresh(std::string("resume_") + name + "_b");
+    b.checkpoint_every = 0.15;
+    b.stop_after_steps = 1;
+    RunResult rb = run_experiment(cfg, text, b);
+    int interruptions = 0;
+    for (; rb.stopped_early && interruptions < 100; ++interruptions) {
+      b.resume = true;
+      b.stop_after_steps = flow(rb.summary).steps + 1;
+      rb = run_experiment(cfg, text, b);
+    }
+    EXPECT_GE(interruptions, 4) << name;
+    EXPECT_EQ(flow(rb.summary).state_checksum, flow(ra.summary).state_checksum) << name;
+    std::ostringstream ta, tb;  // every value but the wall time
+    toml::table sa = to_toml(ra.summary), sb = to_toml(rb.summary);
+    for (toml::table* t : {&sa, &sb}) t->erase("wall_s"), t->erase("particle_steps_per_s");
+    ta << sa, tb << sb;
+    EXPECT_EQ(tb.str(), ta.str()) << name;
+  }
+}
+
 TEST(Experiment, ResumeRefusesACheckpointOfAnotherVersionNamingIt) {
   const ExperimentConfig cfg = parse_experiment(kSmall, "small.toml");
   RunOptions o;
