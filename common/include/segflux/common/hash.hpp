@@ -3,7 +3,6 @@
 // DEM's trajectory checksums and the calibration's run names. Not for security.
 #include <cstdint>
 #include <cstdio>
-#include <cstring>
 #include <string>
 #include <string_view>
 #include <type_traits>
@@ -16,7 +15,6 @@ inline constexpr std::uint64_t kFnv1aPrime = 1099511628211ull;
 
 class Fnv1a {
  public:
-  explicit Fnv1a(std::uint64_t basis = kFnv1aOffsetBasis) : h_(basis) {}
   void bytes(const void* data, std::size_t n) {
     const auto* p = static_cast<const unsigned char*>(data);
     for (std::size_t k = 0; k < n; ++k) {
@@ -31,7 +29,6 @@ class Fnv1a {
   void values(const std::vector<T>& v) {
     if (!v.empty()) bytes(v.data(), v.size() * sizeof(T));
   }
-  std::uint64_t value() const { return h_; }
   /// 16 lower-case hex digits.
   std::string hex() const {
     char buf[17];
@@ -40,7 +37,7 @@ class Fnv1a {
   }
 
  private:
-  std::uint64_t h_;
+  std::uint64_t h_ = kFnv1aOffsetBasis;
 };
 
 }  // namespace segflux::common
