@@ -1,6 +1,8 @@
 // The experiment file: TOML → ExperimentConfig (every rule of dem/README.md), and
 // back to the [config] table recorded in run.h5 and summary.toml.
 #include <cmath>
+#include <type_traits>
+#include <variant>
 
 #include "experiment_steps.hpp"
 #include "segflux/common/config.hpp"

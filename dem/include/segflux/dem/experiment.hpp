@@ -19,6 +19,7 @@
 // The configuration is the settings every kind shares (material and cell,
 // contact, numerics, run control, measurement) and one struct per kind in a
 // variant (ExperimentKind); the result is one typed summary per kind (summary.hpp).
+#include <cmath>
 #include <filesystem>
 #include <limits>
 #include <optional>
