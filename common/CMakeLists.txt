@@ -1,7 +1,10 @@
 # segflux::common — the ground floor: strict TOML reading (common::Section), atomic
-# output sets, HDF5 helpers. Used by dem, calibrate and the command line; installed
-# with its headers so that an installed segflux::dem can be linked.
-add_library(segflux_common STATIC src/config.cpp src/output.cpp src/h5.cpp src/process.cpp)
+# output sets, HDF5 helpers, child processes that die with their parent, and (header
+# only) the number formats, the FNV-1a hash and the binary checkpoint records. Used by
+# dem, calibrate, scenes and the command line; installed with its headers so that an
+# installed segflux::dem can be linked.
+add_library(segflux_common STATIC src/config.cpp src/output.cpp src/h5.cpp src/process.cpp
+  include/segflux/common/format.hpp include/segflux/common/hash.hpp include/segflux/common/binary.hpp)
 add_library(segflux::common ALIAS segflux_common)
 set_target_properties(segflux_common PROPERTIES EXPORT_NAME common OUTPUT_NAME segflux_common)
 target_include_directories(segflux_common PUBLIC

@@ -2,6 +2,9 @@
 // See system.hpp for the model and contact.hpp for the contact law.
 #include "segflux/dem/system.hpp"
 
+#include "segflux/common/binary.hpp"
+#include "segflux/dem/geometry.hpp"
+
 #include <omp.h>
 
 #include <algorithm>
@@ -14,6 +17,7 @@
 #include <numeric>
 #include <ostream>
 #include <sstream>
+#include <tuple>
 
 namespace segflux::dem {
 
@@ -330,11 +334,8 @@ void System::build_rows(int t, int i0, int i1) {
   const double skin = p_.skin;
   auto consider = [&](int i, int j) {
     if (is_wall(P_.kind[i]) && is_wall(P_.kind[j])) return;
-    double dx = x[j] - x[i];
-    double s = 0;
-    if (dx > 0.5 * L) s = -L;
-    else if (dx < -0.5 * L) s = L;
-    dx += s;
+    const double s = nearest_image_shift(x[j] - x[i], L);
+    const double dx = x[j] - x[i] + s;  // j − i (not separation(): the lists must not change in round-off)
     const double dz = z[j] - z[i];
     const double rc = r[i] + r[j] + skin;
     if (dx * dx + dz * dz < rc * rc) {
@@ -434,27 +435,22 @@ inline Worst pair_rows_t(int i0, int i1, const double* __restrict x, const doubl
     const int ke = first[i + 1];
     for (int k = first[i]; k < ke; ++k) {
       const int j = nbr[k];
-      const double dx = xi - (x[j] + shift[k]);
-      const double dz = zi - z[j];
+      const Separation sep = separation(xi, zi, x[j] + shift[k], z[j]);
       const double rj = r[j];
       const double rs = ri + rj;
-      const double rsq = dx * dx + dz * dz;
-      if (rsq >= rs * rs) {
+      if (sep.rsq >= rs * rs) {
         if constexpr (Advance) spring[k] = 0.0;
         continue;
       }
-      const double dist = std::sqrt(rsq);
+      const double dist = std::sqrt(sep.rsq);
       const double inv = 1.0 / dist;
-      const double nx = dx * inv, nz = dz * inv;
+      const double nx = sep.dx * inv, nz = sep.dz * inv;
       const double delta = rs - dist;
-      const double dvx = vxi - vx[j], dvz = vzi - vz[j];
-      const double vn = dvx * nx + dvz * nz;
-      const double vt = -dvx * nz + dvz * nx - (wri + rj * w[j]);
+      const SurfaceVelocity v = surface_velocity(vxi - vx[j], vzi - vz[j], nx, nz, wri + rj * w[j]);
       double sp = spring[k];
-      const ContactForce f = hooke_history(cp, delta, vn, vt, dt, sp);
+      const ContactForce f = hooke_history(cp, delta, v.vn, v.vt, dt, sp);
       if constexpr (Advance) spring[k] = sp;
-      const double Fx = f.fn * nx - f.ft * nz;
-      const double Fz = f.fn * nz + f.ft * nx;
+      const auto [Fx, Fz] = force_xz(f.fn, f.ft, nx, nz);
       fxi += Fx;
       fzi += Fz;
       tqi -= ri * f.ft;
@@ -1005,23 +1001,36 @@ std::vector<ContactRecord> System::contacts() const {
   for (std::size_t i = 0; i < n; ++i) {
     for (int k = first_[i]; k < first_[i + 1]; ++k) {
       const int j = nbr_[k];
-      const double xj = P_.x[j] + shift_[k];
-      const double dx = P_.x[i] - xj, dz = P_.z[i] - P_.z[j];
+      const Separation sep = separation(P_.x[i], P_.z[i], P_.x[j] + shift_[k], P_.z[j]);
       const double rs = P_.r[i] + P_.r[j];
-      const double rsq = dx * dx + dz * dz;
-      if (rsq >= rs * rs) continue;
-      const double dist = std::sqrt(rsq);
-      const double nx = dx / dist, nz = dz / dist;
-      const double dvx = P_.vx[i] - P_.vx[j], dvz = P_.vz[i] - P_.vz[j];
-      const double vn = dvx * nx + dvz * nz;
-      const double vt = -dvx * nz + dvz * nx - (P_.r[i] * P_.w[i] + P_.r[j] * P_.w[j]);
+      if (sep.rsq >= rs * rs) continue;
+      const double dist = std::sqrt(sep.rsq);
+      // dx / dist here, dx · (1/dist) in the force loop: the records have always been
+      // computed so (the profiles would change in their last bits otherwise)
+      const double nx = sep.dx / dist, nz = sep.dz / dist;
+      const SurfaceVelocity v = surface_velocity(P_.vx[i] - P_.vx[j], P_.vz[i] - P_.vz[j], nx, nz,
+                                                 P_.r[i] * P_.w[i] + P_.r[j] * P_.w[j]);
       double s = spring_[k];
-      s -= vt * p_.dt;  // the stored spring already includes this step's increment
-      const ContactForce f = hooke_history(p_.contact, rs - dist, vn, vt, p_.dt, s);
-      out.push_back({static_cast<int>(i), j, f.fn * nx - f.ft * nz, f.fn * nz + f.ft * nx, xj - P_.x[i],
-                     P_.z[j] - P_.z[i]});
+      s -= v.vt * p_.dt;  // the stored spring already includes this step's increment
+      const ContactForce f = hooke_history(p_.contact, rs - dist, v.vn, v.vt, p_.dt, s);
+      const ForceXZ F = force_xz(f.fn, f.ft, nx, nz);
+      // the branch vector j − i is −(r_i − r_j) exactly (IEEE subtraction is antisymmetric)
+      out.push_back({static_cast<int>(i), j, F.fx, F.fz, -sep.dx, -sep.dz});
     }
   }
+  return out;
+}
+
+std::vector<SpringRecord> System::springs() const {
+  std::vector<SpringRecord> out;
+  for (std::size_t i = 0; i < P_.size(); ++i)
+    for (int k = first_[i]; k < first_[i + 1]; ++k) {
+      if (spring_[k] == 0) continue;  // no contact (its spring is reset) or no history yet
+      const int a = P_.id[i], b = P_.id[static_cast<std::size_t>(nbr_[k])];
+      out.push_back({std::min(a, b), std::max(a, b), spring_[k]});
+    }
+  std::sort(out.begin(), out.end(),
+            [](const SpringRecord& x, const SpringRecord& y) { return std::tie(x.id_lo, x.id_hi) < std::tie(y.id_lo, y.id_hi); });
   return out;
 }
 
@@ -1033,50 +1042,20 @@ double System::kinetic_energy() const {
   return e;
 }
 
-// --- checkpoint state: raw binary, versioned ------------------------------
+// --- checkpoint state: raw binary (common/binary.hpp), versioned ----------
 namespace {
 constexpr char kMagic[8] = {'S', 'F', 'D', 'E', 'M', 'S', 'T', '2'};  // 2: disk ids, sort_every
-template <class T>
-void put(std::ostream& o, const T& v) {
-  o.write(reinterpret_cast<const char*>(&v), sizeof(T));
-}
-template <class T>
-void put(std::ostream& o, const std::vector<T>& v) {
-  const std::uint64_t n = v.size();
-  put(o, n);
-  if (n) o.write(reinterpret_cast<const char*>(v.data()), static_cast<std::streamsize>(n * sizeof(T)));
-}
-template <class T>
-void get(std::istream& in, T& v) {
-  in.read(reinterpret_cast<char*>(&v), sizeof(T));
-  if (!in) throw std::runtime_error("dem checkpoint: truncated state");
-}
-template <class T>
-void get(std::istream& in, std::vector<T>& v) {
-  std::uint64_t n = 0;
-  get(in, n);
-  if (n > (1ull << 34)) throw std::runtime_error("dem checkpoint: corrupt array length " + std::to_string(n));
-  v.resize(n);
-  if (n) in.read(reinterpret_cast<char*>(v.data()), static_cast<std::streamsize>(n * sizeof(T)));
-  if (!in) throw std::runtime_error("dem checkpoint: truncated state");
-}
 }  // namespace
 
 void System::save(std::ostream& o) const {
   o.write(kMagic, sizeof kMagic);
-  put(o, p_);
-  put(o, P_.x); put(o, P_.z); put(o, P_.vx); put(o, P_.vz); put(o, P_.w);
-  put(o, P_.r); put(o, P_.m); put(o, P_.inertia); put(o, P_.fx); put(o, P_.fz); put(o, P_.tq);
-  put(o, P_.kind); put(o, P_.id);
-  put(o, S_.step); put(o, S_.time); put(o, S_.strain);
-  put(o, top_idx_); put(o, top_zref_);
-  put(o, S_.plate_z); put(o, S_.plate_vz); put(o, plate_mass_); put(o, bottom_surface_); put(o, top_ref_surface_);
-  put(o, intruder_);
-  put(o, first_); put(o, nbr_); put(o, shift_); put(o, spring_); put(o, xb_); put(o, zb_);
-  put(o, rebuilds_); put(o, r_small_max_);
-  put(o, S_.top_fx); put(o, S_.top_fz); put(o, S_.bottom_fx); put(o, S_.bottom_fz);
-  put(o, intruder_fx_); put(o, intruder_fz_); put(o, S_.max_seen);
-  if (!o) throw std::runtime_error("dem checkpoint: write failed");
+  common::BinaryWriter w(o);
+  w.all(p_, P_.x, P_.z, P_.vx, P_.vz, P_.w, P_.r, P_.m, P_.inertia, P_.fx, P_.fz, P_.tq, P_.kind, P_.id);
+  w.all(S_.step, S_.time, S_.strain, top_idx_, top_zref_);
+  w.all(S_.plate_z, S_.plate_vz, plate_mass_, bottom_surface_, top_ref_surface_, intruder_);
+  w.all(first_, nbr_, shift_, spring_, xb_, zb_, rebuilds_, r_small_max_);
+  w.all(S_.top_fx, S_.top_fz, S_.bottom_fx, S_.bottom_fz, intruder_fx_, intruder_fz_, S_.max_seen);
+  if (!w.ok()) throw std::runtime_error("dem checkpoint: write failed");
 }
 
 void System::load(std::istream& in) {
@@ -1084,18 +1063,12 @@ void System::load(std::istream& in) {
   in.read(magic, sizeof magic);
   if (!in || std::memcmp(magic, kMagic, sizeof kMagic) != 0)
     throw std::runtime_error("dem checkpoint: not a segflux DEM state of this version (bad magic; states before disk ids, SFDEMST1, are not read)");
-  get(in, p_);
-  get(in, P_.x); get(in, P_.z); get(in, P_.vx); get(in, P_.vz); get(in, P_.w);
-  get(in, P_.r); get(in, P_.m); get(in, P_.inertia); get(in, P_.fx); get(in, P_.fz); get(in, P_.tq);
-  get(in, P_.kind); get(in, P_.id);
-  get(in, S_.step); get(in, S_.time); get(in, S_.strain);
-  get(in, top_idx_); get(in, top_zref_);
-  get(in, S_.plate_z); get(in, S_.plate_vz); get(in, plate_mass_); get(in, bottom_surface_); get(in, top_ref_surface_);
-  get(in, intruder_);
-  get(in, first_); get(in, nbr_); get(in, shift_); get(in, spring_); get(in, xb_); get(in, zb_);
-  get(in, rebuilds_); get(in, r_small_max_);
-  get(in, S_.top_fx); get(in, S_.top_fz); get(in, S_.bottom_fx); get(in, S_.bottom_fz);
-  get(in, intruder_fx_); get(in, intruder_fz_); get(in, S_.max_seen);
+  common::BinaryReader r(in, "dem checkpoint: the engine state");
+  r.all(p_, P_.x, P_.z, P_.vx, P_.vz, P_.w, P_.r, P_.m, P_.inertia, P_.fx, P_.fz, P_.tq, P_.kind, P_.id);
+  r.all(S_.step, S_.time, S_.strain, top_idx_, top_zref_);
+  r.all(S_.plate_z, S_.plate_vz, plate_mass_, bottom_surface_, top_ref_surface_, intruder_);
+  r.all(first_, nbr_, shift_, spring_, xb_, zb_, rebuilds_, r_small_max_);
+  r.all(S_.top_fx, S_.top_fz, S_.bottom_fx, S_.bottom_fz, intruder_fx_, intruder_fz_, S_.max_seen);
   index_ids();
   set_threads(threads_);
 }

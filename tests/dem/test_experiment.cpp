@@ -4,7 +4,10 @@
 
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <string>
+
+#include <toml++/toml.h>
 
 #include "segflux/common/config.hpp"
 #include "segflux/dem/experiment.hpp"
@@ -65,22 +68,89 @@ TEST(Experiment, ResumedRunContinuesTheSameTrajectoryBitForBit) {
       ++interruptions;
       ASSERT_LT(interruptions, 100);
       b.resume = true;
-      b.stop_after_steps = static_cast<long>(rb.values.at("steps")) + 1;
+      b.stop_after_steps = static_cast<long>(flow(rb.summary).steps) + 1;
       rb = run_experiment(cfg, kSmall, b);
     }
     EXPECT_GE(interruptions, 4) << "the run should have been interrupted in both the steady and measurement phases";
-    EXPECT_EQ(rb.text.at("state_checksum"), ra.text.at("state_checksum")) << threads << " threads";
-    EXPECT_EQ(rb.values.at("steps"), ra.values.at("steps"));
+    EXPECT_EQ(flow(rb.summary).state_checksum, flow(ra.summary).state_checksum) << threads << " threads";
+    EXPECT_EQ(flow(rb.summary).steps, flow(ra.summary).steps);
     // quantities from the checkpointed time series are identical
-    EXPECT_EQ(rb.values.at("F_seg_spring"), ra.values.at("F_seg_spring"));
-    EXPECT_EQ(rb.values.at("F_seg_contact"), ra.values.at("F_seg_contact"));
-    EXPECT_EQ(rb.values.at("mu_wall"), ra.values.at("mu_wall"));
+    EXPECT_EQ(std::get<SegregationSummary>(rb.summary).F_seg_spring, std::get<SegregationSummary>(ra.summary).F_seg_spring);
+    EXPECT_EQ(std::get<SegregationSummary>(rb.summary).F_seg_contact, std::get<SegregationSummary>(ra.summary).F_seg_contact);
+    EXPECT_EQ(flow(rb.summary).mu_wall, flow(ra.summary).mu_wall);
     // and so are those from the slab profiles (the averager is in the checkpoint)
-    EXPECT_EQ(rb.values.at("profile_snapshots"), ra.values.at("profile_snapshots"));
-    for (const char* k : {"phi", "phi_err", "P", "dPdz", "dPdz_err", "dtaudz", "gamma_dot", "mu_bulk"})
-      EXPECT_EQ(rb.values.at(k), ra.values.at(k)) << k;
+    EXPECT_EQ(flow(rb.summary).profile_snapshots, flow(ra.summary).profile_snapshots);
+    const auto& sa = std::get<SegregationSummary>(ra.summary);
+    const auto& sb = std::get<SegregationSummary>(rb.summary);
+    using Field = double SegregationSummary::*;
+    const std::pair<const char*, Field> fields[] = {
+        {"phi", &SegregationSummary::phi},       {"phi_err", &SegregationSummary::phi_err},
+        {"P", &SegregationSummary::P},           {"dPdz", &SegregationSummary::dPdz},
+        {"dPdz_err", &SegregationSummary::dPdz_err}, {"dtaudz", &SegregationSummary::dtaudz},
+        {"gamma_dot", &SegregationSummary::gamma_dot}, {"mu_bulk", &SegregationSummary::mu_bulk}};
+    for (const auto& [k, m] : fields) EXPECT_EQ(sb.*m, sa.*m) << k;
     EXPECT_TRUE(fs::exists(b.out_dir / "run.h5"));
     EXPECT_TRUE(fs::exists(b.out_dir / "summary.toml"));
+    // the summary file reads back into the same typed summary: written again, the same text
+    const std::string file = (b.out_dir / "summary.toml").string();
+    std::ostringstream read_back, on_disk;
+    read_back << to_toml(read_summary(file));
+    on_disk << toml::parse_file(file);
+    EXPECT_EQ(read_back.str(), on_disk.str());
+  }
+}
+
+// The kinds with series of their own in the checkpoint (the drag's bulk velocity, the
+// diffusion's heights): interrupted at every checkpoint, they end where an
+// uninterrupted run does.
+TEST(Experiment, ResumedDragAndDiffusionRunsContinueBitForBit) {
+  std::string drag = kSmall, diffusion = kSmall;
+  drag.replace(drag.find("\"segregation\""), 13, "\"drag\"");
+  drag.replace(drag.find("z0 = 0.5"), 8, "z0 = 0.3\nforce = 0.05");
+  diffusion.replace(diffusion.find("\"segregation\""), 13, "\"diffusion\"");
+  diffusion += "msd_lag1 = 0.04\nmsd_lag2 = 0.1\n";
+  for (const auto& [name, text] : {std::pair{"drag", drag}, std::pair{"diffusion", diffusion}}) {
+    const ExperimentConfig cfg = parse_experiment(text, std::string(name) + ".toml");
+    RunOptions a;
+    a.out_dir = fresh(std::string("resume_") + name + "_a");
+    a.progress = false;
+    const RunResult ra = run_experiment(cfg, text, a);
+    RunOptions b = a;
+    b.out_dir = fresh(std::string("resume_") + name + "_b");
+    b.checkpoint_every = 0.15;
+    b.stop_after_steps = 1;
+    RunResult rb = run_experiment(cfg, text, b);
+    int interruptions = 0;
+    for (; rb.stopped_early && interruptions < 100; ++interruptions) {
+      b.resume = true;
+      b.stop_after_steps = flow(rb.summary).steps + 1;
+      rb = run_experiment(cfg, text, b);
+    }
+    EXPECT_GE(interruptions, 4) << name;
+    EXPECT_EQ(flow(rb.summary).state_checksum, flow(ra.summary).state_checksum) << name;
+    std::ostringstream ta, tb;  // every value but the wall time
+    toml::table sa = to_toml(ra.summary), sb = to_toml(rb.summary);
+    for (toml::table* t : {&sa, &sb}) t->erase("wall_s"), t->erase("particle_steps_per_s");
+    ta << sa, tb << sb;
+    EXPECT_EQ(tb.str(), ta.str()) << name;
+  }
+}
+
+TEST(Experiment, ResumeRefusesACheckpointOfAnotherVersionNamingIt) {
+  const ExperimentConfig cfg = parse_experiment(kSmall, "small.toml");
+  RunOptions o;
+  o.out_dir = fresh("resume_old_version");
+  o.progress = false;
+  o.resume = true;
+  fs::create_directories(o.out_dir);
+  std::ofstream(o.out_dir / "checkpoint.bin", std::ios::binary) << "SFDEMCK3 and the rest of an older layout";
+  try {
+    run_experiment(cfg, kSmall, o);
+    FAIL() << "expected an error";
+  } catch (const std::runtime_error& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find((o.out_dir / "checkpoint.bin").string()), std::string::npos) << m;
+    EXPECT_NE(m.find("SFDEMCK3"), std::string::npos) << m;
   }
 }
 
@@ -146,16 +216,16 @@ TEST(Experiment, TrapClampHoldsTheMeanHeight) {
     return run_experiment(cfg, text, o);
   };
   const RunResult fixed = run("", "clamp_off"), held = run("\nhold = 0.6\nhold_strain = 2", "clamp_on");
-  const double zf = fixed.values.at("z_mean_over_h"), zh = held.values.at("z_mean_over_h");
+  const double zf = std::get<SegregationSummary>(fixed.summary).z_mean_over_h, zh = std::get<SegregationSummary>(held.summary).z_mean_over_h;
   std::printf("z/h: fixed centre %.3f, clamped to 0.6: %.3f (centre moved by %.3g m)\n", zf, zh,
-              held.values.at("hold_shift"));
+              std::get<SegregationSummary>(held.summary).hold_shift.value());
   EXPECT_LT(zf, 0.4);
   EXPECT_LT(std::fabs(zh - 0.6), std::fabs(zf - 0.6) / 3);  // the mean includes the transient
-  EXPECT_GT(held.values.at("hold_shift"), 0);
-  EXPECT_EQ(fixed.values.count("hold_shift"), 0u);
+  EXPECT_GT(std::get<SegregationSummary>(held.summary).hold_shift.value(), 0);
+  EXPECT_FALSE(std::get<SegregationSummary>(fixed.summary).hold_shift.has_value());
   // the spring force is measured against the moving centre: both estimators still agree
-  EXPECT_LT(std::fabs(held.values.at("F_seg_spring") - held.values.at("F_seg_contact")),
-            3 * std::hypot(held.values.at("F_seg_spring_err"), held.values.at("F_seg_contact_err")));
+  EXPECT_LT(std::fabs(std::get<SegregationSummary>(held.summary).F_seg_spring - std::get<SegregationSummary>(held.summary).F_seg_contact),
+            3 * std::hypot(std::get<SegregationSummary>(held.summary).F_seg_spring_err, std::get<SegregationSummary>(held.summary).F_seg_contact_err));
 }
 
 TEST(Experiment, BlowUpSaysWhatWhereWhenAndSavesTheState) {
