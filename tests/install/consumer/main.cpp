@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <random>
 #include <string>
+#include <variant>
 
 #include <segflux/common/config.hpp>
 #include <segflux/dem/build.hpp>
@@ -49,7 +50,7 @@ int main() {
   {
     const dem::ExperimentConfig c = dem::parse_experiment(
         "experiment = \"rheology\"\nseed = 3\n[cell]\nP0 = 1000\nV = 1.5\nparticles = 60\nwidth_d = 10\n", "exp.toml");
-    check(c.kind == dem::ExperimentKind::rheology && c.seed == 3 && c.P0 == 1000 && c.V == 1.5 &&
+    check(std::holds_alternative<dem::RheologyConfig>(c.kind) && c.seed == 3 && c.load.P0 == 1000 && c.load.V == 1.5 &&
               c.cell.particles == 60 && c.contact.kn == 8.1e5,
           "dem::parse_experiment fills the keys given and the paper's defaults");
     std::string msg;
