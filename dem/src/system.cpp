@@ -22,7 +22,7 @@
 namespace segflux::dem {
 
 void Particles::add(double x0, double z0, double radius, double rho, Kind k) {
-  const double mass = rho * std::numbers::pi * radius * radius;  // unit depth (DESIGN.md "Units")
+  const double mass = rho * std::numbers::pi * radius * radius;  // unit depth (docs/units.md "Unit depth")
   x.push_back(x0);
   z.push_back(z0);
   vx.push_back(0);

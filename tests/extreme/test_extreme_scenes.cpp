@@ -8,7 +8,7 @@
 // against an independent value:
 //   * the face Péclet numbers Pe_f = w_f Δ_f / D_f against the closed form
 //       w/D = F_net / (C_d a μ P d²),
-//       F_net = −(π d_c²/4)(F ∂P/∂z + G ∂|τ|/∂z) + ρ (π d_c²/4) g_z      (DESIGN.md)
+//       F_net = −(π d_c²/4)(F ∂P/∂z + G ∂|τ|/∂z) + ρ (π d_c²/4) g_z      (docs/numerics.md)
 //     with F and G from the paper's formulas (GFP 2016 §3) or the synthetic
 //     table's generating function, never from the Table under test; for the
 //     chute also μ, φ, P analytic (P = ρφ g cosθ (h − z), μ = tanθ);
@@ -47,7 +47,7 @@ double G4(double mu) { return -(2.0 + 5.5 * std::exp(-(mu - kMuC) / 0.076)); }
 
 double area(double dc) { return std::numbers::pi * dc * dc / 4.0; }
 
-// w/D × Δ from local state (DESIGN.md "Segregation velocity and flux").
+// w/D × Δ from local state (docs/numerics.md "w/D does not depend on the shear rate").
 double pe_formula(const scenes::Grain& g, double F, double G, double mu, double P, double dPdz, double dabstau_dz,
                   double gz, double dz) {
   const double A = area(g.dc);
@@ -153,7 +153,7 @@ scenes::SceneSpec chute_spec(double eps, int cells) {
   return s;
 }
 
-// Analytic chute (DESIGN.md "Scenes"): μ = tanθ, I = (μ − μ_c)/b, φ = φ_c − a_φ I,
+// Analytic chute (docs/scenes.md "Inclined chute"): μ = tanθ, I = (μ − μ_c)/b, φ = φ_c − a_φ I,
 // P = ρφ g cosθ (h − z); ∂P/∂z = −ρφ g cosθ, ∂|τ|/∂z = μ ∂P/∂z, g_z = −g cosθ, so
 // w/D = K/(h − z), K = (π d_c²/4)[φ(F + Gμ) − 1] / (C_d a μ φ d²): c ∝ (h − z)^(−K).
 std::vector<double> chute_pe_analytic(const scenes::SceneSpec& spec, const solvers::Problem& p) {

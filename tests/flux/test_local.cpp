@@ -54,7 +54,7 @@ TEST(EvaluateLocal, HandComputedReferenceState) {
 }
 
 TEST(EvaluateLocal, PecletRatioIndependentOfShearRate) {
-  // w/D = F_net/(C_d a μ P d²): DESIGN.md's identity.
+  // w/D = F_net/(C_d a μ P d²): docs/numerics.md "w/D does not depend on the shear rate".
   const flux::Grain g;
   flux::LocalState s = reference_state();
   const flux::LocalFlux a = flux::evaluate_local(laws::paper_law_set(), g, s);

@@ -271,7 +271,7 @@ TEST(FluxChute, BagnoldProfile) {
                w_by_hand(mu, r.cells.P[i], r.cells.gammadot[i], dPdz, dtau, -9.81 * std::cos(th), s.grain), 1e-6,
                "w");
   }
-  // Both gradients act: large grains rise iff φ(F + G tanθ) > 1 (DESIGN.md).
+  // Both gradients act: large grains rise iff φ(F + G tanθ) > 1 (docs/scenes.md "Which tables each scene needs, and why").
   const bool rise = phi * (F4(mu) + G4(mu) * mu) > 1.0;
   EXPECT_EQ(r.cells.w[10] > 0.0, rise);
   EXPECT_EQ(r.tables_used, (std::vector<std::string>{"F", "G", "drag", "diffusivity"}));

@@ -4,7 +4,7 @@
 //
 // Bins: n = max(1, round((z_hi - z_lo)/bin_width)) slabs S_k = [z_lo + k h, z_lo + (k+1) h]
 // with h = (z_hi - z_lo)/n (the width is adjusted so the bins tile [z_lo, z_hi]
-// exactly; bin_width() returns h). Slab area A_k = Lx h (unit depth, DESIGN.md).
+// exactly; bin_width() returns h). Slab area A_k = Lx h (unit depth, docs/units.md "Unit depth").
 //
 // Per snapshot, with a_pk = |D_p ∩ S_k| the exact area of disk p inside slab k
 // (circular segments, disk_slab_area) and w_pk = a_pk / (π r_p²):
@@ -21,7 +21,7 @@
 // state it equals the symmetric part on average. Each contact must be listed
 // once (as (i, j) or (j, i): f ⊗ b is the same for both orientations).
 //
-// SIGN CONVENTION (DESIGN.md): tension positive, so a repulsive contact
+// SIGN CONVENTION (docs/conventions.md "Stresses"): tension positive, so a repulsive contact
 // (f on i pointing from j to i, f = −F b/|b|, F > 0) gives σ^c_zz < 0 and
 // P = −(σ^c_zz + σ^k_zz) > 0 in compression, τ = σ^c_xz + σ^k_xz. Note: the
 // interface text "σ = −(1/A) Σ f ⊗ b" with b = x_j − x_i would give P < 0 in

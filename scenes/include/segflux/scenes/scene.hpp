@@ -2,8 +2,8 @@
 // Scenes: the 1D fields of a steady, fully developed dense granular flow and the
 // segregation problem (w, D at the faces) they imply for dilute large grains.
 //
-// Sign conventions (DESIGN.md "Units and conventions"), the same for every scene
-// and tested in tests/scenes/test_scenes.cpp ("SignConventions"):
+// Sign conventions (docs/conventions.md), the same for every scene
+// and tested in tests/scenes/test_scenes.cpp (FluxSignConventions.MomentumBalanceAndForceDirections):
 //   * z is the coordinate across the shear (normal to the plates, the bed or the
 //     walls), x is along the flow; u(z) is the velocity along x;
 //   * P = −σ_zz > 0 in compression, τ = σ_xz;
