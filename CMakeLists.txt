@@ -18,6 +18,17 @@ option(SEGFLUX_BUILD_BENCH "Build the benchmarks in bench/" ${SEGFLUX_TOP_LEVEL}
 # AddressSanitizer + UndefinedBehaviorSanitizer on every target (CI builds the unit and
 # regression tiers this way in build-asan/); any report aborts the test that made it.
 option(SEGFLUX_SANITIZE "Build with -fsanitize=address,undefined" OFF)
+# libFuzzer targets of the input readers (tests/fuzz; needs clang): every target is
+# compiled with the fuzzer's coverage and ASan/UBSan; build with --target fuzz_all.
+option(SEGFLUX_FUZZ "Build the libFuzzer targets in tests/fuzz (clang)" OFF)
+if(SEGFLUX_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "SEGFLUX_FUZZ needs clang (CXX=clang++), not ${CMAKE_CXX_COMPILER_ID}")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+  add_custom_target(fuzz_all)
+endif()
 if(SEGFLUX_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)

@@ -11,7 +11,7 @@ function(segflux_add_gtest name label)
   gtest_discover_tests(${name} PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 60)
 endfunction()
 
-foreach(dir common laws solvers flux scenes dem cli calibrate extreme architecture install corpus)
+foreach(dir common laws solvers flux scenes dem cli calibrate extreme architecture install corpus fuzz)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()
