@@ -48,7 +48,7 @@ find_package(OpenMP REQUIRED COMPONENTS CXX)
 # Warnings for our own targets only.
 add_library(segflux_warnings INTERFACE)
 target_compile_options(segflux_warnings INTERFACE
-  $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic -Wshadow=local>)
+  $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic> $<$<CXX_COMPILER_ID:GNU>:-Wshadow=local>)
 install(TARGETS segflux_warnings EXPORT segfluxTargets)
 
 # Modules, ground floor first (the allowed includes: ARCHITECTURE.md, checked by
