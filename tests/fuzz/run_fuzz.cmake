@@ -9,7 +9,7 @@ foreach(s ${SEEDS})
   file(COPY "${s}" DESTINATION "${WORK}/corpus")
 endforeach()
 execute_process(COMMAND "${FUZZER}" -max_total_time=${SECONDS} -seed=1 -print_final_stats=1 -max_len=65536
-                        -rss_limit_mb=2048 -artifact_prefix=${WORK}/ "${WORK}/corpus"
+                        -rss_limit_mb=2048 -timeout=10 -artifact_prefix=${WORK}/ "${WORK}/corpus"
                 WORKING_DIRECTORY "${WORK}" RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
 string(REGEX MATCH "stat::number_of_executed_units: *[0-9]+" execs "${err}")
 string(REGEX MATCH "stat::new_units_added: *[0-9]+" units "${err}")
