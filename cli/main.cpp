@@ -10,27 +10,45 @@
 #include <H5Cpp.h>
 
 #include "commands.hpp"
+#include "segflux/common/format.hpp"
 #include "segflux/common/process.hpp"
 
 namespace {
 // CLI11 answers an unknown word where a subcommand belongs with "A subcommand is
 // required": name the word and the choices instead. Only the first positional word
-// after the options of `app` is checked, recursively for nested subcommands.
+// after the options of `app` is checked, recursively for nested subcommands; an
+// unknown option at the top level with no subcommand after it is named too.
 bool unknown_subcommand(const CLI::App& app, int argc, char** argv, int first) {
   const auto subs = app.get_subcommands([](const CLI::App*) { return true; });
   if (subs.empty()) return false;
+  std::string known;
+  for (const CLI::App* s : subs) known += (known.empty() ? "" : ", ") + s->get_name();
+  // An unknown option before any subcommand at the top level: CLI11 says "A subcommand
+  // is required" when no subcommand follows (with one, it names the option itself).
+  std::string unknown_option;
   for (int i = first; i < argc; ++i) {
     const std::string word = argv[i];
-    if (word.empty() || word[0] == '-') return false;  // options (help, version) are CLI11's
+    if (!word.empty() && word[0] == '-') {
+      if (app.get_parent() || word == "--") return false;  // a subcommand's options are CLI11's
+      const std::string name = word.substr(0, word.find('='));
+      if (!app.get_option_no_throw(name) && unknown_option.empty()) unknown_option = name;
+      if (unknown_option.empty()) return false;  // --help, --version
+      continue;
+    }
+    if (word.empty()) return false;
     for (const CLI::App* s : subs)
-      if (s->check_name(word)) return unknown_subcommand(*s, argc, argv, i + 1);
-    std::string known;
-    for (const CLI::App* s : subs) known += (known.empty() ? "" : ", ") + s->get_name();
-    std::fprintf(stderr, "segflux: error: unknown subcommand '%s' of '%s' (known: %s)\n", word.c_str(),
-                 app.get_name().empty() ? "segflux" : app.get_name().c_str(), known.c_str());
+      if (s->check_name(word)) return unknown_option.empty() && unknown_subcommand(*s, argc, argv, i + 1);
+    std::fprintf(stderr, "segflux: error: unknown subcommand '%s' of '%s' (known: %s)\n",
+                 segflux::common::visible(word).c_str(), app.get_name().empty() ? "segflux" : app.get_name().c_str(),
+                 known.c_str());
     return true;
   }
-  return false;
+  if (unknown_option.empty()) return false;
+  std::fprintf(stderr,
+               "segflux: error: unknown option '%s' (segflux's own options are --help and --version; a "
+               "subcommand's options go after it, see segflux SUBCOMMAND --help; subcommands: %s)\n",
+               segflux::common::visible(unknown_option).c_str(), known.c_str());
+  return true;
 }
 
 // Two classes of argument that CLI11 would take silently: an empty word (an unset
@@ -46,14 +64,16 @@ bool bad_argument(int argc, char** argv) {
       name = w.substr(0, eq), w = w.substr(eq + 1);
     if (name.empty()) name = "argument " + std::to_string(i);
     if (w.empty()) {
-      std::fprintf(stderr, "segflux: error: %s '': an empty value (an unset shell variable?)\n", name.c_str());
+      std::fprintf(stderr, "segflux: error: %s '': an empty value (an unset shell variable?)\n",
+                   segflux::common::visible(name).c_str());
       return true;
     }
     std::string low;
     for (char ch : w) low += static_cast<char>(ch >= 'A' && ch <= 'Z' ? ch - 'A' + 'a' : ch);
     if (low[0] == '+' || low[0] == '-') low.erase(0, 1);
     if (low == "nan" || low == "inf" || low == "infinity") {
-      std::fprintf(stderr, "segflux: error: %s %s: must be finite\n", name.c_str(), w.c_str());
+      std::fprintf(stderr, "segflux: error: %s %s: must be finite\n", segflux::common::visible(name).c_str(),
+                   segflux::common::visible(w).c_str());
       return true;
     }
   }

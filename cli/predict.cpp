@@ -31,6 +31,7 @@
 #include "segflux/common/h5.hpp"
 #include "segflux/common/output.hpp"
 #include "segflux/laws/law_set.hpp"
+#include "segflux/scenes/bounds.hpp"
 #include "segflux/scenes/scene.hpp"
 #include "segflux/scenes/traits.hpp"
 #include "segflux/solvers/steady.hpp"
@@ -103,16 +104,24 @@ SceneFile read_scene(const common::Document& doc, const fs::path& base_dir, cons
   s.spec.name = root.string("name", default_name);
 
   const Section grain = root.table("grain");
-  s.spec.grain.d = grain.positive("d");
+  // Bounds (scenes/bounds.hpp): magnitudes no granular flow has, named with their key.
+  auto within = [&](const std::string& key, double v, double bound, const char* what) {
+    if (std::abs(v) > bound)
+      grain.fail(key, "|value| > " + common::num(bound) + ": no granular flow has such " + what +
+                          " (bound in scenes/bounds.hpp)");
+    return v;
+  };
+  s.spec.grain.d = within("d", grain.positive("d"), scenes::bounds::grain_size, "a grain");
   if (grain.has("ratio") == grain.has("dc"))
     grain.fail(grain.has("ratio") ? "dc" : "ratio", "give exactly one of [grain] ratio = d_c/d or dc = d_c [m]");
   s.spec.grain.dc = grain.has("ratio") ? grain.positive("ratio") * s.spec.grain.d : grain.positive("dc");
-  s.spec.grain.rho = grain.positive("rho", 2500.0);
+  if (grain.has("dc")) within("dc", s.spec.grain.dc, scenes::bounds::grain_size, "a grain");
+  s.spec.grain.rho = within("rho", grain.positive("rho", 2500.0), scenes::bounds::density, "a grain density");
 
   std::string policy = "error";
   if (auto laws = root.optional_table("laws")) {
     if (laws->has("file")) {
-      const std::string f = laws->string("file");
+      const std::string f = laws->filename("file");
       s.laws_file = laws::is_builtin_law_name(f) ? f : resolve(base_dir, f).string();
     }
     policy = laws->choice("out_of_range", {"error", "clamp"}, "error");

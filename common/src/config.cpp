@@ -1,6 +1,7 @@
 #include "segflux/common/config.hpp"
 
 #include <cmath>
+#include <filesystem>
 #include <sstream>
 
 #include "segflux/common/format.hpp"
@@ -23,7 +24,7 @@ std::string join(const std::vector<std::string>& v) {
 std::string describe(const toml::node& n) {
   std::ostringstream os;
   if (n.is_string())
-    os << '"' << n.as_string()->get() << '"';
+    os << '"' << visible(n.as_string()->get()) << '"';
   else if (n.is_table())
     os << "(table)";
   else if (n.is_array())
@@ -132,6 +133,17 @@ std::string Section::string(const std::string& key, const std::string& fallback)
   return has(key) ? string(key) : fallback;
 }
 
+std::string Section::filename(const std::string& key) const {
+  const std::string s = string(key);
+  if (s.empty()) {
+    std::string why = "must name a file (an empty string would resolve to the directory of ";
+    why += *file_;
+    fail(key, why + ")");
+  }
+  if (s.find('\0') != std::string::npos) fail(key, "a file name cannot contain a NUL character");
+  return s;
+}
+
 std::string Section::choice(const std::string& key, const std::vector<std::string>& allowed) const {
   const std::string s = string(key);
   for (const auto& a : allowed)
@@ -184,6 +196,10 @@ std::optional<Section> Section::optional_table(const std::string& key) const {
 }
 
 Document Document::load(const std::string& path) {
+  // toml++ reads a directory as an empty file ("missing required key ..." follows).
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec))
+    throw ConfigError(visible_path(path) + ": is a directory (a TOML file is expected)");
   try {
     Document d;
     d.table_ = std::make_shared<toml::table>(toml::parse_file(path));

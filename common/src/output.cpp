@@ -77,6 +77,20 @@ fs::path OutputSet::temp_path(const std::string& name) {
 
 void OutputSet::commit() {
   const DirectoryLock lock(dir_);
+  // All or nothing: every final name is checked before the first rename (under the
+  // lock, so no other segflux run changes them in between). rename(2) cannot replace
+  // a directory with a file, and a temporary that vanished cannot be renamed: either
+  // would otherwise fail after the files before it had replaced the previous run's.
+  for (const auto& [tmp, fin] : files_) {
+    std::error_code ec;
+    const auto st = fs::symlink_status(fin, ec);
+    if (fs::is_directory(st))
+      throw std::runtime_error("cannot rename '" + tmp.string() + "' to '" + fin.string() +
+                               "': it is a directory; nothing was committed (the previous outputs are unchanged)");
+    if (!fs::is_regular_file(fs::symlink_status(tmp, ec)))
+      throw std::runtime_error("cannot rename '" + tmp.string() + "' to '" + fin.string() +
+                               "': the temporary file is missing; nothing was committed");
+  }
   for (const auto& [tmp, fin] : files_) {
     std::error_code ec;
     fs::rename(tmp, fin, ec);

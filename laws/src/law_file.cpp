@@ -159,7 +159,8 @@ struct Reader {
     a.read(H5::PredType::NATIVE_INT, &v);
     return v;
   }
-  // Dataset `name` of group g with the expected shape; returns its data.
+  // Dataset `name` of group g with the expected shape (empty: 1D of any length);
+  // returns its data.
   template <class T>
   std::vector<T> get_dataset(const H5::Group& g, const std::string& gname, const char* name,
                              std::vector<hsize_t> expect) const {
@@ -178,7 +179,7 @@ struct Reader {
       for (std::size_t i = 0; i < d.size(); ++i) s += (i ? " x " : "") + std::to_string(d[i]);
       return d.empty() ? std::string("scalar") : s;
     };
-    if (!expect.empty() && expect[0] == 0) {  // 1D of any length
+    if (expect.empty()) {  // 1D of any length
       if (rank != 1) fail(where, "has shape " + shape(dims) + ", expected a 1D array");
     } else if (dims != expect) {
       fail(where, "has shape " + shape(dims) + ", expected " + shape(expect) + " (ratio x " + "x grid)");
@@ -231,8 +232,9 @@ LawSet read_all(const Reader& rd, const H5::H5File& f, std::string& where) {
     const std::string gname = std::string("/") + name;
     where = gname;
     H5::Group g = f.openGroup(name);
-    std::vector<double> x = rd.get_dataset<double>(g, gname, "x", {0});
-    std::vector<double> ratio = rd.get_dataset<double>(g, gname, "ratio", {0});
+    std::vector<double> x = rd.get_dataset<double>(g, gname, "x", {});
+    std::vector<double> ratio = rd.get_dataset<double>(g, gname, "ratio", {});
+    if (ratio.empty()) rd.fail(gname + "/ratio", "is empty: a table needs at least one size-ratio row");
     const std::vector<hsize_t> shape = {ratio.size(), x.size()};
     std::vector<double> value = rd.get_dataset<double>(g, gname, "value", shape);
     std::vector<double> err = rd.get_dataset<double>(g, gname, "stderr", shape);
@@ -248,6 +250,15 @@ LawSet read_all(const Reader& rd, const H5::H5File& f, std::string& where) {
     try {
       table_slot(s, name) = Table(name, x_name, std::move(x), std::move(ratio), std::move(value), std::move(err),
                                   std::move(count), ri, independent);
+      // What the law means: the drag xi = C_d mu P / gammadot divides the net force
+      // (w = F_net / xi), so C_d <= 0 gives an infinite or reversed velocity; D = a gammadot d^2 is a
+      // diffusivity, so a <= 0 is no diffusion or anti-diffusion. F and G take any sign.
+      const std::string table_name = name;
+      if (table_name == "drag")
+        table_slot(s, name)->require_positive("the drag coefficient C_d must be > 0 (w = F_net / (C_d mu P / "
+                                              "gammadot) would be infinite or reversed)");
+      if (table_name == "diffusivity")
+        table_slot(s, name)->require_positive("the diffusivity coefficient a must be > 0 (D = a gammadot d^2)");
     } catch (const std::invalid_argument& e) {
       rd.fail(gname, e.what());
     }

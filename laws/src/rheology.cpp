@@ -32,18 +32,33 @@ void check_I(const char* fn, double I) {
 
 }  // namespace
 
+// Physical ranges (rheology.hpp gives the forms). Measured values: mu_c ≈ 0.1–0.6,
+// mu_2 − mu_c ≈ 0.1–0.4, b ≈ 0.3–2, I_0 ≈ 0.005–0.3, a_phi ≈ 0.1–0.5 (da Cruz 2005;
+// Jop 2006; GDR MiDi 2004). The bounds are orders of magnitude wider and only refuse
+// what no granular material has: a friction above kMaxFriction = 10 (tan 84°; the
+// steepest static granular slope is ~45°), or slopes b, a_phi and a crossover I_0 above
+// kMaxSlope = 100 (the dense regime is I < 1, so mu or phi would change by more than 100
+// across it).
+constexpr double kMaxFriction = 10.0;
+constexpr double kMaxSlope = 100.0;
+
 void Rheology::validate() const {
   if (!std::isfinite(mu_c) || mu_c < 0.0) bad("mu_c", mu_c, "must be finite and >= 0");
+  if (mu_c > kMaxFriction) bad("mu_c", mu_c, "is no granular friction coefficient (> 10 = tan 84 deg)");
   if (!std::isfinite(phi_c) || phi_c <= 0.0 || phi_c > 1.0) bad("phi_c", phi_c, "must be in (0, 1]");
   if (!std::isfinite(a_phi) || a_phi < 0.0) bad("a_phi", a_phi, "must be finite and >= 0 (phi decreases with I)");
+  if (a_phi > kMaxSlope) bad("a_phi", a_phi, "is beyond any granular material (> 100: phi would vanish at I < 0.01)");
   switch (form) {
     case RheologyForm::linear:
       if (!std::isfinite(b) || b <= 0.0) bad("b", b, "must be finite and > 0 for the linear form (mu increases with I)");
+      if (b > kMaxSlope) bad("b", b, "is beyond any granular material (> 100: mu would exceed 1 at I < 0.01)");
       break;
     case RheologyForm::jop:
       if (!std::isfinite(mu_2) || mu_2 <= mu_c)
         bad("mu_2", mu_2, ("must be finite and exceed mu_c = " + num(mu_c) + " for the jop form").c_str());
+      if (mu_2 > kMaxFriction) bad("mu_2", mu_2, "is no granular friction coefficient (> 10 = tan 84 deg)");
       if (!std::isfinite(I_0) || I_0 <= 0.0) bad("I_0", I_0, "must be finite and > 0 for the jop form");
+      if (I_0 > kMaxSlope) bad("I_0", I_0, "is beyond any granular material (> 100: the dense regime is I < 1)");
       break;
     default:
       throw std::invalid_argument("rheology: unknown form " + std::to_string(static_cast<int>(form)));

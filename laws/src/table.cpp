@@ -168,6 +168,14 @@ Table::Table(std::string name, std::string x_name, std::vector<double> x, std::v
   inv_step_ = uniform_ ? 1.0 / step : 0.0;
 }
 
+void Table::require_positive(const std::string& why) const {
+  const std::size_t nx = x_.size();
+  for (std::size_t j = 0; j < values_.size(); ++j)
+    if (!(values_[j] > 0.0))
+      throw std::invalid_argument("table " + name_ + ": value[ratio " + num(ratios_[j / nx]) + ", " + x_name_ + " " +
+                                  num(x_[j % nx]) + "] = " + num(values_[j]) + ": " + why);
+}
+
 void Table::resolve_ratio(double ratio, OutOfRange policy, int& lo, int& hi, double& w_hi) const {
   if (x_.empty()) throw std::logic_error("table: evaluating an empty (default-constructed) table");
   hi = -1;

@@ -9,11 +9,14 @@
 // quadratics. Values and gradients are then interpolated linearly in z.
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
 
 #include "mechanics.hpp"
+#include "segflux/common/format.hpp"
+#include "segflux/scenes/bounds.hpp"
 #include "segflux/scenes/profile_csv.hpp"
 
 namespace segflux::scenes {
@@ -38,11 +41,21 @@ std::vector<std::string> split(const std::string& line) {
 }  // namespace
 
 UserProfile read_profile_csv(const std::string& path) {
+  using common::visible;
+  using common::visible_path;
+  // An ifstream opens a directory and reads it as empty ("empty profile CSV").
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec))
+    throw std::runtime_error(visible_path(path) + ": is a directory (a profile CSV file is expected)");
   std::ifstream in(path);
-  if (!in) throw std::runtime_error(path + ": cannot open the profile CSV");
+  if (!in) throw std::runtime_error(visible_path(path) + ": cannot open the profile CSV");
   UserProfile p;
   p.source = path;
   const std::vector<std::string> known = {"z", "P", "tau", "gammadot", "phi"};
+  // Magnitudes refused at read time (bounds.hpp says why), so that a value such as
+  // P = 1e308 is named with its row instead of overflowing the gradients.
+  const double bound[5] = {bounds::length, bounds::stress, bounds::stress, bounds::shear_rate, HUGE_VAL};  // phi: (0, 1] below
+  const char* kind_of[5] = {"a depth", "a pressure", "a shear stress", "a shear rate", "a volume fraction"};
   std::vector<int> col_of(known.size(), -1);  // column index of each known name
   std::string line;
   int lineno = 0;
@@ -52,6 +65,9 @@ UserProfile read_profile_csv(const std::string& path) {
   auto fail = [&](const std::string& what) -> void { throw std::runtime_error(path + ":" + std::to_string(lineno) + ": " + what); };
   while (std::getline(in, line)) {
     ++lineno;
+    // A UTF-8 byte-order mark before the first line (spreadsheets write one) is not
+    // part of the header, as toml++ skips it in a scene.
+    if (lineno == 1 && line.rfind("\xEF\xBB\xBF", 0) == 0) line.erase(0, 3);
     const std::string t = trim(line);
     if (t.empty() || t[0] == '#') continue;
     const auto cells = split(t);
@@ -60,9 +76,9 @@ UserProfile read_profile_csv(const std::string& path) {
       for (std::size_t c = 0; c < cells.size(); ++c) {
         const auto it = std::find(known.begin(), known.end(), cells[c]);
         if (it == known.end())
-          fail("unknown column '" + cells[c] + "' in the header (expected z,P,tau,gammadot and optionally phi)");
+          fail("unknown column '" + visible(cells[c]) + "' in the header (expected z,P,tau,gammadot and optionally phi)");
         const auto k = static_cast<std::size_t>(it - known.begin());
-        if (col_of[k] >= 0) fail("column '" + cells[c] + "' appears twice in the header");
+        if (col_of[k] >= 0) fail("column '" + visible(cells[c]) + "' appears twice in the header");
         col_of[k] = static_cast<int>(c);
       }
       for (std::size_t k = 0; k < 4; ++k)
@@ -84,8 +100,11 @@ UserProfile read_profile_csv(const std::string& path) {
       } catch (const std::exception&) {
         used = 0;
       }
-      if (s.empty() || used != s.size()) fail("column '" + known[k] + "' = '" + s + "' is not a number");
-      if (!std::isfinite(x)) fail("column '" + known[k] + "' = " + s + " must be finite");
+      if (s.empty() || used != s.size()) fail("column '" + known[k] + "' = '" + visible(s) + "' is not a number");
+      if (!std::isfinite(x)) fail("column '" + known[k] + "' = " + visible(s) + " must be finite");
+      if (std::abs(x) > bound[k])
+        fail("column '" + known[k] + "' = " + visible(s) + ": |value| > " + detail::num(bound[k]) +
+             ": no dense granular flow has such " + kind_of[k] + " (bound in scenes/bounds.hpp)");
       v[k] = x;
     }
     if (!p.z.empty() && !(v[0] > p.z.back()))

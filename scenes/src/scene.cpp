@@ -2,9 +2,11 @@
 // into the segregation fields by flux::evaluate_local at every cell centre and
 // interior face, and the solvers::Problem from the faces.
 #include <cmath>
+#include <sstream>
 #include <stdexcept>
 
 #include "mechanics.hpp"
+#include "segflux/common/config.hpp"
 #include "segflux/scenes/scene.hpp"
 #include "segflux/scenes/traits.hpp"
 
@@ -101,6 +103,36 @@ flux::LocalFlux evaluate_at(const std::string& kind, const laws::LawSet& laws, c
   }
 }
 
+// Every mechanical field must be finite before any law is evaluated: a field that
+// overflowed (an input beyond scenes/bounds.hpp built through the C++ API, or a
+// combination of inputs each within its bound) is named with the point and the
+// scene's inputs it was built from, instead of failing later as "P = inf".
+void check_finite_fields(const std::string& kind, const SceneSpec& spec, const detail::Mechanics& m) {
+  const std::pair<const char*, const std::vector<double>*> fields[] = {
+      {"z", &m.z},           {"P", &m.P},   {"tau", &m.tau}, {"dPdz", &m.dPdz}, {"dtaudz", &m.dtaudz},
+      {"gammadot", &m.gammadot}, {"phi", &m.phi}, {"u", &m.u}};
+  for (const auto& [name, v] : fields)
+    for (std::size_t k = 0; k < v->size(); ++k) {
+      if (std::isfinite((*v)[k])) continue;
+      std::ostringstream inputs;
+      const toml::table echo = echo_scene_params(spec.params);
+      for (const auto& [key, val] : echo) {
+        inputs << kind << '.' << key.str() << " = ";
+        if (const auto* d = val.as_floating_point()) inputs << detail::num(d->get());
+        else if (const auto* s = val.as_string()) inputs << '"' << common::visible_path(s->get()) << '"';
+        else inputs << common::describe(val);
+        inputs << ", ";
+      }
+      inputs << "grain.d = " << detail::num(spec.grain.d) << ", grain.dc = " << detail::num(spec.grain.dc)
+             << ", grain.rho = " << detail::num(spec.grain.rho);
+      throw std::invalid_argument(kind + ": field " + name + " = " + detail::num((*v)[k]) + " at z = " +
+                                  detail::num(m.z[k]) + " m (half-grid point " + std::to_string(k) +
+                                  ") is not finite; it is built from " + inputs.str());
+    }
+  if (!std::isfinite(m.gz))
+    throw std::invalid_argument(kind + ": gravity along z = " + detail::num(m.gz) + " is not finite");
+}
+
 }  // namespace
 
 SceneResult build_scene(const SceneSpec& spec, const laws::LawSet& laws) {
@@ -110,6 +142,7 @@ SceneResult build_scene(const SceneSpec& spec, const laws::LawSet& laws) {
   const std::string kind = scene_kind(spec.params);
   const detail::Mechanics m = std::visit(
       [&](const auto& p) { return detail::mechanics(p, spec.grain, laws.rheology, spec.cells); }, spec.params);
+  check_finite_fields(kind, spec, m);
 
   SceneResult r;
   r.kind = kind;

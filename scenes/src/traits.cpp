@@ -2,23 +2,37 @@
 // the type by name over SceneParams.
 #include "segflux/scenes/traits.hpp"
 
+#include <cmath>
 #include <optional>
 #include <stdexcept>
 #include <utility>
 #include <variant>
 
+#include "segflux/common/format.hpp"
+#include "segflux/scenes/bounds.hpp"
 #include "segflux/scenes/profile_csv.hpp"
 
 namespace segflux::scenes {
 
 namespace fs = std::filesystem;
 
+namespace {
+// |v| <= bound (bounds.hpp, which says why), else an error naming the key and value.
+double within(const common::Section& t, const std::string& key, double v, double bound, const char* what) {
+  if (std::abs(v) > bound)
+    t.fail(key, std::string("|value| > ") + common::num(bound) + ": no dense granular flow has such " + what +
+                    " (bound in scenes/bounds.hpp)");
+  return v;
+}
+}  // namespace
+
 PlaneShear SceneTraits<PlaneShear>::read(const common::Section& t, const fs::path&) {
   PlaneShear p;
-  p.h = t.positive("h");
-  p.P0 = t.positive("P0");
-  p.V = t.positive("V");
+  p.h = within(t, "h", t.positive("h"), bounds::length, "a thickness");
+  p.P0 = within(t, "P0", t.positive("P0"), bounds::stress, "a pressure");
+  p.V = within(t, "V", t.positive("V"), bounds::velocity, "a velocity");
   const auto g = t.numbers("g", 2);
+  within(t, "g", std::hypot(g[0], g[1]), bounds::gravity, "a gravity");
   p.gx = g[0];
   p.gz = g[1];
   return p;
@@ -30,10 +44,10 @@ toml::table SceneTraits<PlaneShear>::echo(const PlaneShear& p) {
 
 Chute SceneTraits<Chute>::read(const common::Section& t, const fs::path&) {
   Chute p;
-  p.h = t.positive("h");
+  p.h = within(t, "h", t.positive("h"), bounds::length, "a thickness");
   p.theta_deg = t.positive("theta_deg");
   if (!(p.theta_deg < 90.0)) t.fail("theta_deg", "must be below 90");
-  p.g = t.positive("g", 9.81);
+  p.g = within(t, "g", t.positive("g", 9.81), bounds::gravity, "a gravity");
   return p;
 }
 
@@ -43,9 +57,9 @@ toml::table SceneTraits<Chute>::echo(const Chute& p) {
 
 VerticalChute SceneTraits<VerticalChute>::read(const common::Section& t, const fs::path&) {
   VerticalChute p;
-  p.W = t.positive("W");
-  p.P_wall = t.positive("P_wall");
-  p.g = t.number("g", 9.81);
+  p.W = within(t, "W", t.positive("W"), bounds::length, "a width");
+  p.P_wall = within(t, "P_wall", t.positive("P_wall"), bounds::stress, "a pressure");
+  p.g = within(t, "g", t.number("g", 9.81), bounds::gravity, "a gravity");
   if (p.g == 0.0) t.fail("g", "must be non-zero (gravity along x drives the flow)");
   return p;
 }
@@ -55,9 +69,9 @@ toml::table SceneTraits<VerticalChute>::echo(const VerticalChute& p) {
 }
 
 UserProfile SceneTraits<UserProfile>::read(const common::Section& t, const fs::path& base_dir) {
-  const fs::path file(t.string("file"));
+  const fs::path file(t.filename("file"));
   UserProfile p = read_profile_csv((file.is_absolute() ? file : base_dir / file).string());
-  p.gz = t.number("gz");
+  p.gz = within(t, "gz", t.number("gz"), bounds::gravity, "a gravity");
   return p;
 }
 

@@ -39,6 +39,43 @@ TEST(Output, CommitRenamesEveryFile) {
   fs::remove_all(dir);
 }
 
+// A final name taken by a directory fails the commit before any rename: the files
+// of the previous run stay as they were (all or nothing), whichever file it is.
+TEST(Output, CommitIsAllOrNothingWhenAFinalNameIsADirectory) {
+  const fs::path dir = fs::temp_directory_path() / "segflux_test_output_partial";
+  for (const std::string taken : {"a.csv", "b.h5", "c.toml"}) {
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    for (const std::string name : {"a.csv", "b.h5", "c.toml"})
+      if (name != taken) std::ofstream(dir / name) << "previous\n";
+    fs::create_directory(dir / taken);
+    {
+      segflux::common::OutputSet out(dir);
+      for (const std::string name : {"a.csv", "b.h5", "c.toml"}) std::ofstream(out.temp_path(name)) << "new\n";
+      try {
+        out.commit();
+        ADD_FAILURE() << "commit over the directory " << taken << " succeeded";
+      } catch (const std::runtime_error& e) {
+        EXPECT_NE(std::string(e.what()).find("'" + (dir / taken).string() + "': it is a directory"), std::string::npos)
+            << e.what();
+      }
+    }
+    for (const std::string name : {"a.csv", "b.h5", "c.toml"}) {
+      if (name == taken) {
+        EXPECT_TRUE(fs::is_directory(dir / name));
+        continue;
+      }
+      std::ifstream in(dir / name);
+      std::string text;
+      std::getline(in, text);
+      EXPECT_EQ(text, "previous") << name << " was replaced although " << taken << " failed the commit";
+    }
+    // the temporaries are removed by the destructor of the failed set
+    EXPECT_EQ(std::distance(fs::directory_iterator(dir), fs::directory_iterator{}), 3);
+  }
+  fs::remove_all(dir);
+}
+
 TEST(Output, RefusesADirectoryWhereNoFileCanBeCreated) {
   // /proc exists but takes no new files, even for root (a chmod 555 directory would not
   // stop root, who runs CI)

@@ -36,6 +36,9 @@ class Section {
   bool boolean(const std::string& key, bool fallback) const;
   std::string string(const std::string& key) const;
   std::string string(const std::string& key, const std::string& fallback) const;
+  /// A string that names a file (relative to the caller's base directory): not empty,
+  /// no NUL. Every key naming a file is read through it.
+  std::string filename(const std::string& key) const;
   /// A string that must be one of `allowed`; the error lists them.
   std::string choice(const std::string& key, const std::vector<std::string>& allowed) const;
   std::string choice(const std::string& key, const std::vector<std::string>& allowed,
@@ -75,7 +78,8 @@ class Section {
 
 class Document {
  public:
-  /// Parse a file; a syntax error becomes ConfigError "file:line:col: message".
+  /// Parse a file; a syntax error becomes ConfigError "file:line:col: message", a
+  /// directory "path: is a directory".
   static Document load(const std::string& path);
   /// Parse text (tests, built-in defaults); `name` stands in for the file name.
   static Document parse(const std::string& text, const std::string& name);

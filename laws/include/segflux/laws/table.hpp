@@ -103,6 +103,10 @@ class Table {
   const std::vector<int>& counts() const { return count_; }
   RatioInterpolation ratio_interpolation() const { return r_interp_; }
   bool ratio_independent() const { return ratio_independent_; }
+  /// Throws std::invalid_argument "table NAME: value[ratio R, X x] = v: `why`" at the
+  /// first node whose value is not > 0 (a law that is positive by its meaning: the
+  /// drag coefficient C_d, the diffusivity coefficient a).
+  void require_positive(const std::string& why) const;
   double x_min() const { return x_.front(); }
   double x_max() const { return x_.back(); }
   bool uniform_x() const { return uniform_; }  ///< x grid uniform to 1e-11 of the step
