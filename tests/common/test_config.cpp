@@ -1,7 +1,11 @@
 // Strict TOML reading: every error names the file, the line, the key and the value.
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <functional>
+
 #include "segflux/common/config.hpp"
+#include "segflux/common/format.hpp"
 
 using segflux::common::ConfigError;
 using segflux::common::Document;
@@ -64,4 +68,36 @@ TEST(Config, BadValuesNameKeyLineAndValue) {
 TEST(Config, SyntaxErrorNamesLineAndColumn) {
   const std::string m = error_of([] { Document::parse("a = 1\nb = = 2\n", "bad.toml"); });
   EXPECT_EQ(m.rfind("bad.toml:2:", 0), 0u) << m;
+}
+
+// Every echo of input text is made visible and bounded (common::visible).
+TEST(Config, EchoedStringsAreVisibleAndBounded) {
+  using segflux::common::visible;
+  EXPECT_EQ(visible(std::string("a\0b", 3)), "a\\x00b");
+  EXPECT_EQ(visible("\xEF\xBB\xBFz"), "\\u{FEFF}z");
+  EXPECT_EQ(visible("\xFF\xFE\x01,"), "\\xFF\\xFE\\x01,");
+  EXPECT_EQ(visible("\xC2\x85"), "\\xC2\\x85");  // a C1 control (NEL) is not printed raw
+  EXPECT_EQ(visible("γ̇ é"), "γ̇ é");             // letters stay as they are
+  EXPECT_EQ(visible(std::string(100, 'x')), std::string(60, 'x') + "\u2026");
+  EXPECT_EQ(segflux::common::visible_path(std::string(100, 'x')), std::string(100, 'x'));
+  const auto doc = Document::parse("name = \"a\\u0000b\"\n", "s.toml");
+  const std::string e = error_of([&] { doc.root().number("name"); });
+  EXPECT_NE(e.find("key 'name' = \"a\\x00b\": must be a number"), std::string::npos) << e;
+}
+
+// Every string key naming a file: an empty string is refused with its key and line.
+TEST(Config, FilenameKeysRefuseEmptyStrings) {
+  const auto doc = Document::parse("[laws]\nfile = \"\"\n", "scene.toml");
+  const std::string e = error_of([&] { doc.root().table("laws").filename("file"); });
+  EXPECT_NE(e.find("scene.toml:2: key 'laws.file' = \"\": must name a file"), std::string::npos) << e;
+  const auto ok = Document::parse("file = \"laws.h5\"\n", "scene.toml");
+  EXPECT_EQ(ok.root().filename("file"), "laws.h5");
+}
+
+TEST(Config, LoadingADirectorySaysSo) {
+  const auto dir = std::filesystem::temp_directory_path() / "segflux_test_config_dir";
+  std::filesystem::create_directories(dir);
+  const std::string e = error_of([&] { Document::load(dir.string()); });
+  EXPECT_NE(e.find(dir.string() + ": is a directory"), std::string::npos) << e;
+  std::filesystem::remove_all(dir);
 }

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <optional>
 #include <string>
 
 #include "segflux/laws/law_set.hpp"
@@ -196,4 +197,49 @@ TEST(LawFile, UnwritableDirectoryNamesFile) {
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find(p), std::string::npos) << e.what();
   }
+}
+
+// What each law means is checked when it is read: C_d > 0 and a > 0 at every node
+// (F and G take either sign), naming the file, the group and the node.
+TEST(LawFile, NonPositiveDragOrDiffusivityNamesTheNode) {
+  for (const double bad : {0.0, -3.0}) {
+    for (const std::string name : {"drag", "diffusivity"}) {
+      LawSet s = paper_law_set();
+      std::optional<Table>& t = name == "drag" ? s.drag : s.diffusivity;
+      ASSERT_TRUE(t.has_value());
+      std::vector<double> v = t->values();
+      v[1] = bad;
+      t = Table(t->name(), t->x_name(), t->x(), t->ratios(), v, t->stderrs(), t->counts(), t->ratio_interpolation(),
+                t->ratio_independent());
+      const std::string p = temp_path("nonpositive_" + name);
+      write_law_file(p, s);
+      const std::string m = read_error(p);
+      EXPECT_EQ(m.rfind("law file " + p + ": /" + name + ": table " + name + ": value[ratio ", 0), 0u) << m;
+      EXPECT_NE(m.find(name == "drag" ? "the drag coefficient C_d must be > 0" : "the diffusivity coefficient a must be > 0"),
+                std::string::npos)
+          << m;
+    }
+  }
+  // negative F and G are laws (the forces point either way): a default set round-trips
+  const std::string p = temp_path("signs_ok");
+  write_law_file(p, default_law_set());
+  EXPECT_NO_THROW(read_law_file(p));
+}
+
+// A table with no ratio row is named as such, not as a shape mismatch of /value.
+TEST(LawFile, ZeroRatioRowsAreNamed) {
+  const std::string p = temp_path("zero_rows");
+  write_law_file(p, paper_law_set());
+  {
+    H5::H5File f(p, H5F_ACC_RDWR);
+    H5::Group g = f.openGroup("F");
+    const hsize_t nx = g.openDataSet("x").getSpace().getSimpleExtentNpoints();
+    for (const char* d : {"ratio", "value", "stderr", "count"}) g.unlink(d);
+    const hsize_t zero[1] = {0}, dims[2] = {0, nx};
+    g.createDataSet("ratio", H5::PredType::NATIVE_DOUBLE, H5::DataSpace(1, zero));
+    g.createDataSet("value", H5::PredType::NATIVE_DOUBLE, H5::DataSpace(2, dims));
+    g.createDataSet("stderr", H5::PredType::NATIVE_DOUBLE, H5::DataSpace(2, dims));
+    g.createDataSet("count", H5::PredType::NATIVE_INT, H5::DataSpace(2, dims));
+  }
+  EXPECT_EQ(read_error(p), "law file " + p + ": /F/ratio: is empty: a table needs at least one size-ratio row");
 }

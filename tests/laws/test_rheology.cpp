@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <stdexcept>
+#include <string>
 
 #include "segflux/laws/rheology.hpp"
 
@@ -94,4 +96,35 @@ TEST(Rheology, FormStrings) {
     EXPECT_NE(std::string(e.what()).find("bagnold"), std::string::npos);
     EXPECT_NE(std::string(e.what()).find("linear, jop"), std::string::npos);
   }
+}
+
+// Parameters no granular material has are refused (bounds in rheology.cpp).
+TEST(Rheology, ParametersOutsideThePhysicalRangeAreRefused) {
+  auto error_of = [](const Rheology& r) -> std::string {
+    try {
+      r.validate();
+    } catch (const std::invalid_argument& e) {
+      return e.what();
+    }
+    return "no error";
+  };
+  Rheology r;
+  r.b = 1e308;
+  EXPECT_EQ(error_of(r), "rheology: b = 1e+308 is beyond any granular material (> 100: mu would exceed 1 at I < 0.01)");
+  r = Rheology{};
+  r.mu_c = 11;
+  EXPECT_NE(error_of(r).find("mu_c = 11 is no granular friction coefficient"), std::string::npos);
+  r = Rheology{};
+  r.a_phi = 1e3;
+  EXPECT_NE(error_of(r).find("a_phi = 1000 is beyond any granular material"), std::string::npos);
+  r = Rheology{};
+  r.form = RheologyForm::jop;
+  r.mu_2 = 0.62;
+  r.I_0 = 0.28;
+  EXPECT_EQ(error_of(r), "no error");
+  r.I_0 = 1e5;
+  EXPECT_NE(error_of(r).find("I_0 = 100000 is beyond any granular material"), std::string::npos);
+  r.I_0 = 0.28;
+  r.mu_2 = 50;
+  EXPECT_NE(error_of(r).find("mu_2 = 50 is no granular friction coefficient"), std::string::npos);
 }

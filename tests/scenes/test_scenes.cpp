@@ -440,4 +440,61 @@ TEST_F(FluxProfileCsv, MalformedFilesNameTheLine) {
   EXPECT_THROW(scenes::read_profile_csv((dir / "missing.csv").string()), std::runtime_error);
 }
 
+// Spreadsheets write a UTF-8 BOM: accepted as in a scene TOML.
+TEST_F(FluxProfileCsv, ByteOrderMarkIsAccepted) {
+  const auto prof = scenes::read_profile_csv(
+      write("bom.csv", "\xEF\xBB\xBFz,P,tau,gammadot\n0,2000,800,10\n0.01,1900,800,10\n0.02,1800,800,10\n"));
+  EXPECT_EQ(prof.z.size(), 3u);
+  // only before the header: a BOM inside a later line is an ordinary (bad) byte
+  expect_error("z,P,tau,gammadot\n\xEF\xBB\xBF" "0,2000,800,10\n", "column 'z' = '\\u{FEFF}0' is not a number");
+}
+
+// Input text echoed into a message is visible and bounded (common::visible).
+TEST_F(FluxProfileCsv, EchoedBytesAreVisibleAndBounded) {
+  expect_error(std::string("z,P,t\0u,gammadot\n", 17), "bad.csv:1: unknown column 't\\x00u' in the header");
+  expect_error("\xFF\xFE\x01\x02,\x03\n", "bad.csv:1: unknown column '\\xFF\\xFE\\x01\\x02' in the header");
+  expect_error(std::string(200, 'q') + "\n", "unknown column '" + std::string(60, 'q') + "\u2026' in the header");
+}
+
+TEST_F(FluxProfileCsv, ValuesBeyondPhysicsNameTheRow) {
+  expect_error("z,P,tau,gammadot\n0,2000,800,10\n0.01,1e308,800,10\n",
+               "bad.csv:3: column 'P' = 1e308: |value| > 1e+10: no dense granular flow has such a pressure");
+  expect_error("z,P,tau,gammadot\n0,2000,800,1e7\n", "bad.csv:2: column 'gammadot' = 1e7: |value| > 1e+06");
+}
+
+TEST_F(FluxProfileCsv, ADirectoryIsNamedAsSuch) {
+  try {
+    scenes::read_profile_csv(dir.string());
+    ADD_FAILURE() << "a directory was read as a profile CSV";
+  } catch (const std::runtime_error& e) {
+    EXPECT_EQ(std::string(e.what()), dir.string() + ": is a directory (a profile CSV file is expected)");
+  }
+}
+
+// A field that overflows (inputs built through the C++ API skip the readers' bounds)
+// is an error naming the scene, the field, the point and the inputs it comes from.
+TEST(FluxErrors, NonFiniteFieldNamesFieldPointAndInputs) {
+  scenes::UserProfile up;
+  up.source = "huge.csv";
+  up.z = {0.0, 0.01, 0.02};
+  up.P = {1e308, 1.5e308, 1e308};
+  up.tau = {800, 800, 800};
+  up.gammadot = {10, 10, 10};
+  up.gz = -9.81;
+  scenes::SceneSpec s;
+  s.params = up;
+  s.cells = 10;
+  try {
+    scenes::build_scene(s, laws::paper_law_set());
+    ADD_FAILURE() << "an overflowing profile was accepted";
+  } catch (const std::invalid_argument& e) {
+    const std::string m = e.what();
+    EXPECT_EQ(m.rfind("profile: field dPdz = ", 0), 0u) << m;
+    EXPECT_NE(m.find("at z = 0 m (half-grid point 0) is not finite; it is built from profile.file = \"huge.csv\", "
+                     "profile.gz = -9.81, grain.d = "),
+              std::string::npos)
+        << m;
+  }
+}
+
 }  // namespace

@@ -91,4 +91,26 @@ TEST(SceneTraits, UnusedAndUnknownKeysAreErrors) {
                std::invalid_argument);
 }
 
+// Magnitudes no granular flow has are refused where they are read, naming the key
+// (scenes/bounds.hpp), instead of overflowing later as P = inf or tau_h = nan.
+TEST(SceneTraits, MagnitudesBeyondPhysicsAreRefusedWithTheirKey) {
+  EXPECT_EQ(error_of("plane_shear", "[plane_shear]\nh = 0.05\nP0 = 1e308\nV = 2\ng = [0, -9.81]\n"),
+            "t.toml:3: key 'plane_shear.P0' = 1e+308: |value| > 1e+10: no dense granular flow has such a pressure "
+            "(bound in scenes/bounds.hpp)");
+  EXPECT_NE(error_of("chute", "[chute]\nh = 1e308\ntheta_deg = 22\n").find("t.toml:2: key 'chute.h' = 1e+308: |value| > 10000"),
+            std::string::npos);
+  EXPECT_NE(error_of("chute", "[chute]\nh = 0.03\ntheta_deg = 22\ng = 1e308\n").find("key 'chute.g' = 1e+308"),
+            std::string::npos);
+  EXPECT_NE(error_of("vertical_chute", "[vertical_chute]\nW = 0.06\nP_wall = 1e11\n").find("key 'vertical_chute.P_wall'"),
+            std::string::npos);
+  // the bounds are far from any real input: a 1 km thick layer at 1 GPa is read
+  EXPECT_NO_THROW(read("plane_shear", "[plane_shear]\nh = 1000\nP0 = 1e9\nV = 100\ng = [0, -9.81]\n"));
+}
+
+// Every key naming a file refuses the empty string (it would name the scene's folder).
+TEST(SceneTraits, ProfileFileMustNotBeEmpty) {
+  EXPECT_EQ(error_of("profile", "[profile]\nfile = \"\"\ngz = -9.81\n").rfind("t.toml:2: key 'profile.file' = \"\": must name a file", 0),
+            0u);
+}
+
 }  // namespace
