@@ -31,6 +31,24 @@ std::string command_line() {
   while (!out.empty() && out.back() == ' ') out.pop_back();
   return out;
 }
+
+// The law file must be writable before the campaign runs (not an hour later, in the
+// fit): not a directory, its directory writable (created if needed), and the same for
+// the files written beside it.
+void require_law_file_writable(const fs::path& laws_file) {
+  for (const fs::path& f : {laws_file, calibrate::sibling_path(laws_file, "runs.csv"),
+                            calibrate::sibling_path(laws_file, "additivity.csv"),
+                            calibrate::sibling_path(laws_file, "fit.toml")})
+    if (fs::is_directory(f))
+      throw std::runtime_error("calibrate: -o " + laws_file.string() + ": " + f.string() +
+                               " is a directory; the law file and the files beside it must be file names");
+  const fs::path dir = laws_file.has_parent_path() ? laws_file.parent_path() : fs::path(".");
+  try {
+    common::require_writable_dir(dir);
+  } catch (const std::exception& e) {
+    throw std::runtime_error("calibrate: cannot write the law file " + laws_file.string() + ": " + e.what());
+  }
+}
 }  // namespace
 
 void register_calibrate(CLI::App& app) {
@@ -113,6 +131,9 @@ void register_calibrate(CLI::App& app) {
       std::fprintf(stderr, "calibrate: --fit-only: %d of %d runs finished, fitting from them\n", rep.already_done,
                    rep.total);
     } else {
+      // before the campaign's runs: where they go, then where the law file goes
+      fs::create_directories(runs_dir);
+      require_law_file_writable(laws_file);
       rep = calibrate::run_campaign(c.runs, ro);
     }
     if (rep.failed > 0 && !o->keep_going) {
@@ -128,6 +149,7 @@ void register_calibrate(CLI::App& app) {
     if (recs.empty())
       throw std::runtime_error("calibrate: no finished run of campaign '" + c.name + "' in " + runs_dir.string() +
                                ": nothing to fit; " + laws_file.string() + " is left untouched");
+    require_law_file_writable(laws_file);  // --fit-only: before the fit
     calibrate::CalibrationResult res = calibrate::calibrate_runs(recs, c.fit);
     std::ostringstream src;
     // the path as given (relative paths stay portable); the hash identifies the file

@@ -2,7 +2,9 @@
 // Runs one DEM experiment (rheology, segregation, drag, diffusion; see
 // dem/README.md) and writes DIR/run.h5 and DIR/summary.toml. Progress goes to
 // stderr; the summary's main numbers to stdout.
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <memory>
 #include <sstream>
@@ -41,6 +43,21 @@ void print_summary(const dem::Summary& summary) {
               f.phi_err);
   std::visit([](const auto& s) { print_kind(s); }, summary);
 }
+
+// A strain >= 0, worded like CLI::Range's messages (CLI::NonNegativeNumber writes its upper
+// bound, DBL_MAX, out in 309 digits).
+CLI::Validator non_negative_strain() {
+  return CLI::Validator(
+      [](std::string& in) -> std::string {
+        const char* b = in.c_str();
+        char* end = nullptr;
+        const double v = std::strtod(b, &end);
+        if (end == b || *end != '\0' || !(v >= 0) || !std::isfinite(v))
+          return "Value " + in + " not in range 0 to inf (a strain; 0: no checkpoints)";
+        return {};
+      },
+      "STRAIN >= 0");
+}
 }  // namespace
 
 void register_dem(CLI::App& app) {
@@ -56,7 +73,7 @@ void register_dem(CLI::App& app) {
   sub->add_option("-o,--output", o->out, "Output directory (run.h5, summary.toml, checkpoint.bin)");
   sub->add_option("--threads", o->threads, "OpenMP threads for the force loop")->check(CLI::Range(1, 256));
   sub->add_option("--checkpoint-every", o->checkpoint_every, "Write DIR/checkpoint.bin every this much strain")
-      ->check(CLI::NonNegativeNumber);
+      ->check(non_negative_strain());
   sub->add_flag("--resume", o->resume, "Continue from DIR/checkpoint.bin (same experiment file)");
   sub->add_flag("-q,--quiet", o->quiet, "No progress lines");
   sub->callback([o] {

@@ -1,5 +1,6 @@
 #include "segflux/dem/build.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
@@ -25,6 +26,25 @@ double lightest_pair_meff(const CellSpec& s) {
   const double rmin = 0.5 * s.d * (1 - s.polydispersity);
   const double m = s.rho * std::numbers::pi * rmin * rmin;
   return 0.5 * m;
+}
+
+CellEstimate estimate_cell(const CellSpec& s, double skin_d, int threads) {
+  CellEstimate e;
+  const double p = s.polydispersity, dmax = 1 + p;  // in units of d
+  e.wall_disks = 2 * std::floor(s.width_d);
+  const double N = static_cast<double>(s.particles);
+  e.disks = e.wall_disks + N + (s.dc_d > 0 ? 1 : 0);
+  // ⟨d_i²⟩ of diameters uniform in d(1 ± p): d²(1 + p²/3)
+  const double area = std::numbers::pi / 4 * (1 + p * p / 3);
+  e.gap_d = (N * area + std::numbers::pi / 4 * s.dc_d * s.dc_d) / (CellEstimate::kPackingFraction * s.width_d);
+  // the loose grid of build_cell: spacing 1.1 dmax, floor(width / spacing) columns
+  const double sp = 1.1 * dmax, cols = std::max(1.0, std::floor(s.width_d / sp));
+  const double height = std::ceil(N / cols) * sp + s.dc_d + 2 * (2 * dmax + s.roughness) + 2;
+  const double cut = dmax + skin_d;
+  e.cells = std::max(1.0, std::floor(s.width_d / cut)) * (std::floor(height / cut) + 1);
+  e.bytes = (CellEstimate::kBytesPerDisk + CellEstimate::kBytesPerDiskThread * threads) * e.disks +
+            CellEstimate::kBytesPerCell * e.cells;
+  return e;
 }
 
 namespace {

@@ -5,11 +5,17 @@
 // What differs between the kinds is in the hooks below (one overload per kind
 // that needs it, a no-op for the others) and in summarise.cpp.
 #include <H5Cpp.h>
+#include <fcntl.h>
+#include <sys/file.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <limits>
 #include <numbers>
@@ -42,7 +48,7 @@ std::string state_checksum(const System& s) {
 }
 
 namespace {
-constexpr char kCheckpointMagic[] = "SFDEMCK4";  // 4: the state grouped by step and kind
+constexpr char kCheckpointMagic[] = "SFDEMCK5";  // 4: the state grouped by step and kind; 5: sealed (length, FNV-1a 64)
 
 // The sums of one step, from its record of System::run (the values of the accessors after it).
 void accumulate(Accum& a, const StepRecord& r, bool intruder, double Lx) {
@@ -490,7 +496,6 @@ void Driver::run() {
 // ------------------------------------------------------------ checkpoint ---
 void Driver::save(const std::filesystem::path& path) const {
   std::ostringstream o(std::ios::binary);
-  o.write(kCheckpointMagic, 8);
   common::BinaryWriter w(o);
   std::ostringstream rs;
   rs << rng;
@@ -510,8 +515,8 @@ void Driver::save(const std::filesystem::path& path) const {
   std::ofstream file;
   const std::filesystem::path tmp = path.string() + ".tmp";
   file.open(tmp, std::ios::binary);
-  const std::string s = o.str();
-  file.write(s.data(), static_cast<std::streamsize>(s.size()));
+  file.write(kCheckpointMagic, 8);
+  common::write_sealed(file, o.str());  // length and FNV-1a 64: checked before a resume reads anything
   file.close();
   if (!file) throw std::runtime_error("dem: cannot write checkpoint " + tmp.string());
   std::filesystem::rename(tmp, path);
@@ -527,7 +532,9 @@ void Driver::load(const std::filesystem::path& path) {
     throw std::runtime_error("dem: " + path.string() + " is a checkpoint of another segflux version (" + m +
                              ", this one reads " + kCheckpointMagic + "); run again without --resume");
   if (m != kCheckpointMagic) throw std::runtime_error("dem: " + path.string() + " is not a segflux DEM checkpoint");
-  common::BinaryReader r(in, "dem checkpoint " + path.string());
+  const std::string what = "dem checkpoint " + path.string();
+  std::istringstream payload(common::read_sealed(in, what), std::ios::binary);
+  common::BinaryReader r(payload, what);  // one reader for every part: each error names the file
   std::string src;
   r.get(src);
   if (src != source)
@@ -538,6 +545,7 @@ void Driver::load(const std::filesystem::path& path) {
   if (threads != opt.threads && opt.progress)
     std::fprintf(stderr, "segflux dem: warning: checkpoint written with %d threads, resuming with %d: the trajectory "
                  "will differ in round-off from an uninterrupted run\n", threads, opt.threads);
+  r.part("the driver's state");
   std::string rs;
   r.all(rs, phase, bulk_ids, bulk_mass, next_ckpt, wall_s);
   std::istringstream(rs) >> rng;
@@ -554,9 +562,10 @@ void Driver::load(const std::filesystem::path& path) {
   r.all(meas.prof_lo, meas.prof_hi, have_prof);
   if (have_prof) {
     meas.prof = std::make_unique<SlabAverager>(meas.prof_lo, meas.prof_hi, c.measure.bin_width_d * d, Lx, d, c.cell.rho);
-    meas.prof->load(in);
+    meas.prof->load(r);
   }
-  sys.load(in);
+  sys.load(r);
+  if (payload.peek() != std::char_traits<char>::eof()) r.fail("bytes left over after the engine state (another layout)");
   sys.set_threads(opt.threads);
 }
 
@@ -636,9 +645,55 @@ void Driver::write_outputs(const Summary& s) const {
 }
 }  // namespace
 
+RunDirectoryLock::RunDirectoryLock(const std::filesystem::path& dir) : path_(dir / kFileName) {
+  for (int attempt = 0;; ++attempt) {
+    fd_ = ::open(path_.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    if (fd_ < 0)
+      throw std::runtime_error("dem: cannot create the run lock " + path_.string() + ": " + std::strerror(errno));
+    if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+      const int e = errno;
+      char buf[32] = {};
+      const ssize_t n = ::pread(fd_, buf, sizeof buf - 1, 0);
+      ::close(fd_);
+      fd_ = -1;
+      if (e != EWOULDBLOCK)
+        throw std::runtime_error("dem: cannot lock the run directory '" + dir.string() + "': " + std::strerror(e));
+      std::string pid = n > 0 ? std::string(buf, static_cast<std::size_t>(n)) : std::string();
+      while (!pid.empty() && (pid.back() == '\n' || pid.back() == ' ')) pid.pop_back();
+      throw std::runtime_error("dem: output directory '" + dir.string() + "' is in use by another segflux dem run" +
+                               (pid.empty() ? std::string() : " (pid " + pid + ")") + ", which holds " +
+                               path_.string() + "; wait for it to end or choose another -o");
+    }
+    // the file we locked must still be the one at the path (a finishing holder unlinks it)
+    struct stat held {}, named {};
+    if (::fstat(fd_, &held) == 0 && ::stat(path_.c_str(), &named) == 0 && held.st_ino == named.st_ino &&
+        held.st_dev == named.st_dev)
+      break;
+    ::close(fd_);
+    fd_ = -1;
+    if (attempt == 16) throw std::runtime_error("dem: cannot lock the run directory '" + dir.string() + "': its lock file keeps being replaced");
+  }
+  const std::string pid = std::to_string(static_cast<long>(::getpid())) + "\n";
+  if (::ftruncate(fd_, 0) != 0 || ::pwrite(fd_, pid.data(), pid.size(), 0) != static_cast<ssize_t>(pid.size())) {
+    const int e = errno;
+    ::unlink(path_.c_str());
+    ::close(fd_);
+    throw std::runtime_error("dem: cannot write the run lock " + path_.string() + ": " + std::strerror(e));
+  }
+}
+
+RunDirectoryLock::~RunDirectoryLock() {
+  // unlink while still holding the lock: a waiting opener then sees another inode and retries
+  ::unlink(path_.c_str());
+  ::close(fd_);
+}
+
 RunResult run_experiment(const ExperimentConfig& cfg, const std::string& source_text, const RunOptions& opt) {
+  // before any work: the outputs must be possible, and the directory ours alone
+  std::filesystem::create_directories(opt.out_dir);  // its error names the path
+  common::require_writable_dir(opt.out_dir);
+  const RunDirectoryLock lock(opt.out_dir);
   Driver drv(cfg, source_text, opt);
-  std::filesystem::create_directories(opt.out_dir);
   if (opt.resume)
     drv.load(opt.out_dir / "checkpoint.bin");
   else
@@ -653,6 +708,16 @@ RunResult run_experiment(const ExperimentConfig& cfg, const std::string& source_
     return r;
   }
   r.summary = drv.finish();
+  // A summary promises its required numbers (calibrate fits them, and takes a run with a
+  // summary.toml as finished for good): a run that cannot estimate one fails instead,
+  // naming it, and writes neither run.h5 nor summary.toml.
+  if (const auto bad = undefined_required(r.summary); !bad.empty()) {
+    std::string keys;
+    for (const auto& k : bad) keys += (keys.empty() ? "" : ", ") + k;
+    throw std::runtime_error("dem: the run ended but its estimate of " + keys +
+                             " is not finite (nan or inf): no summary written to " + opt.out_dir.string() +
+                             " (the experiment's values are outside what the estimators can measure)");
+  }
   drv.write_outputs(r.summary);
   return r;
 }

@@ -1,6 +1,15 @@
 // The experiment file: TOML → ExperimentConfig (every rule of dem/README.md), and
 // back to the [config] table recorded in run.h5 and summary.toml.
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <limits>
+#include <string>
 #include <type_traits>
 #include <variant>
 
@@ -161,6 +170,108 @@ ExperimentKind read_kind(const std::string& name, const Section& root, double wi
   return DiffusionConfig{passenger()};
 }
 
+// A value of the file, or its default: the key in messages either way.
+struct Where {
+  const Section& root;
+  const std::optional<Section>& table;
+  const char* table_name;
+  [[noreturn]] void fail(const char* key, const std::string& why) const {
+    if (table && table->has(key)) table->fail(key, why);
+    root.fail(table_name, std::string("'") + table_name + "." + key + "' (its default): " + why);
+  }
+};
+
+std::string num(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.3g", v);
+  return b;
+}
+
+// The largest allocation this process may make: MemAvailable of /proc/meminfo, or the
+// address-space limit (ulimit -v) if smaller; without /proc/meminfo, the physical memory.
+double memory_available_bytes() {
+  double avail = 0;
+  std::ifstream m("/proc/meminfo");
+  for (std::string line; std::getline(m, line);)
+    if (line.rfind("MemAvailable:", 0) == 0) avail = std::atof(line.c_str() + 13) * 1024.0;
+  if (!(avail > 0)) avail = static_cast<double>(::sysconf(_SC_PHYS_PAGES)) * static_cast<double>(::sysconf(_SC_PAGESIZE));
+  rlimit as{};
+  if (::getrlimit(RLIMIT_AS, &as) == 0 && as.rlim_cur != RLIM_INFINITY)
+    avail = std::min(avail, static_cast<double>(as.rlim_cur));
+  return avail;
+}
+
+// What the keys cannot say one by one: whether the engine can honour them together.
+// Every bound is explained where it is checked and in its message.
+void check_feasible(const ExperimentConfig& c, const Section& root, const std::optional<Section>& cell_s,
+                    const std::optional<Section>& contact_s, const std::optional<Section>& numerics_s,
+                    const std::optional<Section>& intruder_s) {
+  const Where cell{root, cell_s, "cell"}, contact{root, contact_s, "contact"}, numerics{root, numerics_s, "numerics"},
+      intruder{root, intruder_s, "intruder"};
+  CellSpec spec = c.cell;
+  const auto in = intruder_of(c.kind);
+  spec.dc_d = in ? in->diameter_d : 0.0;
+  const CellEstimate e = estimate_cell(spec, c.numerics.skin_d, 1);
+  // disk indices are int (neighbour lists, springs, ids)
+  if (e.disks > static_cast<double>(std::numeric_limits<int>::max()))
+    cell.fail(e.wall_disks > static_cast<double>(c.cell.particles) ? "width_d" : "particles",
+              "the cell would hold " + num(e.disks) + " disks (" + num(e.wall_disks) + " of them in the walls): " +
+                  "more than the engine's 32-bit disk indices can number (2147483647)");
+  const double avail = memory_available_bytes();
+  if (e.bytes > avail)
+    cell.fail(e.wall_disks * CellEstimate::kBytesPerDisk > 0.5 * e.bytes ? "width_d" : "particles",
+              "the run needs ≈ " + num(e.bytes / 1e9) + " GB (" + num(e.disks) + " disks, " + num(e.wall_disks) +
+                  " of them in the walls, at ≈ " + num(CellEstimate::kBytesPerDisk) + " B each, and " + num(e.cells) +
+                  " neighbour cells), more than the " + num(avail / 1e9) +
+                  " GB this process can have (MemAvailable, or the address-space limit)");
+  // at least one layer of grains between the walls, else there is no flow to measure
+  if (e.gap_d < 1)
+    cell.fail("particles", "with cell.width_d = " + num(c.cell.width_d) + " the packing would be ≈ " + num(e.gap_d) +
+                               " d thick (gap ≈ particles × area per disk / (0.8 × width)): less than one grain");
+  // an intruder needs grains around it: at least a grain above and below it
+  if (in && in->diameter_d > e.gap_d - 2)
+    intruder.fail("diameter_d", "the gap is only ≈ " + num(e.gap_d) + " d (particles × area per disk / (0.8 × width), "
+                                "the intruder included): an intruder needs at least a grain above and below it, "
+                                "so diameter_d must be below " + num(e.gap_d - 2) + "; add particles or narrow the cell");
+  // stiffness number κ = k_n/P0 (2D: both N/m). A contact carries ≈ P0 d, so the
+  // overlaps are δ/d ≈ 1/κ. κ < 10: overlaps of 10 % and more, near the blow-up limit
+  // (numerics.max_overlap, 30 %) and far from hard grains (the paper: κ ≈ 500).
+  // κ > 1e8: overlaps below 1e-8 d; grains are rigid from κ ≈ 1e4 on (nothing changes
+  // beyond), while a rearrangement at the pressure's speed √(P0/ρ) costs ≈ 18 √κ time
+  // steps (2e5 at 1e8), and the stresses fall to the round-off of the contact forces.
+  const double kappa = c.contact.kn / c.load.P0;
+  if (!(kappa >= 10 && kappa <= 1e8))
+    cell.fail("P0", "the stiffness number kn/P0 = " + num(kappa) + " (contact.kn = " + num(c.contact.kn) +
+                        " N/m) must be in [10, 1e8]: the overlaps δ/d ≈ P0/kn would be " + num(1 / kappa) +
+                        " of a diameter (" + (kappa < 10 ? "soft grains, near the blow-up limit" : "no contact forces to speak of") + ")");
+  // the time step of the engine (experiment.cpp): dt_fraction × t_c of the lightest pair
+  const double meff = lightest_pair_meff(c.cell);
+  double tc = 0;
+  try {
+    tc = collision_time(c.contact, meff);
+  } catch (const std::invalid_argument& err) {
+    contact.fail("gamma_n", "overdamped for the lightest pair (m_eff = " + num(meff) +
+                                " kg): the contact has no collision time; lower gamma_n or raise kn");
+  }
+  const double dt = c.numerics.dt_fraction * tc;
+  // the tangential contact oscillates too (contact.hpp, tangential_time): the same
+  // 0.2 that dt_fraction may take of t_c bounds Δt against it
+  const double tt = tangential_time(c.contact, meff);
+  if (dt > 0.2 * tt)
+    (contact_s && contact_s->has("kt") ? contact : numerics).fail(contact_s && contact_s->has("kt") ? "kt" : "dt_fraction", "the time step Δt = numerics.dt_fraction × t_c = " + num(dt) + " s exceeds 0.2 of the " +
+                           "tangential contact's oscillation time t_t = π √(m_eff/(3 kt)) = " + num(tt) +
+                           " s of the lightest pair (the time step follows kn alone): lower contact.kt below " +
+                           num(c.contact.kt * std::pow(0.2 * tt / dt, 2)) + " N/m or numerics.dt_fraction below " +
+                           num(0.2 * tt / tc));
+  // the plate moves V Δt per step: 0.1 d_min at most (the neighbour list's skin, 0.3 d,
+  // is rebuilt after moves of half of it, and an impact at V must be resolved in many
+  // steps of the collision time); the fastest runs of the paper move ≈ 0.02 d_min
+  const double dmin = c.cell.d * (1 - c.cell.polydispersity);
+  if (c.load.V * dt > 0.1 * dmin)
+    cell.fail("V", "the plate would move V Δt = " + num(c.load.V * dt / dmin) + " of the smallest diameter per time step (Δt = " +
+                       num(dt) + " s); it must stay below 0.1 (V < " + num(0.1 * dmin / dt) + " m/s)");
+}
+
 ExperimentConfig from_document(const common::Document& doc) {
   ExperimentConfig c;
   const Section root = doc.root();
@@ -168,9 +279,12 @@ ExperimentConfig from_document(const common::Document& doc) {
   c.seed = static_cast<unsigned long long>(root.integer("seed", 1));
   if (root.integer("seed", 1) < 0) root.fail("seed", "must be >= 0");
   if (auto m = root.optional_table("material")) read_material(*m, c.cell);
-  if (auto k = root.optional_table("contact")) read_contact(*k, c.contact);
-  if (auto s = root.optional_table("cell")) read_cell(*s, c.cell, c.load);
-  if (auto n = root.optional_table("numerics")) read_numerics(*n, c.numerics);
+  const auto contact_s = root.optional_table("contact");
+  if (contact_s) read_contact(*contact_s, c.contact);
+  const auto cell_s = root.optional_table("cell");
+  if (cell_s) read_cell(*cell_s, c.cell, c.load);
+  const auto numerics_s = root.optional_table("numerics");
+  if (numerics_s) read_numerics(*numerics_s, c.numerics);
   c.kind = read_kind(kind, root, c.cell.width_d);
   if (auto r = root.optional_table("run")) read_run(*r, c.run);
   if (auto m = root.optional_table("measure")) read_measure(*m, c.measure);
@@ -178,7 +292,9 @@ ExperimentConfig from_document(const common::Document& doc) {
   if (c.load.V == 0) root.fail("cell", "V = 0: no shear, the run would never reach its strain");
   if (std::holds_alternative<DiffusionConfig>(c.kind) && c.measure.msd.lag2 * 2 > c.run.measure_strain)
     root.fail("run", "measure_strain must be at least twice measure.msd_lag2");
-  doc.finish();
+  const auto intruder_s = root.optional_table("intruder");
+  doc.finish();  // every key known and valid first, then whether they go together
+  check_feasible(c, root, cell_s, contact_s, numerics_s, intruder_s);
   return c;
 }
 

@@ -94,7 +94,12 @@ void SlabAverager::save(std::ostream& o) const {
 }
 
 void SlabAverager::load(std::istream& in) {
-  common::BinaryReader r(in, "slab averager checkpoint");
+  common::BinaryReader r(in, "slab averager state");
+  load(r);
+}
+
+void SlabAverager::load(common::BinaryReader& r) {
+  r.part("the slab averager");
   std::uint64_t ns = 0;
   r.get(ns);
   nsnap_ = ns;

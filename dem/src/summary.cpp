@@ -2,7 +2,9 @@
 // in the field lists below, and both directions walk the same lists.
 #include "segflux/dem/summary.hpp"
 
+#include <cmath>
 #include <stdexcept>
+#include <vector>
 #include <type_traits>
 
 namespace segflux::dem {
@@ -106,7 +108,13 @@ struct Reader {
     const toml::node* p = find(k, n);
     if (!p) return void(v = NAN);
     if (auto i = p->value_exact<int64_t>()) return void(v = static_cast<double>(*i));
-    if (auto d = p->value_exact<double>()) return void(v = *d);
+    if (auto d = p->value_exact<double>()) {
+      // a required value is what a calibration fits: an undefined one is this file's fault
+      if (n == req && !std::isfinite(*d))
+        fail(k, "= " + std::string(std::isnan(*d) ? "nan" : *d > 0 ? "inf" : "-inf") +
+                    ": must be finite (needed for a " + std::string(kind) + " run)");
+      return void(v = *d);
+    }
     fail(k, "must be a number");
   }
   void operator()(const char* k, long& v, Need n) const {
@@ -138,7 +146,23 @@ struct Reader {
     v = x;
   }
 };
+
+// The required numbers that are not finite.
+struct Undefined {
+  std::vector<std::string>& keys;
+  void operator()(const char* k, double v, Need n) const {
+    if (n == req && !std::isfinite(v)) keys.emplace_back(k);
+  }
+  template <class T>
+  void operator()(const char*, const T&, Need) const {}
+};
 }  // namespace
+
+std::vector<std::string> undefined_required(const Summary& s) {
+  std::vector<std::string> keys;
+  std::visit([&](const auto& x) { all_fields(x, Undefined{keys}); }, s);
+  return keys;
+}
 
 const FlowSummary& flow(const Summary& s) {
   return std::visit([](const FlowSummary& f) -> const FlowSummary& { return f; }, s);

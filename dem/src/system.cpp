@@ -5,6 +5,7 @@
 #include "segflux/common/binary.hpp"
 #include "segflux/dem/geometry.hpp"
 
+#include <array>
 #include <omp.h>
 
 #include <algorithm>
@@ -1059,11 +1060,16 @@ void System::save(std::ostream& o) const {
 }
 
 void System::load(std::istream& in) {
-  char magic[8];
-  in.read(magic, sizeof magic);
-  if (!in || std::memcmp(magic, kMagic, sizeof kMagic) != 0)
-    throw std::runtime_error("dem checkpoint: not a segflux DEM state of this version (bad magic; states before disk ids, SFDEMST1, are not read)");
-  common::BinaryReader r(in, "dem checkpoint: the engine state");
+  common::BinaryReader r(in, "dem state");
+  load(r);
+}
+
+void System::load(common::BinaryReader& r) {
+  r.part("the engine state");
+  std::array<char, 8> magic{};
+  r.get(magic);
+  if (std::memcmp(magic.data(), kMagic, sizeof kMagic) != 0)
+    r.fail("not a segflux DEM state of this version (bad magic; states before disk ids, SFDEMST1, are not read)");
   r.all(p_, P_.x, P_.z, P_.vx, P_.vz, P_.w, P_.r, P_.m, P_.inertia, P_.fx, P_.fz, P_.tq, P_.kind, P_.id);
   r.all(S_.step, S_.time, S_.strain, top_idx_, top_zref_);
   r.all(S_.plate_z, S_.plate_vz, plate_mass_, bottom_surface_, top_ref_surface_, intruder_);

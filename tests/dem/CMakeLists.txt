@@ -2,8 +2,9 @@
 segflux_add_gtest(test_dem_stats unit SOURCES test_stats.cpp test_profiles.cpp LIBS segflux::dem)
 # Unit tests of the DEM engine (analytic collisions, friction history, trap, periodicity).
 segflux_add_gtest(test_dem_engine unit SOURCES test_engine.cpp LIBS segflux::dem)
-# Experiment driver: checkpoint/resume bit for bit, bad files, blow-ups.
-segflux_add_gtest(test_dem_experiment unit SOURCES test_experiment.cpp LIBS segflux::dem segflux::common tomlplusplus::tomlplusplus)
+# Experiment driver: checkpoint/resume bit for bit, bad files, blow-ups; the checkpoint's
+# seal, the run directory's lock, refusals up front (test_checkpoint.cpp).
+segflux_add_gtest(test_dem_experiment unit SOURCES test_experiment.cpp test_checkpoint.cpp LIBS segflux::dem segflux::common tomlplusplus::tomlplusplus)
 # Physics validation: a smoke version in CI (label validation, < 60 s) and the
 # full one (labels validation;slow), one ctest test per case so that
 # `ctest -L slow -j2` runs them side by side (the trap-stiffness suite is 12 runs,

@@ -29,6 +29,7 @@ class Fnv1a {
   void values(const std::vector<T>& v) {
     if (!v.empty()) bytes(v.data(), v.size() * sizeof(T));
   }
+  std::uint64_t value() const { return h_; }
   /// 16 lower-case hex digits.
   std::string hex() const {
     char buf[17];

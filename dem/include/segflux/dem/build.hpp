@@ -31,6 +31,22 @@ struct CellSpec {
 /// except the intruder, which comes last. Deterministic for a given rng state.
 Particles build_cell(const CellSpec& spec, std::mt19937_64& rng);
 
+/// What a cell will be, known before it is built (for refusals up front).
+struct CellEstimate {
+  double wall_disks = 0;   ///< both walls (≈ 2 L / d: rows of touching disks of mean diameter d)
+  double disks = 0;        ///< wall disks + particles + the intruder
+  double gap_d = 0;        ///< compacted gap ≈ (N ⟨π d_i²/4⟩ + π d_c²/4) / (φ L), φ = kPackingFraction, in d
+  double cells = 0;        ///< neighbour cells over the loose packing (cell size 2 r_max + skin)
+  double bytes = 0;        ///< memory: kBytesPerDisk (+ kBytesPerDiskThread per thread) × disks + kBytesPerCell × cells
+  static constexpr double kPackingFraction = 0.8;  // a sheared dense 2D packing: φ = 0.75–0.82 (dem/README.md)
+  // Particles (11 doubles, id, kind ≈ 100 B), the engine's per-disk arrays (build
+  // positions, 1/m, index maps ≈ 50 B), the half neighbour list with its springs, its
+  // per-thread rows and the springs carried over a rebuild (≈ 6 pairs per disk of
+  // ≈ 50 B each) and the driver's per-disk records: an upper estimate, not a count
+  static constexpr double kBytesPerDisk = 512, kBytesPerDiskThread = 24, kBytesPerCell = 12;
+};
+CellEstimate estimate_cell(const CellSpec& spec, double skin_d, int threads);
+
 /// Effective mass of the lightest free pair (two of the smallest disks): the
 /// pair with the shortest collision time for a given k_n.
 double lightest_pair_meff(const CellSpec& spec);

@@ -23,6 +23,7 @@
 //   ω0² = k_n/m_eff, β = γ_n/(2 m_eff ω0), t_c = π / (ω0 √(1 − β²)),
 //   e = exp(−π β/√(1 − β²)),  m_eff = m_i m_j/(m_i + m_j).
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <stdexcept>
 #include <string>
@@ -57,6 +58,24 @@ inline double collision_time(const ContactParams& p, double m_eff) {
     throw std::invalid_argument("contact: overdamped normal contact (gamma_n = " + std::to_string(p.gamma_n) +
                                 " kg/s, m_eff = " + std::to_string(m_eff) + " kg): no collision time");
   return std::numbers::pi / std::sqrt(arg);
+}
+
+/// Half period of the tangential (sticking) oscillation of a pair, the tangential
+/// analogue of t_c. Derivation: the spring stretches at v_t = (v_i − v_j)·t −
+/// (r_i ω_i + r_j ω_j); a force F_t on i (−F_t on j) along t, with the torques
+/// T_i = −r_i F_t, T_j = −r_j F_t, changes it at
+///   dv_t/dt = F_t/m_i + F_t/m_j + r_i² F_t/I_i + r_j² F_t/I_j,
+/// and with the disks' inertia I = m r²/2 (so r²/I = 2/m)
+///   dv_t/dt = 3 F_t (1/m_i + 1/m_j) = 3 F_t / m_eff.
+/// With F_t = −k_t s (s' = v_t): s'' = −(3 k_t/m_eff) s, i.e. ω_t² = 3 k_t/m_eff and
+///   t_t = π √(m_eff / (3 k_t)).
+/// Undamped on purpose: the dashpot only lengthens the period, and the stability of
+/// velocity Verlet (ω Δt < 2) is set by the stiffness. The time step is chosen from the
+/// normal contact alone (Δt = dt_fraction t_c, dt_fraction ≤ 0.2); the experiment reader
+/// refuses a k_t for which Δt > 0.2 t_t (for the defaults t_t ≈ 0.56 t_c). k_t = 0: +∞.
+inline double tangential_time(const ContactParams& p, double m_eff) {
+  if (!(p.kt > 0)) return std::numeric_limits<double>::infinity();
+  return std::numbers::pi * std::sqrt(m_eff / (3.0 * p.kt));
 }
 
 /// Analytic restitution coefficient of the same collision.

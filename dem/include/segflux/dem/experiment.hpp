@@ -158,7 +158,30 @@ struct RunResult {
 
 /// Run an experiment; writes out_dir/run.h5 and out_dir/summary.toml (atomically).
 /// The source text of the experiment file is stored with the outputs and in checkpoints.
+/// Before any work: out_dir must be writable (common::require_writable_dir) and not in
+/// use by another run (RunDirectoryLock, held for the whole run); both throw
+/// std::runtime_error naming the directory.
 RunResult run_experiment(const ExperimentConfig& cfg, const std::string& source_text, const RunOptions& opt);
+
+/// A run's exclusive claim on its output directory: flock(LOCK_EX | LOCK_NB) on
+/// DIR/.segflux-dem.lock (holding the owner's pid), so a second run on the same DIR is
+/// refused at once, naming DIR and the pid of the run that has it, and two runs never
+/// write the same checkpoint.bin.tmp. The kernel drops the lock when its holder dies
+/// (a killed run's lock file is stale, not held, and is taken over); the destructor
+/// removes the file. A lock file replaced between open and flock (its holder removed
+/// it) is opened again.
+class RunDirectoryLock {
+ public:
+  static constexpr const char* kFileName = ".segflux-dem.lock";
+  explicit RunDirectoryLock(const std::filesystem::path& dir);
+  ~RunDirectoryLock();
+  RunDirectoryLock(const RunDirectoryLock&) = delete;
+  RunDirectoryLock& operator=(const RunDirectoryLock&) = delete;
+
+ private:
+  std::filesystem::path path_;
+  int fd_ = -1;
+};
 
 /// FNV-1a checksum of the dynamic state (positions, velocities and spins of the disks in
 /// identity order, the plate, the time, and the tangential springs by pair of

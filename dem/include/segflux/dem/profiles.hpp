@@ -60,6 +60,10 @@
 
 #include "segflux/dem/stats.hpp"
 
+namespace segflux::common {
+class BinaryReader;
+}  // namespace segflux::common
+
 namespace segflux::dem {
 
 // Exact area of the disk (centre height zc, radius r) between z = a and z = b (a <= b):
@@ -112,6 +116,8 @@ class SlabAverager {
   // std::runtime_error if the stream is short or was saved with another bin layout.
   void save(std::ostream& o) const;
   void load(std::istream& in);
+  /// The same from a checkpoint's reader (its errors name the checkpoint file).
+  void load(common::BinaryReader& r);
 
  private:
   void reset_snapshot();

@@ -15,6 +15,7 @@
 #include <string_view>
 #include <utility>
 #include <variant>
+#include <vector>
 
 #include <toml++/toml.h>
 
@@ -106,7 +107,11 @@ toml::table to_toml(const Summary& s);
 /// Throws std::runtime_error "SOURCE: missing key 'K' (needed for a KIND run)" (or a
 /// wrong type, or an unknown experiment); SOURCE names the file in messages.
 Summary from_toml(const toml::table& t, const std::string& source);
-/// from_toml of a file (parse errors name file:line).
+/// from_toml of a file (parse errors name file:line). A required number that is not
+/// finite is an error too ("SOURCE: key 'mu' = nan: must be finite (needed for a … run)").
 Summary read_summary(const std::string& path);
+/// The keys of the required numbers of `s` that are not finite (a run must not write
+/// a summary that promises them: run_experiment refuses, naming them).
+std::vector<std::string> undefined_required(const Summary& s);
 
 }  // namespace segflux::dem

@@ -37,6 +37,10 @@
 
 #include "segflux/dem/contact.hpp"
 
+namespace segflux::common {
+class BinaryReader;
+}  // namespace segflux::common
+
 namespace segflux::dem {
 
 enum class Kind : std::uint8_t { bulk = 0, bottom = 1, top = 2, intruder = 3 };
@@ -181,6 +185,8 @@ class System {
   // writes it into its own checkpoint, experiment.cpp) ---
   void save(std::ostream& out) const;
   void load(std::istream& in);
+  /// The same from a checkpoint's reader (its errors name the checkpoint file).
+  void load(common::BinaryReader& r);
 
  private:
   void build_neighbours();  // = build_begin, build_rows over all rows, build_end
