@@ -70,11 +70,16 @@ void register_dem(CLI::App& app) {
   auto o = std::make_shared<Opts>();
   CLI::App* sub = app.add_subcommand("dem", "Run a DEM experiment (rheology | segregation | drag | diffusion)");
   sub->add_option("experiment", o->file, "Experiment file (TOML)")->required()->check(CLI::ExistingFile);
-  sub->add_option("-o,--output", o->out, "Output directory (run.h5, summary.toml, checkpoint.bin)");
+  sub->add_option("-o,--output", o->out,
+                  "Output directory (run.h5, summary.toml, checkpoint.bin); checked writable and locked for the "
+                  "whole run (a second run on it is refused) before any work");
   sub->add_option("--threads", o->threads, "OpenMP threads for the force loop")->check(CLI::Range(1, 256));
-  sub->add_option("--checkpoint-every", o->checkpoint_every, "Write DIR/checkpoint.bin every this much strain")
+  sub->add_option("--checkpoint-every", o->checkpoint_every, "Write DIR/checkpoint.bin every this much strain of shear (none during the compaction, "
+                  "which takes seconds: a run killed there is run again without --resume)")
       ->check(non_negative_strain());
-  sub->add_flag("--resume", o->resume, "Continue from DIR/checkpoint.bin (same experiment file)");
+  sub->add_flag("--resume", o->resume,
+                "Continue from DIR/checkpoint.bin (same experiment file; a damaged checkpoint is refused: its length "
+                "and FNV-1a checksum are checked first)");
   sub->add_flag("-q,--quiet", o->quiet, "No progress lines");
   sub->callback([o] {
     std::ifstream f(o->file);

@@ -457,7 +457,10 @@ void Driver::run() {
   Progress progress(*this);
   const double wall0 = wall_s;
   const std::filesystem::path ckpt = opt.out_dir / "checkpoint.bin";
-  // a checkpoint when one is due (never in compaction); true: stop here (stop_after_steps)
+  // a checkpoint when one is due; true: stop here (stop_after_steps). Never in
+  // compaction, on purpose: strain does not advance in it, it ends when the gap stops
+  // moving (typically seconds; numerics.compact_max_steps at most), and a run killed
+  // there is run again from the build at the cost of those seconds (dem/README.md, --help)
   auto maybe_checkpoint = [&]() -> bool {
     if (opt.checkpoint_every > 0 && sys.strain() >= next_ckpt && phase != kCompact) {
       next_ckpt = sys.strain() + opt.checkpoint_every;
@@ -524,7 +527,10 @@ void Driver::save(const std::filesystem::path& path) const {
 
 void Driver::load(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error("dem: --resume: no checkpoint at " + path.string());
+  if (!in)
+    throw std::runtime_error("dem: --resume: no checkpoint at " + path.string() +
+                             " (checkpoints start with the shear: a run stopped during compaction, or before its "
+                             "first --checkpoint-every strain, left none; run again without --resume)");
   char magic[8];
   in.read(magic, 8);
   const std::string m(magic, in ? 8 : 0);

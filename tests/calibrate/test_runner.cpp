@@ -265,3 +265,21 @@ TEST(ReadRun, MissingKeyIsNamed) {
     EXPECT_NE(std::string(e.what()).find("summary.toml: missing key 'C_d_err'"), std::string::npos) << e.what();
   }
 }
+
+// A finished run whose summary holds nan where calibrate needs a number: refused when
+// read, naming the run's summary and the key (not later, in a fit, naming neither).
+TEST(ReadRun, NonFiniteRequiredValueIsNamed) {
+  const fs::path dir = fresh_dir("nan") / "rheo_V=1";
+  fs::create_directories(dir);
+  std::ofstream(dir / "summary.toml") << "experiment = \"rheology\"\nparticles = 1\nsteps = 1\nwall_s = 1.0\n"
+                                         "strain = 1.0\nI = 0.1\nmu = nan\nphi = 0.8\n[config]\n";
+  try {
+    read_run(dir);
+    FAIL();
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("rheo_V=1/summary.toml: key 'mu' = nan: must be finite (needed for a "
+                                         "rheology run)"),
+              std::string::npos)
+        << e.what();
+  }
+}

@@ -19,35 +19,15 @@
 #include "segflux/dem/contact.hpp"
 #include "segflux/dem/experiment.hpp"
 #include "segflux/dem/summary.hpp"
+#include "experiment_fixture.hpp"
 
 using namespace segflux;
 using namespace segflux::dem;
 namespace fs = std::filesystem;
 
 namespace {
-const char* kTiny = R"(experiment = "rheology"
-seed = 3
-[cell]
-width_d = 8
-particles = 60
-P0 = 1600
-V = 1.0
-[run]
-steady_window = 0.2
-steady_min = 0.2
-steady_max = 0.4
-measure_strain = 0.2
-sample_strain = 0.02
-[measure]
-wall_skip_d = 1
-fit_half_width_d = 3
-)";
-
-fs::path fresh(const std::string& name) {
-  fs::path p = fs::path(SEGFLUX_BINARY_DIR) / "tests" / "dem" / name;
-  fs::remove_all(p);
-  return p;
-}
+using dem_test::fresh;
+using dem_test::kSmall;
 
 std::string slurp(const fs::path& p) {
   std::ifstream f(p, std::ios::binary);
@@ -116,13 +96,9 @@ TEST(BinaryReader, ASealedRecordIsCheckedBeforeItIsRead) {
 }
 
 TEST(Checkpoint, DamagedFilesAreRefusedNamingTheFileAndAnIntactOneResumes) {
-  const ExperimentConfig cfg = parse_experiment(kTiny, "tiny.toml");
-  RunOptions o;
-  o.out_dir = fresh("ckpt_damaged");
-  o.progress = false;
-  o.checkpoint_every = 0.1;
-  o.stop_after_steps = 1;
-  ASSERT_TRUE(run_experiment(cfg, kTiny, o).stopped_early);
+  const ExperimentConfig cfg = parse_experiment(kSmall, "small.toml");
+  RunOptions o = dem_test::stop_at_first_checkpoint("ckpt_damaged", 0.1);
+  ASSERT_TRUE(run_experiment(cfg, kSmall, o).stopped_early);
   const fs::path ck = o.out_dir / "checkpoint.bin";
   const std::string good = slurp(ck);
   ASSERT_GT(good.size(), 1000u);
@@ -131,25 +107,25 @@ TEST(Checkpoint, DamagedFilesAreRefusedNamingTheFileAndAnIntactOneResumes) {
   o.stop_after_steps = 0;
   const std::string name = "dem checkpoint " + ck.string();
   spit(ck, good + "trailing");
-  EXPECT_TRUE(has(error_of([&] { run_experiment(cfg, kTiny, o); }), name + ": trailing bytes (8 bytes after"));
+  EXPECT_TRUE(has(error_of([&] { run_experiment(cfg, kSmall, o); }), name + ": trailing bytes (8 bytes after"));
   std::string flipped = good;
   flipped[good.size() / 2] = static_cast<char>(flipped[good.size() / 2] ^ 1);
   spit(ck, flipped);
-  EXPECT_TRUE(has(error_of([&] { run_experiment(cfg, kTiny, o); }), name + ": checksum mismatch"));
+  EXPECT_TRUE(has(error_of([&] { run_experiment(cfg, kSmall, o); }), name + ": checksum mismatch"));
   for (std::size_t keep : {std::size_t{8}, std::size_t{20}, good.size() / 3, good.size() - 1}) {
     spit(ck, good.substr(0, keep));
-    EXPECT_TRUE(has(error_of([&] { run_experiment(cfg, kTiny, o); }), name + ": truncated")) << keep << " bytes";
+    EXPECT_TRUE(has(error_of([&] { run_experiment(cfg, kSmall, o); }), name + ": truncated")) << keep << " bytes";
   }
   EXPECT_FALSE(fs::exists(o.out_dir / "summary.toml"));
   EXPECT_FALSE(fs::exists(o.out_dir / RunDirectoryLock::kFileName)) << "a failed run leaves no lock file";
   spit(ck, good);
-  const RunResult r = run_experiment(cfg, kTiny, o);
+  const RunResult r = run_experiment(cfg, kSmall, o);
   EXPECT_FALSE(r.stopped_early);
   EXPECT_TRUE(fs::exists(o.out_dir / "summary.toml"));
 }
 
 TEST(RunDirectory, ASecondRunOnTheSameDirectoryIsRefusedAtOnceNamingItAndThePid) {
-  const ExperimentConfig cfg = parse_experiment(kTiny, "tiny.toml");
+  const ExperimentConfig cfg = parse_experiment(kSmall, "small.toml");
   RunOptions o;
   o.out_dir = fresh("locked");
   o.progress = false;
@@ -158,7 +134,7 @@ TEST(RunDirectory, ASecondRunOnTheSameDirectoryIsRefusedAtOnceNamingItAndThePid)
     const RunDirectoryLock held(o.out_dir);  // as a running `segflux dem -o DIR` holds it
     const std::string pid = std::to_string(static_cast<long>(::getpid()));
     EXPECT_EQ(slurp(o.out_dir / RunDirectoryLock::kFileName), pid + "\n");
-    const std::string m = error_of([&] { run_experiment(cfg, kTiny, o); });
+    const std::string m = error_of([&] { run_experiment(cfg, kSmall, o); });
     EXPECT_TRUE(has(m, "output directory '" + o.out_dir.string() + "' is in use by another segflux dem run (pid " +
                            pid + ")"))
         << m;
@@ -171,16 +147,16 @@ TEST(RunDirectory, ASecondRunOnTheSameDirectoryIsRefusedAtOnceNamingItAndThePid)
   spit(o.out_dir / RunDirectoryLock::kFileName, "999999\n");
   o.checkpoint_every = 0.1;
   o.stop_after_steps = 1;
-  EXPECT_TRUE(run_experiment(cfg, kTiny, o).stopped_early);
+  EXPECT_TRUE(run_experiment(cfg, kSmall, o).stopped_early);
   EXPECT_FALSE(fs::exists(o.out_dir / RunDirectoryLock::kFileName));
 }
 
 TEST(RunDirectory, AnUnwritableDirectoryIsRefusedBeforeTheBuild) {
-  const ExperimentConfig cfg = parse_experiment(kTiny, "tiny.toml");
+  const ExperimentConfig cfg = parse_experiment(kSmall, "small.toml");
   RunOptions o;
   o.out_dir = "/proc/self";  // exists, and not even root can create files in it
   o.progress = false;
-  const std::string m = error_of([&] { run_experiment(cfg, kTiny, o); });
+  const std::string m = error_of([&] { run_experiment(cfg, kSmall, o); });
   EXPECT_TRUE(has(m, "output directory '/proc/self' is not writable")) << m;
 }
 

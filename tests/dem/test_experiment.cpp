@@ -11,39 +11,13 @@
 
 #include "segflux/common/config.hpp"
 #include "segflux/dem/experiment.hpp"
+#include "experiment_fixture.hpp"
 
 using namespace segflux::dem;
 namespace fs = std::filesystem;
 
-namespace {
-const char* kSmall = R"(experiment = "segregation"
-seed = 5
-[cell]
-width_d = 9
-particles = 70
-P0 = 1600
-V = 1.0
-gravity = [1.0, -3.0]
-[intruder]
-diameter_d = 2
-z0 = 0.5
-[run]
-steady_window = 0.2
-steady_min = 0.4
-steady_max = 0.6
-measure_strain = 0.4
-sample_strain = 0.02
-[measure]
-fit_half_width_d = 3
-wall_skip_d = 1
-)";
-
-fs::path fresh(const std::string& name) {
-  fs::path p = fs::path(SEGFLUX_BINARY_DIR) / "tests" / "dem" / name;
-  fs::remove_all(p);
-  return p;
-}
-}  // namespace
+using dem_test::fresh;
+using dem_test::kSmall;
 
 TEST(Experiment, ResumedRunContinuesTheSameTrajectoryBitForBit) {
   const ExperimentConfig cfg = parse_experiment(kSmall, "small.toml");
@@ -156,11 +130,7 @@ TEST(Experiment, ResumeRefusesACheckpointOfAnotherVersionNamingIt) {
 
 TEST(Experiment, ResumeRefusesAnotherExperimentFile) {
   const ExperimentConfig cfg = parse_experiment(kSmall, "small.toml");
-  RunOptions b;
-  b.out_dir = fresh("resume_other");
-  b.progress = false;
-  b.checkpoint_every = 0.15;
-  b.stop_after_steps = 1;
+  RunOptions b = dem_test::stop_at_first_checkpoint("resume_other", 0.15);
   ASSERT_TRUE(run_experiment(cfg, kSmall, b).stopped_early);
   b.resume = true;
   const std::string other = std::string(kSmall) + "# edited\n";
