@@ -4,9 +4,13 @@
 // experiments the engine cannot honour, and summaries whose required values are not
 // finite.
 #include <gtest/gtest.h>
+#include <fcntl.h>
+#include <sys/file.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <numbers>
@@ -45,6 +49,15 @@ std::string error_of(F&& f) {
   }
   ADD_FAILURE() << "expected an error";
   return {};
+}
+
+// Options of a quiet run in a fresh, existing directory.
+RunOptions quiet_run_in(const std::string& name) {
+  RunOptions o;
+  o.out_dir = fresh(name);
+  o.progress = false;
+  fs::create_directories(o.out_dir);
+  return o;
 }
 
 bool has(const std::string& m, const std::string& needle) { return m.find(needle) != std::string::npos; }
@@ -126,10 +139,7 @@ TEST(Checkpoint, DamagedFilesAreRefusedNamingTheFileAndAnIntactOneResumes) {
 
 TEST(RunDirectory, ASecondRunOnTheSameDirectoryIsRefusedAtOnceNamingItAndThePid) {
   const ExperimentConfig cfg = parse_experiment(kSmall, "small.toml");
-  RunOptions o;
-  o.out_dir = fresh("locked");
-  o.progress = false;
-  fs::create_directories(o.out_dir);
+  RunOptions o = quiet_run_in("locked");
   {
     const RunDirectoryLock held(o.out_dir);  // as a running `segflux dem -o DIR` holds it
     const std::string pid = std::to_string(static_cast<long>(::getpid()));
@@ -149,6 +159,46 @@ TEST(RunDirectory, ASecondRunOnTheSameDirectoryIsRefusedAtOnceNamingItAndThePid)
   o.stop_after_steps = 1;
   EXPECT_TRUE(run_experiment(cfg, kSmall, o).stopped_early);
   EXPECT_FALSE(fs::exists(o.out_dir / RunDirectoryLock::kFileName));
+}
+
+// The same across processes, as two `segflux dem -o DIR` would be: a child holds the
+// lock as RunDirectoryLock does (flock on the lock file, its pid in it) until told to go.
+TEST(RunDirectory, ALockHeldByAnotherProcessIsRefusedNamingItsPid) {
+  const ExperimentConfig cfg = parse_experiment(kSmall, "small.toml");
+  RunOptions o = quiet_run_in("locked_by_child");
+  const std::string lock = (o.out_dir / RunDirectoryLock::kFileName).string();
+  int ready[2], go[2];
+  ASSERT_EQ(::pipe(ready), 0);
+  ASSERT_EQ(::pipe(go), 0);
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {  // only system calls here
+    const int fd = ::open(lock.c_str(), O_RDWR | O_CREAT, 0644);
+    if (fd < 0 || ::flock(fd, LOCK_EX | LOCK_NB) != 0) ::_exit(2);
+    char pid[24];
+    const int n = std::snprintf(pid, sizeof pid, "%ld\n", static_cast<long>(::getpid()));
+    if (::write(fd, pid, static_cast<std::size_t>(n)) != n) ::_exit(3);
+    char c = 'r';
+    if (::write(ready[1], &c, 1) != 1) ::_exit(4);
+    if (::read(go[0], &c, 1) != 1) ::_exit(5);
+    ::_exit(0);
+  }
+  char c = 0;
+  ASSERT_EQ(::read(ready[0], &c, 1), 1);
+  const std::string m = error_of([&] { run_experiment(cfg, kSmall, o); });
+  c = 'g';
+  EXPECT_EQ(::write(go[1], &c, 1), 1);
+  int status = 0;
+  ::waitpid(child, &status, 0);
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << status;
+  EXPECT_TRUE(has(m, "output directory '" + o.out_dir.string() + "' is in use by another segflux dem run (pid " +
+                         std::to_string(static_cast<long>(child)) + ")"))
+      << m;
+  EXPECT_FALSE(fs::exists(o.out_dir / "checkpoint.bin.tmp"));
+  // its holder gone, the kernel has dropped the lock: the directory is free
+  o.checkpoint_every = 0.1;
+  o.stop_after_steps = 1;
+  EXPECT_TRUE(run_experiment(cfg, kSmall, o).stopped_early);
 }
 
 TEST(RunDirectory, AnUnwritableDirectoryIsRefusedBeforeTheBuild) {
