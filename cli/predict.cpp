@@ -283,7 +283,7 @@ void write_csv(const fs::path& path, const scenes::Fields& f, const std::vector<
 }
 
 void write_h5(const fs::path& path, const SceneFile& s, const laws::LawSet& laws, const Run& r,
-              const std::vector<double>& c) {
+              const std::vector<double>& c, const std::string& run_id) {
   try {
     H5::Exception::dontPrint();
     H5::H5File f(path.string(), H5F_ACC_TRUNC);
@@ -324,6 +324,7 @@ void write_h5(const fs::path& path, const SceneFile& s, const laws::LawSet& laws
     h5::attr(f, "provisional", laws.provisional);
     h5::attr(f, "segflux.version", std::string(SEGFLUX_VERSION));
     h5::attr(f, "created", common::utc_now_iso8601());
+    h5::attr(f, "run_id", run_id);
     h5::attr(f, "c.meaning", std::string(r.transient ? "transient at t_end" : "steady state"));
     for (const auto& [k, v] : r.scene.diagnostics)
       std::visit([&, &k = k](auto value) { h5::attr(f, "diagnostics." + k, value); }, v);
@@ -479,10 +480,12 @@ void predict(const PredictOptions& o) {
   common::OutputSet out(o.out);
   write_csv(out.temp_path("profile.csv"), r.scene.cells, c);
   const fs::path h5 = out.temp_path("profile.h5");
-  write_h5(h5, s, laws, r, c);
+  write_h5(h5, s, laws, r, c, out.run_id());
   {
     std::ostringstream os;
-    os << "# segflux predict summary (" << common::utc_now_iso8601() << ")\n" << summary_table(s, laws, r, c) << "\n";
+    // the run id, also profile.h5's attribute run_id, says which run this summary belongs to
+    os << "# segflux predict summary (" << common::utc_now_iso8601() << ", run " << out.run_id() << ")\n"
+       << summary_table(s, laws, r, c) << "\n";
     std::ofstream f(out.temp_path("summary.toml"), std::ios::binary | std::ios::trunc);
     f << os.str();
     f.flush();

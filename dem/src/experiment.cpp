@@ -106,7 +106,8 @@ struct Driver {
   void take_sample();
   void snapshot_profile();
   Summary finish() const;
-  void write_h5(const std::filesystem::path& path, const Summary& s, const toml::table& table) const;
+  void write_h5(const std::filesystem::path& path, const Summary& s, const toml::table& table,
+                const std::string& run_id) const;
   void write_outputs(const Summary& s) const;
   void run();  // the steps from the current phase to the end (or a requested stop)
 
@@ -595,12 +596,14 @@ void summary_attributes(H5::Group& g, const toml::table& t) {
   }
 }
 
-void Driver::write_h5(const std::filesystem::path& path, const Summary& s, const toml::table& table) const {
+void Driver::write_h5(const std::filesystem::path& path, const Summary& s, const toml::table& table,
+                      const std::string& run_id) const {
   H5::H5File file(path.string(), H5F_ACC_TRUNC);
   H5::Group root = file.openGroup("/");
   common::h5::toml_attributes(root, flow(s).config, "config");
   common::h5::attr(root, "source", source);
   common::h5::attr(root, "created", common::utc_now_iso8601());
+  common::h5::attr(root, "run_id", run_id);
   H5::Group sg = file.createGroup("summary");
   summary_attributes(sg, table);
   H5::Group ts = file.createGroup("series");
@@ -641,9 +644,10 @@ void Driver::write_h5(const std::filesystem::path& path, const Summary& s, const
 void Driver::write_outputs(const Summary& s) const {
   common::OutputSet out(opt.out_dir);
   const toml::table table = to_toml(s);
-  write_h5(out.temp_path("run.h5"), s, table);
+  write_h5(out.temp_path("run.h5"), s, table, out.run_id());
   std::ostringstream os;
-  os << "# segflux dem summary (" << common::utc_now_iso8601() << ")\n" << table << "\n";
+  // the run id, also run.h5's attribute run_id, says which run this summary belongs to
+  os << "# segflux dem summary (" << common::utc_now_iso8601() << ", run " << out.run_id() << ")\n" << table << "\n";
   std::ofstream f(out.temp_path("summary.toml"));
   f << os.str();
   if (!f) throw std::runtime_error("dem: cannot write summary.toml in " + opt.out_dir.string());

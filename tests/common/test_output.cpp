@@ -1,14 +1,18 @@
 // Outputs appear under their final names only when the whole set is committed.
 #include <gtest/gtest.h>
 
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <csignal>
+#include <cstdlib>
 #include <fstream>
 #include <stdexcept>
 #include <string>
 
 #include "segflux/common/output.hpp"
+#include "segflux/common/process.hpp"
 
 namespace fs = std::filesystem;
 
@@ -131,4 +135,36 @@ TEST(Output, ConcurrentCommitsNeverMixSets) {
     EXPECT_EQ(read("summary.toml"), a) << "round " << round;
   }
   fs::remove_all(dir);
+}
+
+// A process started with kParentPidEnv = its parent's pid ends when that parent dies
+// (how `segflux calibrate`'s DEM children end when calibrate is killed with SIGKILL).
+TEST(Process, ChildDiesWithItsParent) {
+  ASSERT_EQ(::prctl(PR_SET_CHILD_SUBREAPER, 1), 0);  // the orphan comes back to us
+  int ready[2];
+  ASSERT_EQ(::pipe(ready), 0);
+  const pid_t parent = ::fork();
+  ASSERT_GE(parent, 0);
+  if (parent == 0) {
+    const pid_t child = ::fork();
+    if (child == 0) {
+      ::setenv(segflux::common::kParentPidEnv, std::to_string(::getppid()).c_str(), 1);
+      segflux::common::die_with_parent();
+      const pid_t me = ::getpid();
+      (void)!::write(ready[1], &me, sizeof me);
+      ::pause();  // only a signal ends this
+      ::_exit(0);
+    }
+    pid_t armed = 0;
+    (void)!::read(ready[0], &armed, sizeof armed);
+    ::_exit(0);  // the parent dies, as if killed
+  }
+  int st = 0;
+  ASSERT_EQ(::waitpid(parent, &st, 0), parent);
+  pid_t child = 0;
+  ASSERT_EQ(::read(ready[0], &child, sizeof child), static_cast<ssize_t>(sizeof child));
+  ASSERT_GT(child, 0);
+  ASSERT_EQ(::waitpid(child, &st, 0), child);
+  EXPECT_TRUE(WIFSIGNALED(st) && WTERMSIG(st) == SIGTERM) << "status " << st;
+  ::prctl(PR_SET_CHILD_SUBREAPER, 0);
 }

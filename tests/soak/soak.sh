@@ -4,7 +4,8 @@
 # finish, and checks every result bit for bit against an uninterrupted run:
 #   dem:       summary.toml (all but the lines that hold wall time, throughput, date,
 #              run id) and every dataset and attribute of run.h5 (h5py; same exclusions);
-#   calibrate: the law file's tables (check_calibrated_laws --same-as) and runs.csv.
+#   calibrate: the law file's tables (check_calibrated_laws --same-as), runs.csv (all
+#              but wall_s and dir) and no `segflux dem` left running.
 # Usage: tests/soak/soak.sh BUILD_DIR [N_DEM=20] [N_CALIBRATE=5] [WORK=/tmp/segflux-soak]
 # Prints one line per trial and a final "soak: N passed, M failed"; exits 1 on any failure.
 set -uo pipefail
@@ -14,6 +15,11 @@ exe=$build/segflux
 rm -rf "$work"; mkdir -p "$work"
 pass=0; fail=0
 
+# runs.csv without the columns that differ between two honest runs (wall_s, dir)
+runs_table() {
+  awk -F, 'NR == 1 { for (i = 1; i <= NF; ++i) if ($i == "wall_s" || $i == "dir") skip[i] = 1 }
+           { line = ""; for (i = 1; i <= NF; ++i) if (!(i in skip)) line = line $i ","; print line }' "$1"
+}
 strip_summary() { grep -vE '^(# segflux|wall_s|particle_steps_per_s|run_id|created)' "$1"; }
 same_h5() {
   /usr/bin/python3 - "$1" "$2" <<'PY'
@@ -109,7 +115,7 @@ if [ "$n_cal" -gt 0 ]; then
     orphans=$(pgrep -f "segflux dem .*$out" | wc -l)
     d1=$("$build/tests/calibrate/check_calibrated_laws" "$out/laws.h5" --same-as "$work/cal_ref/laws.h5" F G drag diffusivity 2>&1)
     r1=$?
-    d2=$(diff "$work/cal_ref/laws.runs.csv" "$out/laws.runs.csv" 2>&1)
+    d2=$(diff <(runs_table "$work/cal_ref/laws.runs.csv") <(runs_table "$out/laws.runs.csv") 2>&1)
     r=0; [ "$r1" != 0 ] || [ -n "$d2" ] || [ "$orphans" != 0 ] && r=1
     verdict "calibrate trial $k ($kills kills)" "$r" "laws: ${d1:0:300} runs.csv: ${d2:0:300} orphans: $orphans"
   done
