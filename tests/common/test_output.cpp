@@ -150,9 +150,10 @@ TEST(Process, ChildDiesWithItsParent) {
     if (child == 0) {
       ::setenv(segflux::common::kParentPidEnv, std::to_string(::getppid()).c_str(), 1);
       segflux::common::die_with_parent();
-      const pid_t me = ::getpid();
-      (void)!::write(ready[1], &me, sizeof me);
-      ::pause();  // only a signal ends this
+      const pid_t me[2] = {::getpid(), ::getpid()};  // one for the parent, one for the test
+      (void)!::write(ready[1], me, sizeof me);
+      ::alarm(10);  // without the parent-death signal this ends by SIGALRM, and the test fails
+      ::pause();
       ::_exit(0);
     }
     pid_t armed = 0;
