@@ -124,6 +124,16 @@ using Mutation = std::function<void(H5::H5File&)>;
 
 H5::Group grp(H5::H5File& f, const char* name) { return f.openGroup(name); }
 
+// Every node of GROUP/value set to v.
+Mutation fill_values(const char* group, double v) {
+  return [group, v](H5::H5File& f) {
+    auto g = grp(f, group);
+    Data d = read(g, "value");
+    for (double& x : d.v) x = v;
+    write(g, "value", d);
+  };
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -245,12 +255,7 @@ int main(int argc, char** argv) {
     m.push_back({"F_value_nan", [](H5::H5File& f) { auto g = grp(f, "F"); set_value(g, "value", 3, kNaN); }});
     m.push_back({"F_value_inf", [](H5::H5File& f) { auto g = grp(f, "F"); set_value(g, "value", 3, kInf); }});
     m.push_back({"F_value_neginf", [](H5::H5File& f) { auto g = grp(f, "F"); set_value(g, "value", 0, -kInf); }});
-    m.push_back({"F_value_1e308", [](H5::H5File& f) {
-                   auto g = grp(f, "F");
-                   Data d = read(g, "value");
-                   for (double& v : d.v) v = 1e308;
-                   write(g, "value", d);
-                 }});
+    m.push_back({"F_value_1e308", fill_values("F", 1e308)});
     m.push_back({"F_value_one_1e308", [](H5::H5File& f) {
                    auto g = grp(f, "F");
                    Data d = read(g, "value");
@@ -260,12 +265,7 @@ int main(int argc, char** argv) {
                        for (hsize_t i = 0; i < d.dims[1]; ++i) d.v[k * d.dims[1] + i] = 1e308;
                    write(g, "value", d);
                  }});
-    m.push_back({"F_value_neg1e308", [](H5::H5File& f) {
-                   auto g = grp(f, "F");
-                   Data d = read(g, "value");
-                   for (double& v : d.v) v = -1e308;
-                   write(g, "value", d);
-                 }});
+    m.push_back({"F_value_neg1e308", fill_values("F", -1e308)});
     m.push_back({"F_x_nan", [](H5::H5File& f) { auto g = grp(f, "F"); set_value(g, "x", 2, kNaN); }});
     m.push_back({"F_x_inf", [](H5::H5File& f) {
                    auto g = grp(f, "F");
@@ -320,12 +320,7 @@ int main(int argc, char** argv) {
     m.push_back({"no_drag", [](H5::H5File& f) { f.unlink("drag"); }});
     m.push_back({"no_diffusivity", [](H5::H5File& f) { f.unlink("diffusivity"); }});
     m.push_back({"G_value_nan", [](H5::H5File& f) { auto g = grp(f, "G"); set_value(g, "value", 1, kNaN); }});
-    m.push_back({"G_value_1e308", [](H5::H5File& f) {
-                   auto g = grp(f, "G");
-                   Data d = read(g, "value");
-                   for (double& v : d.v) v = -1e308;
-                   write(g, "value", d);
-                 }});
+    m.push_back({"G_value_1e308", fill_values("G", -1e308)});
     m.push_back({"G_x_swapped", [](H5::H5File& f) {
                    auto g = grp(f, "G");
                    Data d = read(g, "x");
@@ -340,38 +335,13 @@ int main(int argc, char** argv) {
                    write(g, "value", d);
                  }});
     m.push_back({"drag_value_nan", [](H5::H5File& f) { auto g = grp(f, "drag"); set_value(g, "value", 0, kNaN); }});
-    m.push_back({"drag_value_1e308", [](H5::H5File& f) {
-                   auto g = grp(f, "drag");
-                   Data d = read(g, "value");
-                   for (double& v : d.v) v = 1e308;
-                   write(g, "value", d);
-                 }});
-    m.push_back({"drag_value_zero", [](H5::H5File& f) {
-                   auto g = grp(f, "drag");
-                   Data d = read(g, "value");
-                   for (double& v : d.v) v = 0.0;
-                   write(g, "value", d);
-                 }});
-    m.push_back({"drag_value_negative", [](H5::H5File& f) {
-                   auto g = grp(f, "drag");
-                   Data d = read(g, "value");
-                   for (double& v : d.v) v = -3.0;
-                   write(g, "value", d);
-                 }});
+    m.push_back({"drag_value_1e308", fill_values("drag", 1e308)});
+    m.push_back({"drag_value_zero", fill_values("drag", 0.0)});
+    m.push_back({"drag_value_negative", fill_values("drag", -3.0)});
     m.push_back({"drag_x_nan", [](H5::H5File& f) { auto g = grp(f, "drag"); set_value(g, "x", 1, kNaN); }});
     m.push_back({"diffusivity_value_inf", [](H5::H5File& f) { auto g = grp(f, "diffusivity"); set_value(g, "value", 0, kInf); }});
-    m.push_back({"diffusivity_value_1e308", [](H5::H5File& f) {
-                   auto g = grp(f, "diffusivity");
-                   Data d = read(g, "value");
-                   for (double& v : d.v) v = 1e308;
-                   write(g, "value", d);
-                 }});
-    m.push_back({"diffusivity_value_negative", [](H5::H5File& f) {
-                   auto g = grp(f, "diffusivity");
-                   Data d = read(g, "value");
-                   for (double& v : d.v) v = -0.2;
-                   write(g, "value", d);
-                 }});
+    m.push_back({"diffusivity_value_1e308", fill_values("diffusivity", 1e308)});
+    m.push_back({"diffusivity_value_negative", fill_values("diffusivity", -0.2)});
     m.push_back({"diffusivity_no_value", [](H5::H5File& f) { grp(f, "diffusivity").unlink("value"); }});
     // --- an HDF5 file that is not a law file
     m.push_back({"empty_hdf5", [](H5::H5File& f) {
