@@ -10,7 +10,10 @@
 #include <optional>
 #include <string>
 
+#include <vector>
+
 #include "segflux/laws/rheology.hpp"
+#include "segflux/laws/smooth.hpp"
 #include "segflux/laws/table.hpp"
 
 namespace segflux::laws {
@@ -42,6 +45,12 @@ struct LawSet {
   std::optional<Table> G;       ///< G(μ, R), x = μ
   std::optional<Table> drag;    ///< C_d(I, R), x = I
   std::optional<Table> diffusivity;  ///< a(I) = D/(γ̇ d²), x = I, ratio-independent
+  /// The exact constraints of GFP 2016 at R = 1, F(μ, 1) = 1/φ(μ) and G(μ, 1) = 0, are
+  /// part of the law: F_at/G_at evaluate them from the rheology at R = 1 (not a table
+  /// row), and the tables' R = 1 rows, when present, are their samples.
+  bool exact_unit_ratio = true;
+  /// Smooth fits behind the F and G rows (calibrate/), with covariance; may be empty.
+  std::vector<SmoothFit> fits;
   bool provisional = true;      ///< true while any part is not DEM-calibrated
   std::string provisional_parts;  ///< human-readable: which parts are provisional and why
   Provenance provenance;
@@ -49,6 +58,11 @@ struct LawSet {
   /// The table by name ("F", "G", "drag", "diffusivity"); throws
   /// std::runtime_error "law set <source> has no <name> table" when absent.
   const Table& require(const std::string& name) const;
+  /// F(μ, R) and G(μ, R) of eq. (3.3): the exact constraint at R = 1 when
+  /// exact_unit_ratio, else the table (require("F") / require("G")). `policy`
+  /// clamps μ only, never the ratio.
+  double F_at(double mu, double ratio, OutOfRange policy = OutOfRange::error) const;
+  double G_at(double mu, double ratio, OutOfRange policy = OutOfRange::error) const;
 };
 
 /// The built-in default law: the law file laws/data/default_laws.h5, calibrated

@@ -9,6 +9,7 @@
 // and b = 1.1, a_phi = 0.31 (da Cruz 2005): it gives φ(0.25) = 0.7425, matching
 // the paper's "I < 0.25 ⇔ φ > 0.74". Provisional until the DEM calibrates it.
 #include <string>
+#include <vector>
 
 namespace segflux::laws {
 
@@ -24,6 +25,10 @@ struct Rheology {
   double a_phi = 0.31;   ///< −dφ/dI
   // Parameter standard errors (0 when unknown, e.g. for the provisional fit).
   double mu_c_err = 0.0, b_err = 0.0, mu_2_err = 0.0, I_0_err = 0.0, phi_c_err = 0.0, a_phi_err = 0.0;
+  /// Full parameter covariance, row-major 6 × 6 in the order mu_c, b, mu_2, I_0, phi_c,
+  /// a_phi (zero rows/columns for parameters the form does not use); empty when only the
+  /// standard errors above are known (then they are taken as independent).
+  std::vector<double> covariance;
 
   /// Throws std::invalid_argument naming the parameter and its value.
   void validate() const;
