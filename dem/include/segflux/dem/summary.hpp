@@ -44,6 +44,30 @@ struct FlowSummary {
 
 struct RheologySummary : FlowSummary {};
 
+/// One trapped intruder of a segregation run. A run holds one or several, each in its
+/// own trap at its own height ([intruder] z0 = a number or an array); the flat fields of
+/// SegregationSummary are those of the first, `intruders` lists all of them (empty in
+/// summaries written before several intruders existed: read the flat fields then).
+struct IntruderMeasure {
+  double x0 = NAN;                   ///< horizontal position at the start [m]
+  double z0 = NAN;                   ///< trap centre at the end [m]
+  std::optional<double> hold_shift;  ///< the clamp's move of the centre [m] (only with the clamp)
+  double z_mean = NAN, z_mean_err = NAN, z_mean_over_h = NAN;
+  double F_seg_spring = NAN, F_seg_spring_err = NAN, F_seg_contact = NAN, F_seg_contact_err = NAN;
+  bool F_seg_spring_err_reliable = false, F_seg_contact_err_reliable = false;
+  double intruder_tau_int_strain = NAN;
+  double F_seg_halves_diff = NAN, F_seg_halves_diff_err = NAN;
+  bool intruder_settled = false;
+  /// stresses at z̄ measured away from every intruder; the gradients without the
+  /// intruder's own contact-force step
+  double P = NAN, P_err = NAN, tau = NAN, tau_err = NAN;
+  double dPdz = NAN, dPdz_err = NAN, dtaudz = NAN, dtaudz_err = NAN;
+  /// solid fraction of the bath at z̄ (the intruders excluded): the momentum balance
+  /// gives ∂P/∂z = ρ φ_local g_z and |∂|τ|/∂z| = ρ φ_local |g_x|
+  double phi_local = NAN, phi_local_err = NAN;
+  double mu = NAN, mu_err = NAN, I = NAN, I_err = NAN;
+};
+
 struct SegregationSummary : FlowSummary {
   double z0 = NAN;                   ///< trap centre at the end [m]
   std::optional<double> hold_shift;  ///< the clamp's move of the centre [m] (only with the clamp)
@@ -60,6 +84,9 @@ struct SegregationSummary : FlowSummary {
   /// stresses and their gradients at z̄, measured away from the intruder
   double P = NAN, P_err = NAN, tau = NAN, tau_err = NAN;
   double dPdz = NAN, dPdz_err = NAN, dtaudz = NAN, dtaudz_err = NAN;
+  double phi_local = NAN, phi_local_err = NAN;  ///< as IntruderMeasure::phi_local
+  /// every intruder (the first is the flat fields above); empty in older summaries
+  std::vector<IntruderMeasure> intruders;
 };
 
 struct DragSummary : FlowSummary {
