@@ -5,7 +5,8 @@
 # fake run directories and a fake "dem" command. segflux::dem is linked for its
 # summary type only (dem/summary.hpp: the run summaries are read back through it).
 add_library(segflux_calibrate STATIC
-  src/campaign.cpp src/runner.cpp src/fits.cpp src/calibrate.cpp src/sha256.cpp)
+  src/campaign.cpp src/runner.cpp src/fits.cpp src/calibrate.cpp src/sha256.cpp
+  src/smooth_fit.cpp src/ensemble.cpp)
 add_library(segflux::calibrate ALIAS segflux_calibrate)
 target_include_directories(segflux_calibrate PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(segflux_calibrate

@@ -129,12 +129,9 @@ Campaign from_document(const common::Document& doc) {
         f->choice("gradients", {"measured", "balance"}, "measured") == "measured" ? Gradients::measured : Gradients::balance;
     c.fit.wall_distance_d = f->non_negative("wall_distance_d", c.fit.wall_distance_d);
     c.fit.drag_significance = f->non_negative("drag_significance", c.fit.drag_significance);
-    for (auto [key, dst] : {std::pair{"extend_mu", &c.fit.extend_mu}, std::pair{"extend_I", &c.fit.extend_I}}) {
-      if (!f->has(key)) continue;
-      const auto r = f->numbers(key, 2);
-      if (!(r[0] >= 0 && r[1] > r[0])) f->fail(key, "must be [lo, hi] with 0 <= lo < hi");
-      *dst = {r[0], r[1]};
-    }
+    // removed: the tables are sampled from the fits over the measured range only
+    for (const char* key : {"extend_mu", "extend_I"})
+      if (f->has(key)) f->fail(key, "no longer supported: tables cover only what is measured (delete the key)");
     c.fit.rheology_mu_bulk = f->choice("rheology_mu", {"summary", "bulk"}, "summary") == "bulk";
     c.fit.rheology_form = laws::rheology_form_from_string(f->choice("rheology", {"linear", "jop"}, "linear"));
     const auto r = f->numbers("I_range", 2, {c.fit.I_min, c.fit.I_max});

@@ -74,6 +74,7 @@ namespace {
 struct JopResult {
   double mu_c, mu_2, I_0, mu_c_err, mu_2_err, I_0_err, chi2;
   int dof;
+  Eigen::Matrix3d cov;  // (μ_c, μ_2, I_0), Birge-scaled
 };
 JopResult fit_jop(const std::vector<RheologyPoint>& pts, double mu_c0, double b0) {
   const int n = static_cast<int>(pts.size());
@@ -126,7 +127,7 @@ JopResult fit_jop(const std::vector<RheologyPoint>& pts, double mu_c0, double b0
   if (!(p[1] > p[0]) || !cov.allFinite())
     throw std::invalid_argument("rheology fit (jop): did not converge (mu_c = " + num(p[0]) + ", mu_2 = " +
                                 num(p[1]) + ", I_0 = " + num(p[2]) + "); use form = \"linear\"");
-  return {p[0], p[1], p[2], std::sqrt(cov(0, 0)), std::sqrt(cov(1, 1)), std::sqrt(cov(2, 2)), chi2, dof};
+  return {p[0], p[1], p[2], std::sqrt(cov(0, 0)), std::sqrt(cov(1, 1)), std::sqrt(cov(2, 2)), chi2, dof, cov};
 }
 }  // namespace
 
@@ -160,17 +161,31 @@ RheologyFit fit_rheology(const std::vector<RheologyPoint>& pts, laws::RheologyFo
   laws::Rheology& r = out.rheology;
   r.phi_c = out.phi_line.intercept, r.phi_c_err = out.phi_line.intercept_err;
   r.a_phi = -out.phi_line.slope, r.a_phi_err = out.phi_line.slope_err;
+  // Full covariance, order (μ_c, b, μ_2, I_0, φ_c, a_φ). The μ(I) and φ(I) fits share
+  // the runs' I but are made independently from independent measured quantities (μ
+  // and φ of each run, whose cross-correlation the summaries do not give): the μ–φ
+  // cross terms are taken as 0. a_φ = −slope, so cov(φ_c, a_φ) = −cov(intercept, slope).
+  r.covariance.assign(36, 0.0);
+  auto C = [&](int i, int j) -> double& { return r.covariance[static_cast<std::size_t>(6 * i + j)]; };
+  C(4, 4) = out.phi_line.intercept_err * out.phi_line.intercept_err;
+  C(5, 5) = out.phi_line.slope_err * out.phi_line.slope_err;
+  C(4, 5) = C(5, 4) = -out.phi_line.covariance;
   if (form == laws::RheologyForm::linear) {
     r.form = laws::RheologyForm::linear;
     r.mu_c = out.mu_line.intercept, r.mu_c_err = out.mu_line.intercept_err;
     r.b = out.mu_line.slope, r.b_err = out.mu_line.slope_err;
     out.mu_chi2 = out.mu_line.chi2, out.mu_dof = out.mu_line.dof;
+    C(0, 0) = r.mu_c_err * r.mu_c_err, C(1, 1) = r.b_err * r.b_err;
+    C(0, 1) = C(1, 0) = out.mu_line.covariance;
   } else {
     const JopResult j = fit_jop(pts, out.mu_line.intercept, out.mu_line.slope);
     r.form = laws::RheologyForm::jop;
     r.mu_c = j.mu_c, r.mu_c_err = j.mu_c_err, r.mu_2 = j.mu_2, r.mu_2_err = j.mu_2_err;
     r.I_0 = j.I_0, r.I_0_err = j.I_0_err;
     out.mu_chi2 = j.chi2, out.mu_dof = j.dof;
+    const int at[3] = {0, 2, 3};  // μ_c, μ_2, I_0 in the 6 × 6 order
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b < 3; ++b) C(at[a], at[b]) = 0.5 * (j.cov(a, b) + j.cov(b, a));
   }
   try {
     r.validate();

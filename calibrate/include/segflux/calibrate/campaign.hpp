@@ -48,10 +48,8 @@ struct FitOptions {
   /// rough wall the layering of the grains lowers F_seg (measured: F ≈ 2.7 at
   /// z̄/h = 0.3–0.6, 0.8–1.6 at 0.85, i.e. 6.5 d from the top plate)
   double wall_distance_d = 0;
-  /// widen the tables' domains to these ranges (μ for F, G; I for C_d, a) by one
-  /// edge node each side holding the nearest measured value (count 0, stderr NaN);
-  /// the law is then provisional and says where. [0, 0]: no extension
-  std::array<double, 2> extend_mu{0, 0}, extend_I{0, 0};
+  /// step of the uniform μ grid the F and G rows are sampled on from their smooth fits
+  double table_mu_step = 0.005;
   /// drag runs are used only when C_d > drag_significance × C_d_err (0: all runs)
   double drag_significance = 1.0;
   /// a gravity component below this [m/s²] counts as zero when classifying runs

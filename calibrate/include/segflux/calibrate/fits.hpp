@@ -26,6 +26,8 @@
 #include <string>
 #include <vector>
 
+#include <toml++/toml.h>
+
 #include "segflux/laws/rheology.hpp"
 #include "segflux/laws/table.hpp"
 
@@ -85,5 +87,42 @@ struct BinnedTable {
 BinnedTable bin_table(const std::string& name, const std::string& x_name, const std::vector<TablePoint>& pts,
                       const std::vector<double>& edges, BinCentre centre, laws::RatioInterpolation r_interp,
                       bool ratio_independent = false);
+
+// ---- Seed ensembles (calibrate/README.md, "Ensemble errors")
+// Points that differ only by the DEM's seed repeat one experiment: their scatter
+// measures the real error of one point, which the in-run error (from the time
+// series' autocorrelation) may underestimate. Per group of n ≥ 2 members,
+//   χ²_g = Σ (y_i − ȳ)²/σ_i²,  ȳ the weighted mean,  dof_g = n − 1,
+// pooled over the groups of one kind: r = max(1, √(Σχ²/Σdof)), with the standard
+// error √(Σχ²/Σdof)/√(2 Σdof) of √(χ²/dof) (a χ² of ν dof has variance 2ν).
+
+/// The key of a point's ensemble: the run's [config] without `seed` and `threads`
+/// (the DEM's OpenMP threads do not change the experiment), and the intruder index.
+std::string ensemble_key(const toml::table& config, int intruder);
+
+struct EnsembleMember {
+  std::string group;  ///< ensemble_key
+  double y, err;      ///< value and in-run standard error (> 0)
+};
+
+struct EnsembleStats {
+  int groups = 0;   ///< groups with ≥ 2 members
+  int members = 0;  ///< points in those groups
+  int dof = 0;      ///< Σ (n_g − 1)
+  double chi2 = 0;  ///< Σ χ²_g
+  double r = 1;     ///< max(1, √(χ²/dof)); 1 when dof = 0
+  double r_err = NAN;  ///< standard error of √(χ²/dof); NaN when dof = 0
+};
+
+/// Pools the groups with ≥ 2 members; members with a non-finite value or error are skipped.
+EnsembleStats ensemble_stats(const std::vector<EnsembleMember>& members);
+
+struct GroupMean {
+  double mean = NAN, err = NAN;                ///< err = max(internal, external)
+  double err_internal = NAN, err_external = NAN;  ///< 1/√Σw;  √(Σw(y−ȳ)²/((n−1)Σw)) (NaN for n = 1)
+  int n = 0;
+};
+/// Weighted mean of one group's values with max(internal, external) error.
+GroupMean group_mean(const std::vector<double>& y, const std::vector<double>& err);
 
 }  // namespace segflux::calibrate
