@@ -514,8 +514,10 @@ CalibrationResult calibrate_runs(const std::vector<RunRecord>& runs, const FitOp
     double F = 0, Fe = 0, G = 0, Ge = 0;
     look(L.F, "F", k != GravityKind::horizontal, F, Fe);
     const std::string st1 = a.status;
+    a.status = "ok";
     look(L.G, "G", k != GravityKind::vertical, G, Ge);
-    if (st1 != "ok" && a.status == "ok") a.status = st1;
+    // a missing driven term (NaN) says more than a clamp or a zeroed undriven term
+    if (st1 != "ok" && (a.status == "ok" || std::isnan(F))) a.status = st1;
     const laws::SegregationForce f = laws::segregation_force(F, G, dc, dPdz, dtdz);
     a.F_th = f.total, a.pressure_term = f.pressure_term, a.shear_term = f.shear_term;
     a.F_th_err = A * std::sqrt(std::pow(Fe * dPdz, 2) + std::pow(F * sP, 2) + std::pow(Ge * dtdz, 2) +

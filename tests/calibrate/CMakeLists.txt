@@ -5,6 +5,7 @@ add_executable(fake_dem fake_dem.cpp)
 target_link_libraries(fake_dem PRIVATE segflux::dem tomlplusplus::tomlplusplus)
 
 segflux_add_gtest(test_calibrate_fits unit SOURCES test_fits.cpp LIBS segflux::calibrate)
+segflux_add_gtest(test_calibrate_ensemble unit SOURCES test_ensemble.cpp LIBS segflux::calibrate)
 segflux_add_gtest(test_calibrate_campaign unit SOURCES test_campaign.cpp LIBS segflux::calibrate)
 segflux_add_gtest(test_calibrate_runner unit SOURCES test_runner.cpp LIBS segflux::calibrate)
 target_compile_definitions(test_calibrate_runner PRIVATE FAKE_DEM="$<TARGET_FILE:fake_dem>")

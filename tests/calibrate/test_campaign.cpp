@@ -139,3 +139,17 @@ TEST(Campaign, FitOptions) {
   bad.replace(bad.find("estimator = \"contact\""), 21, "gradients = \"local\"");
   EXPECT_NE(error_of(bad).find("fit.gradients"), std::string::npos) << error_of(bad);
 }
+
+TEST(Campaign, EdgeExtensionIsNoLongerSupported) {
+  for (const char* key : {"extend_mu = [0.26, 0.56]", "extend_I = [0.0, 0.25]"}) {
+    try {
+      parse_campaign(std::string("[fit]\n") + key + "\n[[sweep]]\nname = \"r\"\nexperiment = \"rheology\"\n[sweep.vary]\ncell.V = [1.0]\n",
+                     "c.toml");
+      FAIL() << key;
+    } catch (const std::exception& e) {
+      EXPECT_NE(std::string(e.what()).find("no longer supported: tables cover only what is measured"), std::string::npos)
+          << e.what();
+      EXPECT_NE(std::string(e.what()).find(std::string(key).substr(0, 8)), std::string::npos) << e.what();
+    }
+  }
+}

@@ -6,6 +6,7 @@
 
 #include "segflux/calibrate/campaign.hpp"
 #include "segflux/calibrate/fits.hpp"
+#include "segflux/calibrate/smooth_fit.hpp"
 
 using namespace segflux::calibrate;
 namespace laws = segflux::laws;
@@ -150,4 +151,143 @@ TEST(Hashes, KnownVectors) {
             "248d6a61d20638b8e5c026930c3e6039a33ce45964ff2167f6ecedd419db06c1");
   // FNV-1a 64 of "a" (reference value of the algorithm's authors)
   EXPECT_EQ(fnv1a_hex("a"), "af63dc4c8601ec8c");
+}
+
+TEST(FitRheology, CovarianceFromTheTwoLineFits) {
+  std::vector<RheologyPoint> p;
+  const double noise[5] = {0.003, -0.002, 0.001, -0.004, 0.002};
+  int k = 0;
+  for (double I : {0.005, 0.01, 0.03, 0.08, 0.15}) {
+    p.push_back({I, 1e-4, 0.27 + 1.2 * I + noise[k], 0.002, 0.81 - 0.35 * I - 0.5 * noise[k], 0.001, "r"});
+    ++k;
+  }
+  const RheologyFit f = fit_rheology(p, laws::RheologyForm::linear);
+  const auto& C = f.rheology.covariance;
+  ASSERT_EQ(C.size(), 36u);
+  EXPECT_NEAR(C[0], f.rheology.mu_c_err * f.rheology.mu_c_err, 1e-15);
+  EXPECT_NEAR(C[7], f.rheology.b_err * f.rheology.b_err, 1e-15);
+  EXPECT_NEAR(C[1], f.mu_line.covariance, 1e-15);
+  EXPECT_NEAR(C[6 * 4 + 5], -f.phi_line.covariance, 1e-15);  // a_φ = −slope
+  EXPECT_NEAR(C[6 * 5 + 5], f.rheology.a_phi_err * f.rheology.a_phi_err, 1e-15);
+  EXPECT_DOUBLE_EQ(C[6 * 0 + 4], 0.0);  // μ and φ fits independent
+  EXPECT_DOUBLE_EQ(C[6 * 2 + 2], 0.0);  // μ_2 unused by the linear form
+  // jop: the LM covariance in the (μ_c, μ_2, I_0) slots
+  std::vector<RheologyPoint> q;
+  for (double I : {0.005, 0.01, 0.02, 0.05, 0.1, 0.2, 0.3})
+    q.push_back({I, 0, 0.28 + (0.6 - 0.28) / (1 + 0.3 / I) + 0.001 * std::sin(40 * I), 0.002, 0.82 - 0.3 * I, 0.001,
+                 "r"});
+  const RheologyFit j = fit_rheology(q, laws::RheologyForm::jop);
+  const auto& D = j.rheology.covariance;
+  ASSERT_EQ(D.size(), 36u);
+  EXPECT_NEAR(std::sqrt(D[0]), j.rheology.mu_c_err, 1e-12);
+  EXPECT_NEAR(std::sqrt(D[6 * 2 + 2]), j.rheology.mu_2_err, 1e-12);
+  EXPECT_NEAR(std::sqrt(D[6 * 3 + 3]), j.rheology.I_0_err, 1e-12);
+  EXPECT_DOUBLE_EQ(D[7], 0.0);  // b unused by jop
+  EXPECT_NEAR(D[6 * 0 + 3], D[6 * 3 + 0], 1e-18);
+}
+
+namespace {
+std::vector<SmoothPoint> along(double (*f)(double), const std::vector<double>& x, double err,
+                               const std::vector<double>& noise = {}) {
+  std::vector<SmoothPoint> p;
+  for (std::size_t i = 0; i < x.size(); ++i)
+    p.push_back({x[i], 0.0, f(x[i]) + (noise.empty() ? 0.0 : noise[i]), err, "r" + std::to_string(i)});
+  return p;
+}
+double gfpF(double mu) { return 2.4 + 0.73 * std::exp(-(mu - 0.28) / 0.051); }
+double line(double mu) { return 1.0 + 2.0 * (mu - 0.3); }
+const std::vector<double> kNoise{0.013, -0.021, 0.008, 0.017, -0.011, -0.004, 0.019, -0.015};
+}  // namespace
+
+TEST(SmoothFit, RecoversTheExponentialAndChoosesItByLeaveOneOut) {
+  const auto p = along(gfpF, {0.28, 0.30, 0.32, 0.35, 0.38, 0.42, 0.46, 0.50}, 0.02);
+  const SmoothChoice c = fit_smooth(p, 0.28, "F", 4.0);
+  ASSERT_EQ(c.fits.size(), 3u);
+  ASSERT_GE(c.chosen, 0);
+  const laws::SmoothFit& f = c.fits[c.chosen];
+  EXPECT_EQ(f.form, laws::SmoothForm::gfp_exp);
+  EXPECT_TRUE(f.chosen);
+  EXPECT_NEAR(f.params[0], 2.4, 1e-6);
+  EXPECT_NEAR(f.params[1], 0.73, 1e-6);
+  EXPECT_NEAR(f.params[2], 0.051, 1e-7);
+  EXPECT_EQ(f.dof, 5);
+  EXPECT_DOUBLE_EQ(f.birge, 1.0);
+  EXPECT_NEAR(f.x_min, 0.28, 1e-15);
+  EXPECT_NEAR(f.x_max, 0.50, 1e-15);
+  for (const auto& g : c.fits) EXPECT_LE(f.loo, g.loo);
+  // the errors: σ = 0.02 on 8 points → the level F∞ to about 0.02/√(8/3)
+  EXPECT_GT(std::sqrt(f.covariance[0]), 0.003);
+  EXPECT_LT(std::sqrt(f.covariance[0]), 0.05);
+  // delta method at a point: between the smallest parameter error and the point error
+  const double s = smooth_stderr(f, 0.4);
+  EXPECT_GT(s, 0.0);
+  EXPECT_LT(s, 0.02);
+}
+
+TEST(SmoothFit, LinearFormEqualsTheLineFit) {
+  // same points, x_ref = 0: p0, p1 and their covariance are those of fit_line (Birge included)
+  const std::vector<double> x{0.30, 0.33, 0.36, 0.40, 0.45, 0.50};
+  auto p = along(line, x, 0.01, kNoise);
+  std::vector<double> y, sy, sx;
+  for (auto& q : p) q.x_err = 0.004, y.push_back(q.y), sy.push_back(q.y_err), sx.push_back(q.x_err);
+  const LineFit l = fit_line(x, y, sy, sx);
+  laws::SmoothFit f;
+  std::string why;
+  ASSERT_TRUE(fit_smooth_form(p, laws::SmoothForm::linear, 0.0, f, why)) << why;
+  EXPECT_NEAR(f.params[0], l.intercept, 1e-9);
+  EXPECT_NEAR(f.params[1], l.slope, 1e-9);
+  EXPECT_NEAR(f.chi2, l.chi2, 1e-8 * l.chi2);
+  EXPECT_NEAR(f.birge, l.birge, 1e-8);
+  EXPECT_NEAR(std::sqrt(f.covariance[3]), l.slope_err, 1e-8 * l.slope_err);
+  EXPECT_NEAR(f.covariance[1], l.covariance, 1e-8 * std::fabs(l.covariance));
+  // delta method: var = C00 + 2 x C01 + x² C11
+  const double xx = 0.42, var = f.covariance[0] + 2 * xx * f.covariance[1] + xx * xx * f.covariance[3];
+  EXPECT_NEAR(smooth_stderr(f, xx), std::sqrt(var), 1e-12);
+  EXPECT_NEAR(smooth_value(f, xx), l.intercept + l.slope * xx, 1e-9);
+}
+
+TEST(SmoothFit, StraightDataChooseTheLine) {
+  const auto p = along(line, {0.30, 0.32, 0.34, 0.36, 0.38, 0.40, 0.42, 0.44}, 0.02, kNoise);
+  const SmoothChoice c = fit_smooth(p, 0.28, "G", 4.0);
+  ASSERT_GE(c.chosen, 0);
+  EXPECT_EQ(c.fits[c.chosen].form, laws::SmoothForm::linear);
+  for (const auto& g : c.fits) EXPECT_LE(c.fits[c.chosen].loo, g.loo);
+}
+
+TEST(SmoothFit, TooFewPointsFallBackToFewerParameters) {
+  // 4 points: only the line (2 parameters, needs > 3)
+  const SmoothChoice c = fit_smooth(along(gfpF, {0.30, 0.34, 0.38, 0.42}, 0.02), 0.28, "F", 4.0);
+  ASSERT_EQ(c.fits.size(), 1u);
+  EXPECT_EQ(c.fits[0].form, laws::SmoothForm::linear);
+  EXPECT_EQ(c.chosen, 0);
+  EXPECT_EQ(c.notes.size(), 2u);
+  // 3 points: no form
+  const SmoothChoice d = fit_smooth(along(gfpF, {0.30, 0.34, 0.38}, 0.02), 0.28, "F", 2.0);
+  EXPECT_TRUE(d.fits.empty());
+  EXPECT_EQ(d.chosen, -1);
+  ASSERT_EQ(d.notes.size(), 3u);
+  EXPECT_NE(d.notes[1].find("3 point(s), a linear fit needs > parameters + 1 = 3"), std::string::npos) << d.notes[1];
+  // bad points are named
+  auto bad = along(gfpF, {0.30, 0.34, 0.38, 0.42}, 0.02);
+  bad[2].y_err = 0;
+  try {
+    fit_smooth(bad, 0.28, "F", 4.0);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("run r2"), std::string::npos) << e.what();
+  }
+}
+
+TEST(SmoothFit, BirgeScalesTheCovarianceWhenTheScatterExceedsTheErrors) {
+  auto p = along(line, {0.30, 0.33, 0.36, 0.40, 0.45, 0.50}, 0.01, kNoise);
+  laws::SmoothFit a, b;
+  std::string why;
+  ASSERT_TRUE(fit_smooth_form(p, laws::SmoothForm::linear, 0.3, a, why));
+  for (auto& q : p) q.y_err = 0.001;  // the same scatter with errors 10× smaller
+  ASSERT_TRUE(fit_smooth_form(p, laws::SmoothForm::linear, 0.3, b, why));
+  EXPECT_GT(b.birge, 1.0);
+  EXPECT_NEAR(b.chi2, 100 * a.chi2, 1e-9 * b.chi2);
+  // unscaled covariance ∝ σ²: b's is a's unscaled / 100, then × χ²_b/dof
+  const double unscaled_a = a.covariance[0] / std::max(1.0, a.chi2 / a.dof);
+  EXPECT_NEAR(b.covariance[0], unscaled_a / 100 * (b.chi2 / b.dof), 1e-9 * b.covariance[0]);
 }

@@ -33,7 +33,7 @@ experiment = "segregation"
 [sweep.set]
 cell.gravity = [0.0, -7.5]
 [sweep.vary]
-intruder.z0 = [0.45, 0.5, 0.6, 0.7]
+intruder.z0 = [0.45, 0.5, 0.55, 0.6, 0.65, 0.7]
 
 [[sweep]]
 name = "G"
@@ -41,7 +41,7 @@ experiment = "segregation"
 [sweep.set]
 cell.gravity = [5.0, 0.0]
 [sweep.vary]
-intruder.z0 = [0.45, 0.5, 0.6, 0.7]
+intruder.z0 = [0.45, 0.5, 0.55, 0.6, 0.65, 0.7]
 
 [[sweep]]
 name = "ratio"
@@ -151,53 +151,66 @@ TEST(Calibrate, RecoversTheFakeLaws) {
   EXPECT_NEAR(res.laws.rheology.a_phi, 0.35, 1e-8);
   EXPECT_GT(res.laws.rheology.mu_c_err, 0);
   EXPECT_FALSE(res.laws.provisional) << res.laws.provisional_parts;
-  // F at R = 4: each node is the weighted mean of F4(μ_i) over its runs
+  // F at R = 4: the smooth fit of the six points (exact data of the gfp_exp form) sampled
+  // on a uniform grid over the points' mu range, nothing beyond
   ASSERT_TRUE(res.laws.F && res.laws.G && res.laws.drag && res.laws.diffusivity);
+  EXPECT_TRUE(res.laws.exact_unit_ratio);
   const auto& F = *res.laws.F;
   const double mu_b = 0.27 + 1.2 * I_of(2.5);  // fake bulk μ at P0 = 1600, V = 2.5
-  ASSERT_EQ(F.ratios().size(), 3u);            // R = 2, 4, 6
-  const std::size_t nx = F.x().size(), row4 = 1;
-  int checked = 0;
-  for (double z0 : {0.45, 0.5, 0.6, 0.7}) {
-    const double mu = mu_b + 0.3 * (z0 - 0.5);
-    if (mu < 0.28) continue;  // below the first bin edge: not in the table
-    std::size_t i = 0;
-    while (i + 1 < nx && std::fabs(F.x()[i] - mu) > 0.01 + 1e-12) ++i;
-    ASSERT_LE(std::fabs(F.x()[i] - mu), 0.01 + 1e-12);
-    if (F.counts()[row4 * nx + i] != 1) continue;  // one run per node: the node is that run's value
-    EXPECT_NEAR(F.values()[row4 * nx + i], F4(mu), 1e-6 * F4(mu));
-    EXPECT_NEAR(F.stderrs()[row4 * nx + i], 0.02 * F4(mu), 1e-3 * F4(mu));  // 2 % of F_seg
-    ++checked;
+  ASSERT_EQ(F.ratios().size(), 1u);            // R = 2 and 6 have one point each: binned nodes only
+  EXPECT_DOUBLE_EQ(F.ratios()[0], 4.0);
+  EXPECT_NEAR(F.x_min(), mu_b + 0.3 * (0.45 - 0.5), 1e-9);
+  EXPECT_NEAR(F.x_max(), mu_b + 0.3 * (0.7 - 0.5), 1e-9);
+  EXPECT_TRUE(F.uniform_x());
+  EXPECT_LE(F.x()[1] - F.x()[0], 0.005 + 1e-12);
+  for (std::size_t i = 0; i < F.x().size(); ++i) {
+    EXPECT_NEAR(F.values()[i], F4(F.x()[i]), 1e-5 * F4(F.x()[i])) << F.x()[i];
+    EXPECT_TRUE(F.stderrs()[i] > 0 && F.stderrs()[i] < 0.05 * F4(F.x()[i])) << F.stderrs()[i];
+    EXPECT_EQ(F.counts()[i], 6);
   }
-  EXPECT_GE(checked, 3);
   const auto& G = *res.laws.G;
   ASSERT_EQ(G.ratios().size(), 1u);
-  int checked_g = 0;
-  for (double z0 : {0.5, 0.6, 0.7}) {  // one run per node: the node is that run's G (< 0: sinks)
-    const double mu = mu_b + 0.3 * (z0 - 0.5);
-    for (std::size_t i = 0; i < G.x().size(); ++i)
-      if (std::fabs(G.x()[i] - mu) <= 0.01 + 1e-12 && G.counts()[i] == 1) {
-        EXPECT_NEAR(G.values()[i], G4(mu), 1e-6 * std::fabs(G4(mu)));
-        ++checked_g;
-      }
+  for (std::size_t i = 0; i < G.x().size(); ++i) EXPECT_NEAR(G.values()[i], G4(G.x()[i]), 1e-5 * std::fabs(G4(G.x()[i])));
+  // the fits: every form of F and G at R = 4, gfp_exp chosen (exact data), p2 = the fake's decay length
+  int chosen = 0;
+  for (const auto& f : res.laws.fits) {
+    EXPECT_DOUBLE_EQ(f.ratio, 4.0);
+    if (!f.chosen) continue;
+    ++chosen;
+    EXPECT_EQ(f.form, segflux::laws::SmoothForm::gfp_exp) << f.table;
+    EXPECT_NEAR(f.params[2], f.table == "F" ? 0.051 : 0.076, 1e-5) << f.table;
+    EXPECT_NEAR(f.x_ref, res.laws.rheology.mu_c, 1e-12);
   }
-  EXPECT_GE(checked_g, 2);
-  // R = 2 and 6 rows: the fake's s(R) = 0.5 + R/8 relative to R = 4 at the measured node
-  const double mu6 = mu_b + 0.3 * 0.1;
-  EXPECT_NEAR(F(mu6, 6.0, segflux::laws::OutOfRange::clamp) / F(mu6, 4.0, segflux::laws::OutOfRange::clamp),
-              (0.5 + 6.0 / 8) / 1.0, 1e-6);
+  EXPECT_EQ(chosen, 2);
+  // R = 2 and 6: binned nodes (LAWS.nodes.csv) with the fake's s(R) = 0.5 + R/8
+  int ratio_nodes = 0;
+  for (const auto& n : res.nodes)
+    if (n.table == "F" && n.ratio != 4.0) {
+      ++ratio_nodes;
+      EXPECT_FALSE(n.fitted);
+      const double mu6 = mu_b + 0.3 * 0.1;
+      EXPECT_NEAR(n.value, F4(mu6) * (0.5 + n.ratio / 8), 1e-6 * n.value);
+    }
+  EXPECT_EQ(ratio_nodes, 2);
+  // no seed groups: errors as the runs give them
+  EXPECT_DOUBLE_EQ(res.ensemble.at("vertical").r, 1.0);
+  EXPECT_EQ(res.ensemble.at("vertical").source, "none measured");
   // drag and diffusivity rows exist with errors
   for (double e : res.laws.drag->stderrs()) EXPECT_TRUE(std::isnan(e) || e > 0);
   EXPECT_EQ(res.laws.diffusivity->ratios().size(), 1u);
   // additivity: the fake is exactly additive; at the nodes' μ the prediction matches within the tables' error
-  ASSERT_EQ(res.additivity.size(), 4u + 4u + 2u + 2u);
+  ASSERT_EQ(res.additivity.size(), 6u + 6u + 2u + 2u);
   int incl = 0;
   for (const auto& a : res.additivity) {
+    if (a.ratio != 4.0) {  // R = 2, 6: one point each, no fit, no table row
+      EXPECT_EQ(a.status, "F not calibrated at R = " + std::string(a.ratio == 2.0 ? "2" : "6")) << a.run;
+      continue;
+    }
     EXPECT_TRUE(std::isfinite(a.F_th)) << a.run;
     if (a.kind == "inclined") {
       ++incl;
       EXPECT_NEAR(a.theta_deg, a.run.find("theta=30") != std::string::npos ? 30.0 : 60.0, 1e-9);
-      EXPECT_NEAR(a.F_th, a.F_seg, 0.1 * std::fabs(a.F_seg)) << a.run;  // PCHIP between nodes 0.02 apart
+      EXPECT_NEAR(a.F_th, a.F_seg, 1e-3 * std::fabs(a.F_seg)) << a.run;  // smooth fit of exact data, PCHIP at 0.005
     }
   }
   EXPECT_EQ(incl, 2);
@@ -210,12 +223,15 @@ TEST(Calibrate, RecoversTheFakeLaws) {
     EXPECT_NEAR(rb.laws.F->values()[j], F.values()[j], 1e-9 * std::fabs(F.values()[j])) << j;
   for (std::size_t j = 0; j < G.values().size(); ++j)
     EXPECT_NEAR(rb.laws.G->values()[j], G.values()[j], 1e-9 * std::fabs(G.values()[j])) << j;
+  for (const auto& p : rb.points)
+    if (p.role == "F" || p.role == "G") EXPECT_EQ(p.phi_used, "bulk");  // the fake gives no phi_local
   // outputs
   const fs::path lf = dir / "laws.h5";
   write_outputs(lf, res, recs);
   EXPECT_TRUE(fs::exists(lf));
   EXPECT_GE(lines(dir / "laws.runs.csv"), static_cast<int>(recs.size()) + 1);
-  EXPECT_EQ(lines(dir / "laws.additivity.csv"), 13);
+  EXPECT_EQ(lines(dir / "laws.additivity.csv"), 17);
+  EXPECT_EQ(lines(dir / "laws.nodes.csv"), static_cast<int>(res.nodes.size()) + 1);
   const segflux::laws::LawSet back = segflux::laws::read_law_file(lf.string());
   ASSERT_TRUE(back.F);
   EXPECT_EQ(back.F->values(), F.values());
