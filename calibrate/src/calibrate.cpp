@@ -54,6 +54,15 @@ RunRecord read_run(const fs::path& dir, const std::string& name, const std::stri
   r.name = name.empty() ? dir.filename().string() : name;
   r.sweep = sweep;
   r.summary = dem::read_summary(file.string());
+  if (const fs::path spec = dir / "experiment.toml"; fs::exists(spec)) {
+    try {
+      r.spec = toml::parse_file(spec.string());
+    } catch (const toml::parse_error& e) {
+      std::ostringstream os;
+      os << spec.string() << ":" << e.source().begin.line << ": " << e.description();
+      throw std::runtime_error(os.str());
+    }
+  }
   const toml::table& cfg = r.flow().config;
   if (const toml::array* g = cfg.at_path("cell.gravity").as_array(); g && g->size() == 2) {
     r.gx = number(g->get(0)).value_or(0.0);
@@ -126,7 +135,7 @@ CalibrationResult calibrate_runs(const std::vector<RunRecord>& runs, const FitOp
         p.run = i, p.intruder = index, p.kind = k, p.ratio = r.ratio;
         p.mu = m.mu, p.mu_err = m.mu_err, p.I = m.I, p.I_err = m.I_err, p.z_over_h = m.z_mean_over_h;
         p.dPdz = m.dPdz, p.dPdz_err = m.dPdz_err, p.dtaudz = m.dtaudz, p.dtaudz_err = m.dtaudz_err;
-        p.group = ensemble_key(r.flow().config, std::max(index, 0));
+        p.group = ensemble_key(r.spec.empty() ? r.flow().config : r.spec, std::max(index, 0));
         const double e1 = m.F_seg_spring_err, e2 = m.F_seg_contact_err;
         switch (fit.estimator) {
           case Estimator::spring: p.F_seg = m.F_seg_spring, p.F_seg_err = e1; break;

@@ -114,6 +114,48 @@ def fit_report(laws):
         return tomllib.load(f)
 
 
+def nodes(laws):
+    """LAWS.nodes.csv: the binned F and G nodes (ensemble errors), [] when absent."""
+    p = sibling(laws, "nodes.csv")
+    return read_csv(p) if os.path.exists(p) else []
+
+
+def smooth_fits(laws, table=None, ratio=None):
+    """The smooth fits of LAWS.fit.toml ([[smooth_fits]]), optionally of one table and ratio."""
+    out = fit_report(laws).get("smooth_fits", [])
+    if table is not None:
+        out = [f for f in out if f["table"] == table]
+    if ratio is not None:
+        out = [f for f in out if abs(f["ratio"] - ratio) < 1e-6 * ratio]
+    return out
+
+
+def smooth_eval(f, x):
+    """(y, stderr) of a smooth fit at x, stderr by the delta method from its covariance."""
+    p, u = f["params"], x - f["x_ref"]
+    if f["form"] == "gfp_exp":
+        e = math.exp(-u / p[2])
+        y, g = p[0] + p[1] * e, [1.0, e, p[1] * e * u / p[2] ** 2]
+    elif f["form"] == "linear":
+        y, g = p[0] + p[1] * u, [1.0, u]
+    else:
+        y, g = p[0] + p[1] * u + p[2] * u * u, [1.0, u, u * u]
+    n, C = len(g), f["covariance"]
+    v = sum(g[i] * C[i * n + j] * g[j] for i in range(n) for j in range(n))
+    return y, math.sqrt(max(v, 0.0))
+
+
+def phi_of_mu(r, mu):
+    """phi(I(mu)) of the law file's rheology (mu <= mu_c: phi_c)."""
+    if mu <= r["mu_c"]:
+        I = 0.0
+    elif r["form"] == "linear":
+        I = (mu - r["mu_c"]) / r["b"]
+    else:
+        I = r["I_0"] * (mu - r["mu_c"]) / (r["mu_2"] - mu)
+    return r["phi_c"] - r["a_phi"] * I
+
+
 def save(fig, path):
     fig.tight_layout()
     fig.savefig(path, dpi=120)

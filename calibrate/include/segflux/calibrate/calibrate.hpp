@@ -23,6 +23,8 @@
 #include <string>
 #include <vector>
 
+#include <toml++/toml.h>
+
 #include "segflux/calibrate/campaign.hpp"
 #include "segflux/calibrate/fits.hpp"
 #include "segflux/calibrate/smooth_fit.hpp"
@@ -46,6 +48,10 @@ struct RunRecord {
   double d = 1.5e-3;       ///< mean diameter [m]
   double rho = 2500;       ///< grain density [kg/m³]
   double P0 = NAN, V = NAN;
+  /// RUN_DIR/experiment.toml, the table the campaign gave the DEM (empty when absent):
+  /// seed ensembles are grouped by it (the [config] also records the DEM's defaults,
+  /// which change with its version), else by the summary's [config]
+  toml::table spec;
   const dem::FlowSummary& flow() const { return dem::flow(summary); }
   std::string experiment() const { return std::string(dem::experiment_name(summary)); }
   /// The kind's summary, or null for a run of another kind.
