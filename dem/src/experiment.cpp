@@ -578,7 +578,7 @@ void Driver::load(const std::filesystem::path& path) {
 
 // --------------------------------------------------------------- outputs ---
 Summary Driver::finish() const {
-  Summary s = summarise(RunFacts{c, sys, d, rc, m_c, bulk_ids, spin, trap, wall_s}, meas);
+  Summary s = summarise(RunFacts{c, sys, d, rc, m_c, bulk_ids, spin, trap, wall_s, opt.progress}, meas);
   flow(s).config = config_table(c, opt.threads);
   return s;
 }

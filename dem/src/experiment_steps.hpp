@@ -111,6 +111,7 @@ struct RunFacts {
   const SpinUp& spin;
   const TrapCentre& trap;
   double wall_s;
+  bool progress = true;  ///< warnings on stderr
 };
 
 /// The summary of a finished measurement.

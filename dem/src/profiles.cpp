@@ -4,7 +4,11 @@
 #include "segflux/common/binary.hpp"
 #include "segflux/dem/geometry.hpp"
 
+#include <Eigen/Dense>
+
 #include <algorithm>
+#include <array>
+#include <utility>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -116,6 +120,10 @@ void SlabAverager::reset_snapshot() {
 }
 
 void SlabAverager::add(const ParticleView& p, const ContactView& c, const Exclusion& ex) {
+  add(p, c, std::span<const Exclusion>(&ex, 1));
+}
+
+void SlabAverager::add(const ParticleView& p, const ContactView& c, std::span<const Exclusion> exs) {
   const std::size_t N = p.x.size();
   auto check_len = [](const char* view, const char* name, std::size_t got, std::size_t want) {
     if (got != want)
@@ -133,10 +141,14 @@ void SlabAverager::add(const ParticleView& p, const ContactView& c, const Exclus
   check_len("ContactView", "fz", c.fz.size(), C);
   check_len("ContactView", "bx", c.bx.size(), C);
   check_len("ContactView", "bz", c.bz.size(), C);
-  const bool has_ex = ex.radius > 0;
-  if (has_ex && !(ex.radius < 0.5 * Lx_))
-    throw std::invalid_argument("SlabAverager::add: exclusion radius " + num(ex.radius) +
-                                " must be < Lx/2 = " + num(0.5 * Lx_));
+  std::vector<Exclusion> ex;  // the disks with a radius
+  for (const Exclusion& e : exs) {
+    if (!(e.radius > 0)) continue;
+    if (!(e.radius < 0.5 * Lx_))
+      throw std::invalid_argument("SlabAverager::add: exclusion radius " + num(e.radius) +
+                                  " must be < Lx/2 = " + num(0.5 * Lx_));
+    ex.push_back(e);
+  }
   for (std::size_t q = 0; q < C; ++q)
     for (int idx : {c.i[q], c.j[q]})
       if (idx < 0 || static_cast<std::size_t>(idx) >= N)
@@ -148,25 +160,96 @@ void SlabAverager::add(const ParticleView& p, const ContactView& c, const Exclus
   auto slab_of = [&](double z) { return static_cast<long>(std::floor((z - z_lo_) / h_)); };
   auto edge = [&](long k) { return z_lo_ + static_cast<double>(k) * h_; };
 
-  // Exclusion disk: its area in each slab.
-  if (has_ex) {
-    const long k0 = std::max(0L, slab_of(ex.z - ex.radius)), k1 = std::min(kmax, slab_of(ex.z + ex.radius));
-    for (long k = k0; k <= k1; ++k)
-      area_ex_[static_cast<std::size_t>(k)] = disk_slab_area(ex.z, ex.radius, edge(k), edge(k + 1));
+  // Exclusion disks: their area in each slab (of their union where two overlap).
+  bool disjoint = true;
+  for (std::size_t a = 0; a < ex.size(); ++a)
+    for (std::size_t b = a + 1; b < ex.size(); ++b) {
+      const double dx = minimum_image(ex[a].x - ex[b].x, Lx_), dz = ex[a].z - ex[b].z;
+      const double rs = ex[a].radius + ex[b].radius;
+      if (dx * dx + dz * dz < rs * rs) disjoint = false;
+    }
+  if (disjoint) {
+    for (const Exclusion& e : ex) {
+      const long k0 = std::max(0L, slab_of(e.z - e.radius)), k1 = std::min(kmax, slab_of(e.z + e.radius));
+      for (long k = k0; k <= k1; ++k)
+        area_ex_[static_cast<std::size_t>(k)] += disk_slab_area(e.z, e.radius, edge(k), edge(k + 1));
+    }
+  } else {
+    // ∫ (length of the union of the chords at height z) dz over each slab, 64-point Gauss–Legendre
+    static const auto gl = [] {
+      std::array<std::pair<double, double>, 64> q{};  // (node in [-1, 1], weight)
+      const int n = 64;
+      for (int i = 0; i < n / 2; ++i) {
+        double x = std::cos(std::numbers::pi * (i + 0.75) / (n + 0.5)), dp = 0;
+        for (int it = 0; it < 100; ++it) {
+          double p0 = 1, p1 = x;
+          for (int k = 2; k <= n; ++k) {
+            const double p2 = ((2 * k - 1) * x * p1 - (k - 1) * p0) / k;
+            p0 = p1, p1 = p2;
+          }
+          dp = n * (x * p1 - p0) / (x * x - 1);
+          const double dx = p1 / dp;
+          x -= dx;
+          if (std::abs(dx) < 1e-15) break;
+        }
+        const double w = 2 / ((1 - x * x) * dp * dp);
+        q[static_cast<std::size_t>(i)] = {x, w};
+        q[static_cast<std::size_t>(n - 1 - i)] = {-x, w};
+      }
+      return q;
+    }();
+    std::vector<std::pair<double, double>> chords;
+    for (long k = 0; k <= kmax; ++k) {
+      const double a = edge(k), b = edge(k + 1);
+      bool touched = false;
+      for (const Exclusion& e : ex) touched |= e.z + e.radius > a && e.z - e.radius < b;
+      if (!touched) continue;
+      double sum = 0;
+      for (const auto& [node, w] : gl) {
+        const double zz = 0.5 * (a + b) + 0.5 * (b - a) * node;
+        chords.clear();
+        for (const Exclusion& e : ex) {
+          const double u = zz - e.z;
+          if (std::abs(u) >= e.radius) continue;
+          const double half = std::sqrt(e.radius * e.radius - u * u);
+          const double xc = e.x - Lx_ * std::floor(e.x / Lx_);
+          chords.push_back({xc - half, xc + half});  // may reach past [0, Lx): the union is over the period
+        }
+        // union length on the circle of length Lx: unwrap the pieces into [0, Lx)
+        std::vector<std::pair<double, double>> pieces;
+        for (auto [lo, hi] : chords) {
+          if (lo < 0) pieces.push_back({lo + Lx_, Lx_}), lo = 0;
+          if (hi > Lx_) pieces.push_back({0, hi - Lx_}), hi = Lx_;
+          pieces.push_back({lo, hi});
+        }
+        std::sort(pieces.begin(), pieces.end());
+        double len = 0, cur_lo = 0, cur_hi = -1;
+        for (const auto& [lo, hi] : pieces) {
+          if (lo > cur_hi) {
+            if (cur_hi > cur_lo) len += cur_hi - cur_lo;
+            cur_lo = lo, cur_hi = hi;
+          } else cur_hi = std::max(cur_hi, hi);
+        }
+        if (cur_hi > cur_lo) len += cur_hi - cur_lo;
+        sum += w * len;
+      }
+      area_ex_[static_cast<std::size_t>(k)] = 0.5 * (b - a) * sum;
+    }
   }
 
   // Particles: areas, masses, momenta and (shifted) second moments, split over slabs by area.
-  const double ex_r2 = ex.radius * ex.radius;
   for (std::size_t q = 0; q < N; ++q) {
     const double zq = p.z[q], rq = p.r[q];
     if (!std::isfinite(zq) || !std::isfinite(p.x[q]))
       throw std::invalid_argument("SlabAverager::add: particle " + std::to_string(q) + " at (x, z) = (" +
                                   num(p.x[q]) + ", " + num(zq) + ") is not finite");
-    if (has_ex) {
-      const double dx = minimum_image(p.x[q] - ex.x, Lx_);
-      const double dz = zq - ex.z;
-      if (dx * dx + dz * dz < ex_r2) continue;
+    bool excluded = false;
+    for (const Exclusion& e : ex) {
+      const double dx = minimum_image(p.x[q] - e.x, Lx_);
+      const double dz = zq - e.z;
+      if (dx * dx + dz * dz < e.radius * e.radius) excluded = true;
     }
+    if (excluded) continue;
     const double mq = p.m[q];
     auto deposit = [&](std::size_t k, double area, double w) {
       const double mw = mq * w;
@@ -339,6 +422,111 @@ LocalGradient local_gradient(std::span<const double> z, std::span<const double> 
   LocalGradient g{f.intercept, f.intercept_err, f.slope, f.slope_err};
   g.bins = static_cast<long>(xs.size());
   return g;
+}
+
+namespace {
+// The step heights of the model: z0 first, then the other intruders' heights inside the
+// window, a height closer than a bin to one already listed merged into it.
+std::vector<double> step_heights(double z0, std::span<const double> steps, const GradientWindow& w, double bin) {
+  std::vector<double> s{z0};
+  for (double h : steps) {
+    if (std::abs(h - z0) > w.fit_half_width) continue;
+    bool near = false;
+    for (double t : s) near |= std::abs(h - t) < bin;
+    if (!near) s.push_back(h);
+  }
+  return s;
+}
+double bin_of(std::span<const double> z) {
+  return z.size() >= 2 ? std::abs(z[1] - z[0]) : 0.0;
+}
+void check_steps(std::span<const double> z, std::span<const double> steps, std::span<const double> skip_half,
+                 const GradientWindow& w) {
+  if (steps.size() != skip_half.size())
+    throw std::invalid_argument("local_gradient_steps: " + std::to_string(steps.size()) + " step heights but " +
+                                std::to_string(skip_half.size()) + " skip half-widths");
+  if (!(w.fit_half_width > 0))
+    throw std::invalid_argument("local_gradient_steps: fit_half_width = " + num(w.fit_half_width) + " must be > 0");
+  (void)z;
+}
+}  // namespace
+
+std::vector<std::size_t> step_gradient_bins(std::span<const double> z, double z0, std::span<const double> steps,
+                                            std::span<const double> skip_half, const GradientWindow& w) {
+  check_steps(z, steps, skip_half, w);
+  std::vector<std::size_t> out;
+  for (std::size_t k = 0; k < z.size(); ++k) {
+    const double dz = z[k] - z0;
+    if (!std::isfinite(z[k]) || std::abs(dz) > w.fit_half_width) continue;
+    if (z[k] < w.z_wall_lo + w.skip_near_walls || z[k] > w.z_wall_hi - w.skip_near_walls) continue;
+    bool meets = false;
+    for (std::size_t j = 0; j < steps.size(); ++j) meets |= std::abs(z[k] - steps[j]) < skip_half[j];
+    if (!meets) out.push_back(k);
+  }
+  return out;
+}
+
+StepGradient local_gradient_steps(std::span<const double> z, std::span<const double> y,
+                                  std::span<const double> err, double z0, std::span<const double> steps,
+                                  std::span<const double> skip_half, const GradientWindow& w) {
+  if (y.size() != z.size() || (!err.empty() && err.size() != z.size()))
+    throw std::invalid_argument("local_gradient_steps: z, y, err have " + std::to_string(z.size()) + ", " +
+                                std::to_string(y.size()) + ", " + std::to_string(err.size()) +
+                                " entries (err may be empty)");
+  const bool weighted = !err.empty();
+  std::vector<std::size_t> use;
+  for (std::size_t k : step_gradient_bins(z, z0, steps, skip_half, w)) {
+    if (!std::isfinite(y[k])) continue;
+    if (weighted && (!std::isfinite(err[k]) || !(err[k] > 0))) continue;
+    use.push_back(k);
+  }
+  const std::vector<double> s = step_heights(z0, steps, w, bin_of(z));
+  const std::size_t np = 2 + s.size();
+  long below = 0, above = 0;
+  for (std::size_t k : use) (z[k] < z0 ? below : above) += 1;
+  if (below < 2 || above < 2 || use.size() <= np)
+    throw std::invalid_argument("local_gradient_steps: " + std::to_string(below) + " usable bins below and " +
+                                std::to_string(above) + " above z0 = " + num(z0) + " within " +
+                                num(w.fit_half_width) + " (skip_near_walls = " + num(w.skip_near_walls) +
+                                ", " + std::to_string(s.size()) + " steps); need 2 on each side and more than " +
+                                std::to_string(np) + " in all");
+  const auto n = static_cast<Eigen::Index>(use.size());
+  Eigen::MatrixXd A(n, static_cast<Eigen::Index>(np));
+  Eigen::VectorXd b(n);
+  for (Eigen::Index r = 0; r < n; ++r) {
+    const std::size_t k = use[static_cast<std::size_t>(r)];
+    const double wt = weighted ? 1 / err[k] : 1.0;
+    A(r, 0) = wt;
+    A(r, 1) = wt * (z[k] - z0);
+    for (std::size_t j = 0; j < s.size(); ++j) A(r, static_cast<Eigen::Index>(2 + j)) = z[k] > s[j] ? wt : 0.0;
+    b(r) = wt * y[k];
+  }
+  const Eigen::MatrixXd N = A.transpose() * A;
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(N);
+  const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(static_cast<Eigen::Index>(np), static_cast<Eigen::Index>(np));
+  Eigen::MatrixXd C = ldlt.solve(I);
+  const Eigen::VectorXd c = ldlt.solve(A.transpose() * b);
+  if (!c.allFinite() || !C.allFinite())
+    throw std::invalid_argument("local_gradient_steps: the fit at z0 = " + num(z0) + " is singular");
+  const double chi2 = (A * c - b).squaredNorm();
+  const double dof = static_cast<double>(n) - static_cast<double>(np);
+  const double scale = weighted ? std::max(1.0, chi2 / dof) : chi2 / dof;
+  C *= scale;
+  // value at z0: a + Σ_{s_j < z0} c_j + c_0 / 2 = g · c
+  Eigen::VectorXd g = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(np));
+  g(0) = 1;
+  g(2) = 0.5;
+  for (std::size_t j = 1; j < s.size(); ++j)
+    if (s[j] < z0) g(static_cast<Eigen::Index>(2 + j)) = 1;
+  StepGradient out;
+  out.value = g.dot(c);
+  out.value_err = std::sqrt(g.dot(C * g));
+  out.slope = c(1);
+  out.slope_err = std::sqrt(C(1, 1));
+  out.step = c(2);
+  out.step_err = std::sqrt(C(2, 2));
+  out.bins_below = below, out.bins_above = above;
+  return out;
 }
 
 }  // namespace segflux::dem

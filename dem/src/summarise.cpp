@@ -2,6 +2,8 @@
 // each kind's own (one summarise_kind overload per kind).
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <stdexcept>
 
 #include "experiment_steps.hpp"
 #include "segflux/dem/stats.hpp"
@@ -124,6 +126,57 @@ FlowValues summarise_flow(const RunFacts& run, const Measurement& m, FlowSummary
   return v;
 }
 
+// P, |τ|, their gradients, μ, I and the bath's φ at an intruder's mean height z̄ from the
+// slab profiles (local_gradient_steps: one slope, a step at every intruder in the window,
+// the bins meeting an intruder or near a wall skipped); φ over the same bins.
+struct LocalStress {
+  double P, P_err, tau, tau_err, dPdz, dPdz_err, dtaudz, dtaudz_err, phi, phi_err, mu, mu_err, I, I_err;
+};
+LocalStress stress_at(const RunFacts& run, const Measurement& m, const FlowValues& flow, const SlabProfile& pr,
+                      double zbar, const std::vector<double>& heights) {
+  const ExperimentConfig& c = run.c;
+  const double d = run.d, bin = m.prof->bin_width();
+  GradientWindow w;
+  w.fit_half_width = c.measure.fit_half_width_d * d;
+  w.z_wall_lo = m.prof_lo, w.z_wall_hi = m.prof_hi, w.skip_near_walls = c.measure.wall_skip_d * d;
+  const std::vector<double> skip(heights.size(), run.rc + 0.5 * bin);
+  std::vector<double> at(pr.tau.size());
+  for (std::size_t i = 0; i < at.size(); ++i) at[i] = std::fabs(pr.tau[i]);
+  StepGradient gP, gT;
+  std::vector<std::size_t> bins;
+  try {
+    gP = local_gradient_steps(pr.z, pr.P, pr.P_err, zbar, heights, skip, w);
+    gT = local_gradient_steps(pr.z, at, pr.tau_err, zbar, heights, skip, w);
+    bins = step_gradient_bins(pr.z, zbar, heights, skip, w);
+  } catch (const std::invalid_argument& e) {
+    // too close to a wall for two bins on each side: the plain line through the window
+    // (with the intruder's step in it), as summaries had it before the step fit
+    if (run.progress)
+      std::fprintf(stderr, "segflux dem: warning: %s; the stresses at the intruder come from a plain linear fit\n",
+                   e.what());
+    const LocalGradient lP = local_gradient(pr.z, pr.P, pr.P_err, zbar, w);
+    const LocalGradient lT = local_gradient(pr.z, at, pr.tau_err, zbar, w);
+    gP = StepGradient{lP.value, lP.value_err, lP.slope, lP.slope_err, NAN, NAN, 0, 0};
+    gT = StepGradient{lT.value, lT.value_err, lT.slope, lT.slope_err, NAN, NAN, 0, 0};
+    for (std::size_t k = 0; k < pr.z.size(); ++k)
+      if (std::fabs(pr.z[k] - zbar) <= w.fit_half_width && pr.z[k] >= w.z_wall_lo + w.skip_near_walls &&
+          pr.z[k] <= w.z_wall_hi - w.skip_near_walls)
+        bins.push_back(k);
+  }
+  LocalStress o{};
+  o.P = gP.value, o.P_err = gP.value_err, o.tau = gT.value, o.tau_err = gT.value_err;
+  o.dPdz = gP.slope, o.dPdz_err = gP.slope_err, o.dtaudz = gT.slope, o.dtaudz_err = gT.slope_err;
+  double phi = 0, phie = 0;
+  for (std::size_t k : bins) phi += pr.phi[k], phie += pr.phi_err[k];
+  o.phi = bins.empty() ? NAN : phi / static_cast<double>(bins.size());
+  o.phi_err = bins.empty() ? NAN : phie / static_cast<double>(bins.size());  // bins taken as fully correlated
+  o.mu = o.tau / o.P;
+  o.mu_err = o.mu * std::hypot(o.tau_err / o.tau, o.P_err / o.P);
+  const Stat Il = flow.inertial(o.P, o.P_err);
+  o.I = Il.mean, o.I_err = Il.err;
+  return o;
+}
+
 void summarise_kind(const RunFacts&, const Measurement&, const FlowValues&, const RheologyConfig&,
                     RheologySummary&) {}
 
@@ -164,23 +217,14 @@ void summarise_kind(const RunFacts& run, const Measurement& m, const FlowValues&
   s.weight = -laws::intruder_weight_z(c.cell.rho, 2 * rc, gz);  // m_c g_z of the paper (> 0 for g downward)
   s.m_c = run.m_c;
   s.dc = 2 * rc;
-  // stresses at z̄ measured away from the intruder
+  // stresses at z̄ measured away from the intruder, without its contact-force step
   const SlabProfile pr = m.prof->result();
-  GradientWindow w;
-  w.fit_half_width = c.measure.fit_half_width_d * d;
-  w.z_wall_lo = m.prof_lo, w.z_wall_hi = m.prof_hi, w.skip_near_walls = c.measure.wall_skip_d * d;
-  std::vector<double> at(pr.tau.size());
-  for (std::size_t i = 0; i < at.size(); ++i) at[i] = std::fabs(pr.tau[i]);
-  const LocalGradient gP = local_gradient(pr.z, pr.P, pr.P_err, zm.mean, w);
-  const LocalGradient gT = local_gradient(pr.z, at, pr.tau_err, zm.mean, w);
-  s.P = gP.value, s.P_err = gP.value_err;
-  s.tau = gT.value, s.tau_err = gT.value_err;
-  s.dPdz = gP.slope, s.dPdz_err = gP.slope_err;
-  s.dtaudz = gT.slope, s.dtaudz_err = gT.slope_err;
-  const double mu = gT.value / gP.value;
-  s.mu = mu, s.mu_err = mu * std::hypot(gT.value_err / gT.value, gP.value_err / gP.value);
-  const Stat Il = flow.inertial(gP.value, gP.value_err);
-  s.I = Il.mean, s.I_err = Il.err;
+  const std::vector<double> heights{zm.mean};
+  const LocalStress ls = stress_at(run, m, flow, pr, zm.mean, heights);
+  s.P = ls.P, s.P_err = ls.P_err, s.tau = ls.tau, s.tau_err = ls.tau_err;
+  s.dPdz = ls.dPdz, s.dPdz_err = ls.dPdz_err, s.dtaudz = ls.dtaudz, s.dtaudz_err = ls.dtaudz_err;
+  s.phi_local = ls.phi, s.phi_local_err = ls.phi_err;
+  s.mu = ls.mu, s.mu_err = ls.mu_err, s.I = ls.I, s.I_err = ls.I_err;
 }
 
 // ξ = F / ⟨v_z,intruder − v_z,bulk⟩ and C_d = ξ γ̇ / (μ P) with μ, P at the top wall.

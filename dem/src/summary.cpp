@@ -52,6 +52,7 @@ void segregation_fields(S& s, F&& f) {
   f("P", s.P, opt), f("P_err", s.P_err, opt), f("tau", s.tau, opt), f("tau_err", s.tau_err, opt);
   f("dPdz", s.dPdz, req), f("dPdz_err", s.dPdz_err, opt);
   f("dtaudz", s.dtaudz, req), f("dtaudz_err", s.dtaudz_err, opt);
+  f("phi_local", s.phi_local, opt), f("phi_local_err", s.phi_local_err, opt);
 }
 
 template <class S, class F>

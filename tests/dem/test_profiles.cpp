@@ -502,3 +502,106 @@ TEST(LocalGradient, WindowSkipsTheIntruderAndTheWalls) {
   EXPECT_GT(std::abs(local_gradient(z, y, {}, 15.0, 3.0).value - (5.0 - 0.25 * 15.0)), 1.0);
   EXPECT_THROW(local_gradient(z, y, {}, 15.0, 0.4), std::invalid_argument);  // no bin in the window
 }
+
+// The intruder's contact-force step: a line with a step of 16 at z0 (and a second intruder's
+// step of −9 at z0 + 4.5). The plain fit tilts through the steps; local_gradient_steps
+// recovers the slope, the step and the mean of the two one-sided values at z0 exactly, and
+// skips the bins that meet an intruder.
+TEST(LocalGradient, StepFitRemovesTheIntrudersStep) {
+  std::vector<double> z, y;
+  const double z0 = 15.2, z1 = z0 + 4.5, a = 100.0, b = -2.0, c0 = 16.0, c1 = -9.0;
+  for (int k = 0; k < 40; ++k) {
+    const double zk = k + 0.5;
+    z.push_back(zk);
+    y.push_back(a + b * (zk - z0) + (zk > z0 ? c0 : 0.0) + (zk > z1 ? c1 : 0.0) +
+                (std::abs(zk - z0) < 2 || std::abs(zk - z1) < 2 ? 1e3 : 0.0));  // the disks' own bins
+  }
+  GradientWindow w;
+  w.fit_half_width = 8.0;
+  w.z_wall_lo = 0, w.z_wall_hi = 40, w.skip_near_walls = 3;
+  const std::vector<double> heights{z0, z1}, skip{2.0, 2.0};
+  const StepGradient g = local_gradient_steps(z, y, {}, z0, heights, skip, w);
+  EXPECT_NEAR(g.slope, b, 1e-10);
+  EXPECT_NEAR(g.step, c0, 1e-9);
+  EXPECT_NEAR(g.value, a + 0.5 * c0, 1e-9);
+  EXPECT_GE(g.bins_below, 2);
+  EXPECT_GE(g.bins_above, 2);
+  // the bins used never meet an intruder and lie in the window
+  for (std::size_t k : step_gradient_bins(z, z0, heights, skip, w)) {
+    EXPECT_GE(std::abs(z[k] - z0), 2.0);
+    EXPECT_GE(std::abs(z[k] - z1), 2.0);
+    EXPECT_LE(std::abs(z[k] - z0), 8.0);
+  }
+  // weighted with noise: the errors describe the scatter (300 realisations, std known to 4 %)
+  std::mt19937_64 gen(5);
+  std::normal_distribution<double> noise(0.0, 0.5);
+  double ss = 0, sss = 0, es = 0, sv = 0, svv = 0, ev = 0;
+  const int R = 300;
+  for (int rep = 0; rep < R; ++rep) {
+    std::vector<double> yn(y), e(y.size(), 0.5);
+    for (double& v : yn) v += noise(gen);
+    const StepGradient h = local_gradient_steps(z, yn, e, z0, heights, skip, w);
+    ss += h.slope, sss += h.slope * h.slope, es += h.slope_err * h.slope_err;
+    sv += h.value, svv += h.value * h.value, ev += h.value_err * h.value_err;
+  }
+  const double sds = std::sqrt(sss / R - (ss / R) * (ss / R)), sdv = std::sqrt(svv / R - (sv / R) * (sv / R));
+  EXPECT_NEAR(ss / R, b, 4 * sds / std::sqrt(R));
+  EXPECT_NEAR(sv / R, a + 0.5 * c0, 4 * sdv / std::sqrt(R));
+  EXPECT_NEAR(std::sqrt(es / R) / sds, 1.0, 0.15);  // errors scaled up only when χ²/dof > 1
+  EXPECT_NEAR(std::sqrt(ev / R) / sdv, 1.0, 0.15);
+  // the plain line through the same window (the intruders' bins skipped) tilts by the steps
+  GradientWindow wp = w;
+  wp.skip_near_z0 = 2.0;
+  EXPECT_GT(std::abs(local_gradient(z, y, {}, z0, wp).slope - b), 0.5);
+  // too close to a wall: fewer than 2 bins below
+  EXPECT_THROW(local_gradient_steps(z, y, {}, 5.2, std::vector<double>{5.2}, std::vector<double>{2.0}, w),
+               std::invalid_argument);
+  EXPECT_THROW(local_gradient_steps(z, y, {}, z0, heights, std::vector<double>{2.0}, w), std::invalid_argument);
+}
+
+// Several exclusion disks: disjoint ones remove the sum of their exact areas; overlapping
+// ones (and across the periodic boundary) the area of their union, by quadrature (checked
+// against a Monte Carlo estimate of the union); particles inside any disk are left out.
+TEST(SlabAverager, SeveralExclusionsRemoveTheirUnion) {
+  const double Lx = 20.0;
+  Particles p;
+  p.add(3.0, 5.5, 0, 0, 0.4, 1);   // inside the first disk
+  p.add(10.0, 5.5, 0, 0, 0.4, 1);  // outside all
+  p.add(19.6, 5.2, 0, 0, 0.4, 1);  // inside the second (through x = 0)
+  const std::vector<Exclusion> overlapping{{3.0, 5.0, 2.0}, {0.5, 5.0, 1.5}};  // 2.5 apart < 3.5
+  const std::vector<Exclusion> apart{{3.0, 5.0, 2.0}, {13.0, 6.0, 1.5}};
+  {
+    SlabAverager s(0.0, 10.0, 1.0, Lx, 1.0, 1.0);
+    s.add(p.view(), Contacts{}.view(), apart);
+    const SlabProfile r = s.result();
+    const double Ae = Lx - disk_slab_area(5.0, 2.0, 5, 6) - disk_slab_area(6.0, 1.5, 5, 6);
+    EXPECT_NEAR(r.phi[5], (disk_slab_area(5.5, 0.4, 5, 6) + disk_slab_area(5.2, 0.4, 5, 6)) / Ae, 1e-13);
+  }
+  SlabAverager s(0.0, 10.0, 1.0, Lx, 1.0, 1.0);
+  s.add(p.view(), Contacts{}.view(), overlapping);
+  const SlabProfile r = s.result();
+  // Monte Carlo area of the union in slab [4, 5)
+  std::mt19937_64 gen(11);
+  std::uniform_real_distribution<double> ux(0, Lx), uz(4, 5);
+  long in = 0;
+  const long M = 2000000;
+  for (long q = 0; q < M; ++q) {
+    const double x = ux(gen), zz = uz(gen);
+    bool hit = false;
+    for (const Exclusion& e : overlapping) {
+      const double dx = std::remainder(x - e.x, Lx), dz = zz - e.z;
+      hit |= dx * dx + dz * dz < e.radius * e.radius;
+    }
+    in += hit;
+  }
+  const double union_area = Lx * static_cast<double>(in) / M;  // ± 0.01
+  ASSERT_LT(union_area, disk_slab_area(5.0, 2.0, 4, 5) + disk_slab_area(5.0, 1.5, 4, 5) - 0.3);  // they do overlap
+  EXPECT_EQ(r.phi[4], 0.0);  // the disks at x = 3 and 19.6 are excluded, the one at 10 lies in bin 5
+  // the reference area is visible through phi of the one kept disk in bin 5: phi = a / (Lx − |U ∩ S|)
+  SlabAverager s2(0.0, 10.0, 1.0, Lx, 1.0, 1.0);
+  Particles one;
+  one.add(10.0, 4.5, 0, 0, 0.4, 1);
+  s2.add(one.view(), Contacts{}.view(), overlapping);
+  const double got_area = Lx - disk_slab_area(4.5, 0.4, 4, 5) / s2.result().phi[4];
+  EXPECT_NEAR(got_area, union_area, 0.03);
+}

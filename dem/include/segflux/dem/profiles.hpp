@@ -38,6 +38,10 @@
 //  * the contact stress is NOT affected: all contacts (including the
 //    intruder's) count, over the full slab area A_k;
 //  * ex.radius must be < Lx/2 (so E never covers a whole slab). radius 0: none.
+//  * several disks (one per intruder): a particle inside any is left out, and A'_k is
+//    the slab area outside their union (exact segment areas when the disks are
+//    disjoint, as they are for intruders held apart; a 64-point Gauss–Legendre
+//    integral of the union's chord length in each slab where two overlap).
 //
 // Time averages (result()): the mean over snapshots of the per-snapshot values
 // (a bin with no mass in a snapshot has no velocity in it; its vx, vz are
@@ -102,6 +106,8 @@ class SlabAverager {
   // length mismatch, a contact index out of range (names the contact and the index) or an
   // exclusion radius >= Lx/2.
   void add(const ParticleView& p, const ContactView& c, const Exclusion& ex = {});
+  /// The same with several excluded disks (radius 0 entries are ignored).
+  void add(const ParticleView& p, const ContactView& c, std::span<const Exclusion> ex);
   std::size_t snapshots() const { return nsnap_; }
   SlabProfile result() const;  // time averages; per-snapshot values are kept to block-average the errors
   // Added:
@@ -157,5 +163,31 @@ LocalGradient local_gradient(std::span<const double> z, std::span<const double> 
                              double z0, double fit_half_width);
 LocalGradient local_gradient(std::span<const double> z, std::span<const double> y, std::span<const double> err,
                              double z0, const GradientWindow& window);
+
+// P or |τ| at an intruder's mean height z0 without the intruders' own contact-force steps.
+// An intruder carries its trap force (or its weight along x) through its contacts, so the
+// contact stress steps by F/Lx across it (≈ 16 Pa for the trap force at R = 4, g = 7.5 in a
+// 40 d cell): a plain line fitted through the step tilts. The model
+//   y = a + b (z − z0) + Σ_j c_j [z > s_j]
+// has one common slope b and one step c_j at each intruder height s_j in the window (z0 is
+// one of them), fitted by weighted least squares (Eigen, full covariance) over the bins of
+// the window, skipping every bin that meets an intruder, |z − s_j| < skip_half[j] (its
+// radius plus half a bin), and the bins near the walls (skip_near_walls; the window's
+// skip_near_z0 is not used). value = the mean of the two one-sided values at z0,
+// a + Σ_{s_j < z0} c_j + c_0/2; step = c at z0. Errors: from the weights (the bins' block
+// errors), scaled up by √(χ²/dof) when the scatter about the model is larger than they say;
+// from the residuals when err is empty. Steps closer than a bin to z0 are z0's.
+struct StepGradient {
+  double value = 0, value_err = 0, slope = 0, slope_err = 0, step = 0, step_err = 0;
+  long bins_below = 0, bins_above = 0;
+};
+// Throws std::invalid_argument (naming z0 and the window) unless at least 2 usable bins lie
+// on each side of z0 and there are more bins than parameters.
+StepGradient local_gradient_steps(std::span<const double> z, std::span<const double> y,
+                                  std::span<const double> err, double z0, std::span<const double> steps,
+                                  std::span<const double> skip_half, const GradientWindow& window);
+// The bins local_gradient_steps uses (their indices): for averages over the same bins (φ).
+std::vector<std::size_t> step_gradient_bins(std::span<const double> z, double z0, std::span<const double> steps,
+                                            std::span<const double> skip_half, const GradientWindow& window);
 
 }  // namespace segflux::dem
