@@ -4,7 +4,8 @@
 //   F_seg = −(π d_c²/4) [F(μ, R) ∂P/∂z + G(μ, R) ∂|τ|/∂z]    [N, 2D unit depth; > 0 towards +z]
 // Prints F_seg, its pressure and shear terms and the F, G used. A term whose
 // gradient is exactly zero does not look up its table (so --dtaudz 0 works with
-// a law file without G).
+// a law file without G). F and G come from LawSet::F_at/G_at: with a law whose
+// exact_unit_ratio is set, R = 1 gives F = 1/φ(μ), G = 0 from its rheology.
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -44,16 +45,17 @@ void force(const ForceOptions& o) {
   check("--dtaudz", o.dtaudz, false, false);
   const laws::LawSet laws = o.laws.empty() ? laws::default_law_set() : laws::load_law_set(o.laws);
   const laws::OutOfRange policy = o.clamp ? laws::OutOfRange::clamp : laws::OutOfRange::error;
-  const double F = o.dpdz != 0.0 ? laws.require("F")(o.mu, o.ratio, policy) : 0.0;
-  const double G = o.dtaudz != 0.0 ? laws.require("G")(o.mu, o.ratio, policy) : 0.0;
+  const double F = o.dpdz != 0.0 ? laws.F_at(o.mu, o.ratio, policy) : 0.0;
+  const double G = o.dtaudz != 0.0 ? laws.G_at(o.mu, o.ratio, policy) : 0.0;
   const laws::SegregationForce f = laws::segregation_force(F, G, o.dc, o.dpdz, o.dtaudz);
   std::printf("segflux force: mu = %.6g, R = dc/d = %.6g, dc = %.6g m, dP/dz = %.6g Pa/m, d|tau|/dz = %.6g Pa/m\n",
               o.mu, o.ratio, o.dc, o.dpdz, o.dtaudz);
   std::printf("  laws: %s%s%s\n", laws.provenance.source.c_str(), laws.provisional ? " [PROVISIONAL]" : "",
               o.clamp ? " (out of range: clamp)" : "");
-  if (o.dpdz != 0.0) std::printf("  F(mu, R) = %.10g\n", F);
+  const bool exact = laws.exact_at(o.ratio);
+  if (o.dpdz != 0.0) std::printf("  F(mu, R) = %.10g%s\n", F, exact ? " (exact at R = 1: 1/phi(mu))" : "");
   else std::printf("  F(mu, R) not used (dP/dz = 0)\n");
-  if (o.dtaudz != 0.0) std::printf("  G(mu, R) = %.10g\n", G);
+  if (o.dtaudz != 0.0) std::printf("  G(mu, R) = %.10g%s\n", G, exact ? " (exact at R = 1)" : "");
   else std::printf("  G(mu, R) not used (d|tau|/dz = 0)\n");
   std::printf("  pressure term -(pi dc^2/4) F dP/dz     = %.10g N\n", f.pressure_term + 0.0);  // + 0.0: print 0, not -0
   std::printf("  shear term    -(pi dc^2/4) G d|tau|/dz = %.10g N\n", f.shear_term + 0.0);
@@ -71,7 +73,7 @@ void register_force(CLI::App& app) {
   sub->add_option("--dpdz", o->dpdz, "Pressure gradient dP/dz [Pa/m]")->required();
   sub->add_option("--dtaudz", o->dtaudz, "Gradient of the shear-stress modulus d|tau|/dz [Pa/m]")->required();
   sub->add_option("--laws", o->laws, "Law file (HDF5) or builtin:default | builtin:paper (GFP 2016 fits); default: builtin:default");
-  sub->add_flag("--clamp", o->clamp, "Evaluate outside the calibrated mu range at the nearest edge instead of failing");
+  sub->add_flag("--clamp", o->clamp, "Evaluate outside the calibrated mu range at the nearest edge instead of failing (never clamps the ratio)");
   sub->callback([o] { force(*o); });
 }
 

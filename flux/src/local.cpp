@@ -50,8 +50,9 @@ LocalFlux evaluate_local(const laws::LawSet& laws, const Grain& grain, const Loc
     return out;
   }
   const double R = grain.ratio();
-  out.F = s.dPdz != 0.0 ? laws.require("F")(s.mu, R, policy) : nan;
-  out.G = s.dabstau_dz != 0.0 ? laws.require("G")(s.mu, R, policy) : nan;
+  // F_at/G_at: the exact F(μ, 1) = 1/φ(μ), G(μ, 1) = 0 when the law has exact_unit_ratio
+  out.F = s.dPdz != 0.0 ? laws.F_at(s.mu, R, policy) : nan;
+  out.G = s.dabstau_dz != 0.0 ? laws.G_at(s.mu, R, policy) : nan;
   const laws::SegregationForce f = laws::segregation_force(s.dPdz != 0.0 ? out.F : 0.0,
                                                            s.dabstau_dz != 0.0 ? out.G : 0.0, grain.dc, s.dPdz,
                                                            s.dabstau_dz);

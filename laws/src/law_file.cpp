@@ -1,9 +1,15 @@
 // Law file: one LawSet in HDF5 (C++ API, H5Cpp.h).
 //
-// Schema, format_version 1 (also in README.md, "Law file"):
+// Schema, format_version 2 (also in README.md, "Law file"); the writer writes 2,
+// the reader reads 1 and 2:
 //   /                      attributes
 //     format               string  "segflux-laws"
-//     format_version       int     1
+//     format_version       int     2 (1: the same without the v2 fields below)
+//     exact_unit_ratio     int     v2: 1 when F(μ, 1) = 1/φ(μ), G(μ, 1) = 0 are part of
+//                                  the law (LawSet::F_at/G_at evaluate them from the
+//                                  rheology at R = 1), 0 when the tables' R = 1 rows (if
+//                                  any) are the law there. A v1 file reads as 0: its
+//                                  meaning is unchanged.
 //     provisional          int     1 while any part is not DEM-calibrated, else 0
 //     provisional_parts    string  which parts are provisional and why
 //     provenance_source    string  e.g. the campaign file, or "built-in: ..."
@@ -14,6 +20,10 @@
 //     form                 string  "linear" | "jop"
 //     mu_c b mu_2 I_0 phi_c a_phi                    double (rheology.hpp)
 //     mu_c_err b_err mu_2_err I_0_err phi_c_err a_phi_err   double, standard errors (0: unknown)
+//     covariance           dataset double [6][6], v2, optional: the parameters' full
+//                          covariance in the order mu_c, b, mu_2, I_0, phi_c, a_phi
+//                          (finite, symmetric, diagonal >= 0); absent: only the
+//                          standard errors are known, taken as independent
 //   /F /G /drag /diffusivity   one optional group per table (absent group = absent table)
 //     x                    double [nx]        μ for F, G; I for drag, diffusivity
 //     ratio                double [nr]        size ratios R = d_c/d of the rows
@@ -22,15 +32,41 @@
 //     count                int    [nr][nx]    number of DEM runs behind each node
 //     attributes: x_name (string, "mu" | "I"), ratio_interpolation (string,
 //     "none" | "log"), ratio_independent (int 0/1)
+//   /fits                  group, v2, optional (absent or empty: no smooth fits); one
+//                          subgroup per SmoothFit (smooth.hpp), named
+//                          <table>_R<ratio>_<form>, e.g. F_R4_gfp_exp, read back in
+//                          the order they were written (link creation order)
+//     attributes: table (string "F" | "G"), ratio (double), form (string "gfp_exp" |
+//     "linear" | "quadratic"), x_ref x_min x_max chi2 birge loo (double), dof points
+//     (int), chosen (int 0/1: the form the table's row was sampled from; at most one
+//     per table and ratio)
+//     params               double [np]        in the order of param_names
+//     covariance           double [np][np]    Birge-scaled, row-major
+//     param_names          string [np]        must equal smooth_param_names(form)
+//   Each fit is checked with SmoothFit::validate; (table, ratio, form) is unique.
+//
+// Which errors are independent (what an uncertainty propagation may assume):
+//   * the node standard errors of a table (stderr) are independent between nodes,
+//     between ratio rows and between tables: each node is a mean over its own runs;
+//   * the parameters of one fit are correlated through that fit's covariance; two
+//     fits (other table, ratio or form) share no covariance, and a table row sampled
+//     from a fit carries that fit's correlated error, not independent node errors;
+//   * the rheology's parameters are correlated through /rheology/covariance when
+//     present (else independent with the *_err standard errors), and independent of
+//     the tables and fits.
 // Writing goes to "<path>.tmp", which is renamed to <path> once complete, so a
 // reader never sees a half-written file. Every error names the file and the
 // group, dataset or attribute concerned.
 #include <H5Cpp.h>
 
+#include <charconv>
 #include <filesystem>
+#include <map>
 #include <mutex>
+#include <set>
 #include <stdexcept>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "segflux/laws/law_set.hpp"
@@ -39,7 +75,8 @@ namespace segflux::laws {
 namespace {
 
 constexpr const char* kFormat = "segflux-laws";
-constexpr int kFormatVersion = 1;
+constexpr int kFormatVersion = 2;     // written
+constexpr int kOldestFormatVersion = 1;  // still read
 const char* const kTableNames[] = {"F", "G", "drag", "diffusivity"};
 
 // The Debian HDF5 build is not thread-safe; serialise our calls into it.
@@ -58,6 +95,36 @@ const std::optional<Table>& table_slot(const LawSet& s, const std::string& name)
   return table_slot(const_cast<LawSet&>(s), name);
 }
 
+std::string shortest(double v) {  // shortest text that reads back as v
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
+}
+
+/// The group name of a fit under /fits, e.g. F_R4_gfp_exp.
+std::string fit_group_name(const SmoothFit& f) { return f.table + "_R" + shortest(f.ratio) + "_" + to_string(f.form); }
+
+// Across the fits: (table, ratio, form) unique, at most one chosen per (table, ratio).
+// `where` names each fit (e.g. "/fits/F_R4_gfp_exp"); throws std::invalid_argument.
+void check_fit_set(const std::vector<SmoothFit>& fits, const std::vector<std::string>& where) {
+  std::map<std::tuple<std::string, double, int>, std::size_t> seen;
+  std::map<std::pair<std::string, double>, std::size_t> chosen;
+  for (std::size_t i = 0; i < fits.size(); ++i) {
+    const SmoothFit& f = fits[i];
+    const auto key = std::make_tuple(f.table, f.ratio, static_cast<int>(f.form));
+    if (auto it = seen.find(key); it != seen.end())
+      throw std::invalid_argument(where[i] + ": a second " + to_string(f.form) + " fit of table " + f.table +
+                                  " at R = " + shortest(f.ratio) + " (the first is " + where[it->second] + ")");
+    seen.emplace(key, i);
+    if (!f.chosen) continue;
+    const auto ck = std::make_pair(f.table, f.ratio);
+    if (auto it = chosen.find(ck); it != chosen.end())
+      throw std::invalid_argument(where[i] + ": chosen = 1, but " + where[it->second] + " is already the chosen fit of " +
+                                  "table " + f.table + " at R = " + shortest(f.ratio) + " (at most one per table and ratio)");
+    chosen.emplace(ck, i);
+  }
+}
+
 // ---- writing ---------------------------------------------------------------
 
 void put_string(H5::H5Object& obj, const char* name, const std::string& v) {
@@ -72,6 +139,14 @@ void put_double(H5::H5Object& obj, const char* name, double v) {
 void put_int(H5::H5Object& obj, const char* name, int v) {
   H5::Attribute a = obj.createAttribute(name, H5::PredType::NATIVE_INT, H5::DataSpace(H5S_SCALAR));
   a.write(H5::PredType::NATIVE_INT, &v);
+}
+void put_strings(H5::Group& g, const char* name, const std::vector<std::string>& v) {
+  const H5::StrType st(H5::PredType::C_S1, H5T_VARIABLE);
+  const hsize_t n = v.size();
+  H5::DataSet ds = g.createDataSet(name, st, H5::DataSpace(1, &n));
+  std::vector<const char*> p;
+  for (const std::string& x : v) p.push_back(x.c_str());
+  ds.write(p.data(), st);
 }
 template <class T>
 void put_dataset(H5::Group& g, const char* name, const std::vector<T>& v, std::size_t nr, std::size_t nx,
@@ -88,6 +163,7 @@ void write_all(const std::string& file, const LawSet& s, std::string& where) {
   where = "root attributes";
   put_string(f, "format", kFormat);
   put_int(f, "format_version", kFormatVersion);
+  put_int(f, "exact_unit_ratio", s.exact_unit_ratio ? 1 : 0);
   put_int(f, "provisional", s.provisional ? 1 : 0);
   put_string(f, "provisional_parts", s.provisional_parts);
   put_string(f, "provenance_source", s.provenance.source);
@@ -104,6 +180,7 @@ void write_all(const std::string& file, const LawSet& s, std::string& where) {
       {"phi_c", h.phi_c},       {"a_phi", h.a_phi}, {"mu_c_err", h.mu_c_err}, {"b_err", h.b_err},
       {"mu_2_err", h.mu_2_err}, {"I_0_err", h.I_0_err}, {"phi_c_err", h.phi_c_err}, {"a_phi_err", h.a_phi_err}};
   for (const auto& [k, v] : params) put_double(r, k, v);
+  if (!h.covariance.empty()) put_dataset(r, "covariance", h.covariance, 6, 6, 2);
 
   for (const char* name : kTableNames) {
     const std::optional<Table>& t = table_slot(s, name);
@@ -119,6 +196,38 @@ void write_all(const std::string& file, const LawSet& s, std::string& where) {
     put_string(g, "x_name", t->x_name());
     put_string(g, "ratio_interpolation", to_string(t->ratio_interpolation()));
     put_int(g, "ratio_independent", t->ratio_independent() ? 1 : 0);
+  }
+  where = "/fits";
+  // link creation order tracked, so that the fits read back in the order written
+  const hid_t gcpl = H5Pcreate(H5P_GROUP_CREATE);
+  if (gcpl < 0 || H5Pset_link_creation_order(gcpl, H5P_CRT_ORDER_TRACKED | H5P_CRT_ORDER_INDEXED) < 0) {
+    if (gcpl >= 0) H5Pclose(gcpl);
+    throw std::runtime_error("cannot set the link creation order of /fits");
+  }
+  const hid_t gid = H5Gcreate2(f.getId(), "/fits", H5P_DEFAULT, gcpl, H5P_DEFAULT);
+  H5Pclose(gcpl);
+  if (gid < 0) throw std::runtime_error("cannot create the group /fits");
+  H5::Group fits(gid);
+  H5Gclose(gid);  // H5::Group(hid) took its own reference
+  for (const SmoothFit& ft : s.fits) {
+    where = "/fits/" + fit_group_name(ft);
+    H5::Group g = fits.createGroup(fit_group_name(ft));
+    put_string(g, "table", ft.table);
+    put_double(g, "ratio", ft.ratio);
+    put_string(g, "form", to_string(ft.form));
+    put_double(g, "x_ref", ft.x_ref);
+    put_double(g, "x_min", ft.x_min);
+    put_double(g, "x_max", ft.x_max);
+    put_double(g, "chi2", ft.chi2);
+    put_int(g, "dof", ft.dof);
+    put_double(g, "birge", ft.birge);
+    put_double(g, "loo", ft.loo);
+    put_int(g, "points", ft.points);
+    put_int(g, "chosen", ft.chosen ? 1 : 0);
+    const std::size_t np = ft.params.size();
+    put_dataset(g, "params", ft.params, np, np, 1);
+    put_dataset(g, "covariance", ft.covariance, np, np, 2);
+    put_strings(g, "param_names", smooth_param_names(ft.form));
   }
   where = "closing the file";
   f.close();
@@ -163,9 +272,10 @@ struct Reader {
   // returns its data.
   template <class T>
   std::vector<T> get_dataset(const H5::Group& g, const std::string& gname, const char* name,
-                             std::vector<hsize_t> expect) const {
+                             std::vector<hsize_t> expect, const char* dims_are = "ratio x x grid") const {
     const std::string where = gname + "/" + name;
     if (!g.nameExists(name)) fail(where, "missing dataset");
+    if (g.childObjType(name) != H5O_TYPE_DATASET) fail(where, "is not a dataset");
     H5::DataSet ds = g.openDataSet(name);
     const H5T_class_t cls = ds.getTypeClass();
     if (std::is_same_v<T, int> ? cls != H5T_INTEGER : (cls != H5T_FLOAT && cls != H5T_INTEGER))
@@ -182,13 +292,107 @@ struct Reader {
     if (expect.empty()) {  // 1D of any length
       if (rank != 1) fail(where, "has shape " + shape(dims) + ", expected a 1D array");
     } else if (dims != expect) {
-      fail(where, "has shape " + shape(dims) + ", expected " + shape(expect) + " (ratio x " + "x grid)");
+      fail(where, "has shape " + shape(dims) + ", expected " + shape(expect) + " (" + dims_are + ")");
     }
     std::vector<T> v(static_cast<std::size_t>(sp.getSimpleExtentNpoints()));
     ds.read(v.data(), std::is_same_v<T, int> ? H5::PredType::NATIVE_INT : H5::PredType::NATIVE_DOUBLE);
     return v;
   }
+  // A 1D dataset of n strings (variable or fixed length).
+  std::vector<std::string> get_strings(const H5::Group& g, const std::string& gname, const char* name,
+                                       std::size_t n) const {
+    const std::string where = gname + "/" + name;
+    if (!g.nameExists(name)) fail(where, "missing dataset");
+    if (g.childObjType(name) != H5O_TYPE_DATASET) fail(where, "is not a dataset");
+    H5::DataSet ds = g.openDataSet(name);
+    if (ds.getTypeClass() != H5T_STRING) fail(where, "is not a string dataset");
+    const H5::DataSpace sp = ds.getSpace();
+    if (sp.getSimpleExtentNdims() != 1 || static_cast<std::size_t>(sp.getSimpleExtentNpoints()) != n)
+      fail(where, "must be a 1D array of " + std::to_string(n) + " strings (one per parameter)");
+    const H5::StrType ft = ds.getStrType();
+    std::vector<std::string> out;
+    if (ft.isVariableStr()) {
+      const H5::StrType mt(H5::PredType::C_S1, H5T_VARIABLE);
+      std::vector<char*> buf(n, nullptr);
+      ds.read(buf.data(), mt);
+      for (char* c : buf) out.emplace_back(c ? c : "");
+      H5Dvlen_reclaim(mt.getId(), sp.getId(), H5P_DEFAULT, buf.data());
+    } else {
+      const std::size_t len = ft.getSize();
+      if (len == 0 || len > 4096) fail(where, "has strings of " + std::to_string(len) + " bytes (expected 1 to 4096)");
+      const H5::StrType mt(H5::PredType::C_S1, len);
+      std::vector<char> buf(n * len, '\0');
+      ds.read(buf.data(), mt);
+      for (std::size_t i = 0; i < n; ++i) {
+        const char* c = buf.data() + i * len;
+        std::size_t k = 0;
+        while (k < len && c[k] != '\0') ++k;
+        out.emplace_back(c, k);
+      }
+    }
+    return out;
+  }
 };
+
+// The names of the members of group g in link creation order when it is tracked
+// (files written by write_law_file), else in name order.
+std::vector<std::string> member_names(const H5::Group& g) {
+  H5_index_t index = H5_INDEX_NAME;
+  const hid_t gcpl = H5Gget_create_plist(g.getId());
+  if (gcpl >= 0) {
+    unsigned flags = 0;
+    if (H5Pget_link_creation_order(gcpl, &flags) >= 0 && (flags & H5P_CRT_ORDER_TRACKED)) index = H5_INDEX_CRT_ORDER;
+    H5Pclose(gcpl);
+  }
+  std::vector<std::string> names;
+  const hsize_t n = g.getNumObjs();
+  for (hsize_t i = 0; i < n; ++i) {
+    const ssize_t len = H5Lget_name_by_idx(g.getId(), ".", index, H5_ITER_INC, i, nullptr, 0, H5P_DEFAULT);
+    if (len < 0) throw H5::GroupIException("member_names", "H5Lget_name_by_idx failed");
+    std::string name(static_cast<std::size_t>(len) + 1, '\0');
+    H5Lget_name_by_idx(g.getId(), ".", index, H5_ITER_INC, i, name.data(), name.size(), H5P_DEFAULT);
+    name.resize(static_cast<std::size_t>(len));
+    names.push_back(name);
+  }
+  return names;
+}
+
+SmoothFit read_fit(const Reader& rd, const H5::Group& g, const std::string& gname) {
+  SmoothFit f;
+  f.table = rd.get_string(g, gname, "table");
+  f.ratio = rd.get_double(g, gname, "ratio");
+  try {
+    f.form = smooth_form_from_string(rd.get_string(g, gname, "form"));
+  } catch (const std::invalid_argument& e) {
+    rd.fail(gname + " attribute form", e.what());
+  }
+  f.x_ref = rd.get_double(g, gname, "x_ref");
+  f.x_min = rd.get_double(g, gname, "x_min");
+  f.x_max = rd.get_double(g, gname, "x_max");
+  f.chi2 = rd.get_double(g, gname, "chi2");
+  f.dof = rd.get_int(g, gname, "dof");
+  f.birge = rd.get_double(g, gname, "birge");
+  f.loo = rd.get_double(g, gname, "loo");
+  f.points = rd.get_int(g, gname, "points");
+  const int chosen = rd.get_int(g, gname, "chosen");
+  if (chosen != 0 && chosen != 1) rd.fail(gname + " attribute chosen", "is " + std::to_string(chosen) + ", expected 0 or 1");
+  f.chosen = chosen == 1;
+  const std::vector<std::string>& names = smooth_param_names(f.form);
+  const hsize_t np = names.size();
+  f.params = rd.get_dataset<double>(g, gname, "params", {np}, "one value per parameter of the form");
+  f.covariance = rd.get_dataset<double>(g, gname, "covariance", {np, np}, "parameters x parameters");
+  const std::vector<std::string> got = rd.get_strings(g, gname, "param_names", names.size());
+  for (std::size_t k = 0; k < names.size(); ++k)
+    if (got[k] != names[k])
+      rd.fail(gname + "/param_names", "[" + std::to_string(k) + "] = \"" + got[k] + "\", the form " +
+                                          to_string(f.form) + " has \"" + names[k] + "\" there");
+  try {
+    f.validate(gname);
+  } catch (const std::invalid_argument& e) {
+    throw std::runtime_error("law file " + rd.file + ": " + e.what());
+  }
+  return f;
+}
 
 LawSet read_all(const Reader& rd, const H5::H5File& f, std::string& where) {
   LawSet s;
@@ -197,9 +401,17 @@ LawSet read_all(const Reader& rd, const H5::H5File& f, std::string& where) {
   if (format != kFormat)
     rd.fail("attribute /format", "is \"" + format + "\", expected \"" + kFormat + "\" (not a segflux law file)");
   const int version = rd.get_int(f, "/", "format_version");
-  if (version != kFormatVersion)
-    rd.fail("attribute /format_version",
-            "is " + std::to_string(version) + ", this reader understands " + std::to_string(kFormatVersion));
+  if (version < kOldestFormatVersion || version > kFormatVersion)
+    rd.fail("attribute /format_version", "is " + std::to_string(version) + ", this reader understands " +
+                                             std::to_string(kOldestFormatVersion) + " to " + std::to_string(kFormatVersion));
+  // v1 has no exact constraints: its R = 1 rows (if any) are the law there, as they were
+  s.exact_unit_ratio = false;
+  if (version >= 2) {
+    const int exact = rd.get_int(f, "/", "exact_unit_ratio");
+    if (exact != 0 && exact != 1)
+      rd.fail("attribute /exact_unit_ratio", "is " + std::to_string(exact) + ", expected 0 or 1");
+    s.exact_unit_ratio = exact == 1;
+  }
   s.provisional = rd.get_int(f, "/", "provisional") != 0;
   s.provisional_parts = rd.get_string(f, "/", "provisional_parts");
   s.provenance.source = rd.get_string(f, "/", "provenance_source");
@@ -221,6 +433,9 @@ LawSet read_all(const Reader& rd, const H5::H5File& f, std::string& where) {
       {"phi_c", &h.phi_c},       {"a_phi", &h.a_phi}, {"mu_c_err", &h.mu_c_err}, {"b_err", &h.b_err},
       {"mu_2_err", &h.mu_2_err}, {"I_0_err", &h.I_0_err}, {"phi_c_err", &h.phi_c_err}, {"a_phi_err", &h.a_phi_err}};
   for (const auto& [k, p] : params) *p = rd.get_double(r, "/rheology", k);
+  if (version >= 2 && r.nameExists("covariance"))
+    h.covariance = rd.get_dataset<double>(r, "/rheology", "covariance", {6, 6},
+                                          "mu_c, b, mu_2, I_0, phi_c, a_phi squared");
   try {
     h.validate();
   } catch (const std::invalid_argument& e) {
@@ -261,6 +476,25 @@ LawSet read_all(const Reader& rd, const H5::H5File& f, std::string& where) {
         table_slot(s, name)->require_positive("the diffusivity coefficient a must be > 0 (D = a gammadot d^2)");
     } catch (const std::invalid_argument& e) {
       rd.fail(gname, e.what());
+    }
+  }
+
+  if (version >= 2 && f.nameExists("fits")) {
+    where = "/fits";
+    if (f.childObjType("fits") != H5O_TYPE_GROUP) rd.fail("/fits", "is not a group");
+    const H5::Group fits = f.openGroup("fits");
+    std::vector<std::string> wheres;
+    for (const std::string& name : member_names(fits)) {
+      const std::string gname = "/fits/" + name;
+      where = gname;
+      if (fits.childObjType(name) != H5O_TYPE_GROUP) rd.fail(gname, "is not a group (each fit is a group)");
+      s.fits.push_back(read_fit(rd, fits.openGroup(name), gname));
+      wheres.push_back(gname);
+    }
+    try {
+      check_fit_set(s.fits, wheres);
+    } catch (const std::invalid_argument& e) {
+      throw std::runtime_error("law file " + rd.file + ": " + e.what());
     }
   }
   return s;
@@ -305,6 +539,27 @@ void write_law_file(const std::string& path, const LawSet& laws) {
   H5::Exception::dontPrint();
   const std::string tmp = path + ".tmp";
   std::string where = "creating " + tmp;
+  {  // the rheology and the fits are checked before anything is written
+    try {
+      laws.rheology.validate();
+    } catch (const std::invalid_argument& e) {
+      throw std::runtime_error("law file " + path + ": /rheology: " + e.what());
+    }
+    std::vector<std::string> wheres;
+    for (const SmoothFit& f : laws.fits) {
+      wheres.push_back("/fits/" + fit_group_name(f));
+      try {
+        f.validate(wheres.back());
+      } catch (const std::invalid_argument& e) {
+        throw std::runtime_error("law file " + path + ": " + e.what());
+      }
+    }
+    try {
+      check_fit_set(laws.fits, wheres);
+    } catch (const std::invalid_argument& e) {
+      throw std::runtime_error("law file " + path + ": " + e.what());
+    }
+  }
   try {
     write_all(tmp, laws, where);
     where = "renaming " + tmp;
@@ -315,6 +570,10 @@ void write_law_file(const std::string& path, const LawSet& laws) {
     throw std::runtime_error("law file " + path + ": " + where + ": HDF5 error in " + e.getFuncName() + ": " +
                              e.getDetailMsg());
   } catch (const std::filesystem::filesystem_error& e) {
+    std::error_code ec;
+    std::filesystem::remove(tmp, ec);
+    throw std::runtime_error("law file " + path + ": " + where + ": " + e.what());
+  } catch (const std::runtime_error& e) {
     std::error_code ec;
     std::filesystem::remove(tmp, ec);
     throw std::runtime_error("law file " + path + ": " + where + ": " + e.what());

@@ -6,7 +6,10 @@
 //   R = 4: F = 2.4 + 0.73 exp(−(μ − μ_c)/0.051), G = −(2 + 5.5 exp(−(μ − μ_c)/0.076)), μ_c = 0.28
 //          (the paper's fits, §3, for d_c = 4d);
 //   R = 1: F = 1/φ(μ), G = 0 (exact: an intruder identical to the bulk feels
-//          only buoyancy, §3 fig. 6), φ(μ) from the provisional rheology.
+//          only buoyancy, §3 fig. 6), φ(μ) from the provisional rheology. The
+//          law set has exact_unit_ratio = true, so LawSet::F_at/G_at evaluate
+//          these formulas themselves at R = 1; the R = 1 rows are their samples
+//          (for Table users and the law file).
 // Nothing else: RatioInterpolation::none, so R = 2 is an error listing 1 and 4.
 // Fig. 6 shows an extremum of the force near R ≈ 2, so interpolating between
 // R = 1 and R = 4 would invent physics the paper does not support.
@@ -24,6 +27,7 @@
 // kProvisionalDiffusivityA in law_set.hpp), tabulated on I ∈ [0, 0.25] (the
 // dense regime of the paper), ratio-independent, stderr NaN, count 0.
 #include <cmath>
+#include <sstream>
 #include <stdexcept>
 
 #include "segflux/laws/law_set.hpp"
@@ -37,6 +41,14 @@ namespace segflux::laws {
 namespace {
 
 constexpr double kMuC = 0.28;
+constexpr double kUnitRatioTol = 1e-12;  // is_unit_ratio
+
+std::string num(double v) {
+  std::ostringstream os;
+  os.precision(12);
+  os << v;
+  return os.str();
+}
 constexpr double kMuMax = 0.55;
 constexpr int kMuNodes = 271;  // step 1e-3
 constexpr double kIMax = 0.25;
@@ -76,6 +88,7 @@ LawSet make_paper() {
   s.diffusivity = Table("diffusivity", "I", I, {1.0}, std::vector<double>(I.size(), kProvisionalDiffusivityA),
                         nan1, zero1, RatioInterpolation::none, true);
 
+  s.exact_unit_ratio = true;  // F(mu, 1) = 1/phi(mu), G(mu, 1) = 0 from the rheology, not the R = 1 rows
   s.provisional = true;
   s.provisional_parts =
       "rheology: linear 2D fit mu_c = 0.28, phi_c = 0.82 (GFP 2016), b = 1.1, a_phi = 0.31 (da Cruz et al. 2005), "
@@ -106,6 +119,42 @@ const Table& LawSet::require(const std::string& name) const {
                                 "\" (known: F, G, drag, diffusivity)");
   if (!t->has_value()) throw std::runtime_error("law set " + src + " has no " + name + " table");
   return **t;
+}
+
+bool is_unit_ratio(double ratio) { return std::abs(ratio - 1.0) <= kUnitRatioTol; }
+
+bool LawSet::exact_at(double ratio) const { return exact_unit_ratio && is_unit_ratio(ratio); }
+
+namespace {
+
+// μ for the exact R = 1 path of table t (see LawSet::F_at): the table's μ range,
+// with the error/clamp policy of a table row.
+double exact_mu(const Table& t, double mu, double ratio, OutOfRange policy) {
+  const std::string F_or_G = t.name() == "G" ? "G(mu, 1) = 0" : "F(mu, 1) = 1/phi(mu)";
+  if (std::isnan(mu))
+    throw OutOfRangeError("table " + t.name() + ": " + t.x_name() + " is NaN (R = " + num(ratio) + ", exact " +
+                          F_or_G + ")");
+  if (mu >= t.x_min() && mu <= t.x_max()) return mu;
+  if (policy == OutOfRange::clamp) return mu < t.x_min() ? t.x_min() : t.x_max();
+  throw OutOfRangeError("table " + t.name() + ": " + t.x_name() + " = " + num(mu) +
+                        " is outside the calibrated range [" + num(t.x_min()) + ", " + num(t.x_max()) +
+                        "] at R = " + num(ratio) + " (the exact " + F_or_G +
+                        " holds over the table's range; policy 'error', use 'clamp' to evaluate at the edge)");
+}
+
+}  // namespace
+
+double LawSet::F_at(double mu, double ratio, OutOfRange policy) const {
+  const Table& t = require("F");
+  if (!exact_at(ratio)) return t(mu, ratio, policy);
+  return 1.0 / rheology.phi_of_mu(exact_mu(t, mu, ratio, policy));
+}
+
+double LawSet::G_at(double mu, double ratio, OutOfRange policy) const {
+  const Table& t = require("G");
+  if (!exact_at(ratio)) return t(mu, ratio, policy);
+  (void)exact_mu(t, mu, ratio, policy);
+  return 0.0;
 }
 
 const LawSet& paper_law_set() {

@@ -2,6 +2,7 @@
 // rheology.hpp. Both forms are monotone in I, so I(μ) is single-valued.
 #include "segflux/laws/rheology.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -41,6 +42,8 @@ void check_I(const char* fn, double I) {
 // across it).
 constexpr double kMaxFriction = 10.0;
 constexpr double kMaxSlope = 100.0;
+// Relative tolerance of the covariance's symmetry (as for SmoothFit, smooth.cpp).
+constexpr double kSymmetryTol = 1e-9;
 
 void Rheology::validate() const {
   if (!std::isfinite(mu_c) || mu_c < 0.0) bad("mu_c", mu_c, "must be finite and >= 0");
@@ -69,6 +72,32 @@ void Rheology::validate() const {
   check_error("I_0_err", I_0_err);
   check_error("phi_c_err", phi_c_err);
   check_error("a_phi_err", a_phi_err);
+  if (!covariance.empty()) {
+    static const char* const names[6] = {"mu_c", "b", "mu_2", "I_0", "phi_c", "a_phi"};
+    auto cell = [&](std::size_t i, std::size_t j) {
+      return "covariance[" + std::to_string(i) + "][" + std::to_string(j) + "] (" + names[i] + ", " + names[j] + ")";
+    };
+    if (covariance.size() != 36)
+      throw std::invalid_argument("rheology: covariance has " + std::to_string(covariance.size()) +
+                                  " entries, expected 6 x 6 = 36 (order mu_c, b, mu_2, I_0, phi_c, a_phi)");
+    for (std::size_t i = 0; i < 6; ++i)
+      for (std::size_t j = 0; j < 6; ++j)
+        if (!std::isfinite(covariance[i * 6 + j]))
+          throw std::invalid_argument("rheology: " + cell(i, j) + " = " + num(covariance[i * 6 + j]) +
+                                      " must be finite");
+    for (std::size_t i = 0; i < 6; ++i)
+      if (covariance[i * 6 + i] < 0.0)
+        throw std::invalid_argument("rheology: " + cell(i, i) + " = " + num(covariance[i * 6 + i]) +
+                                    " is a variance and must be >= 0");
+    for (std::size_t i = 0; i < 6; ++i)
+      for (std::size_t j = i + 1; j < 6; ++j) {
+        const double a = covariance[i * 6 + j], c = covariance[j * 6 + i];
+        const double scale = std::sqrt(covariance[i * 6 + i] * covariance[j * 6 + j]);
+        if (std::abs(a - c) > kSymmetryTol * std::max({std::abs(a), std::abs(c), scale}))
+          throw std::invalid_argument("rheology: " + cell(i, j) + " = " + num(a) + " differs from " + cell(j, i) +
+                                      " = " + num(c) + " (a covariance is symmetric)");
+      }
+  }
 }
 
 double Rheology::mu(double I) const {

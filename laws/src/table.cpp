@@ -190,20 +190,19 @@ void Table::resolve_ratio(double ratio, OutOfRange policy, int& lo, int& hi, dou
       lo = k;
       return;
     }
-  if (ratio < ratios_.front() || ratio > ratios_.back()) {
-    if (policy == OutOfRange::clamp) {
-      lo = ratio < ratios_.front() ? 0 : nr - 1;
-      return;
-    }
+  // The ratio is never clamped, under either policy: a law calibrated at R = 4
+  // says nothing of R = 1 or R = 8, and borrowing the nearest row would be silent.
+  (void)policy;
+  if (ratio < ratios_.front() || ratio > ratios_.back())
     throw OutOfRangeError("table " + name_ + ": size ratio R = " + num(ratio) +
                           " is outside the calibrated ratios [" + num(ratios_.front()) + ", " +
                           num(ratios_.back()) + "] (calibrated: " + list(ratios_) +
-                          "; policy 'error', use 'clamp' to evaluate at the nearest edge)");
-  }
+                          "; the ratio is never clamped: policy 'clamp' applies to " + x_name_ + " only)");
   if (r_interp_ == RatioInterpolation::none)
     throw OutOfRangeError("table " + name_ + ": size ratio R = " + num(ratio) +
                           " is not calibrated (calibrated ratios: " + list(ratios_) +
-                          "; ratio interpolation 'none' does not interpolate between them)");
+                          "; ratio interpolation 'none' does not interpolate between them, and the ratio is "
+                          "never clamped)");
   int k = 0;
   while (ratios_[k + 1] < ratio) ++k;
   lo = k;

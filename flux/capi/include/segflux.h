@@ -11,6 +11,9 @@
  * coordinate across the shear, F_seg > 0 and w > 0 point to +z. A term whose
  * gradient is exactly 0 does not need its table; γ̇ = 0 (plug) gives w = D = 0
  * and F_seg = F_net = NaN (the law is not valid there) without any table.
+ * At R = 1 (|R − 1| <= 1e-12) a law with exact_unit_ratio (builtin:paper, law
+ * files that set it) uses F(μ, 1) = 1/φ(μ) from its rheology and G(μ, 1) = 0,
+ * over the μ range of its F and G tables, instead of a table row.
  *
  * Rules of this ABI:
  *  - every function returns a segflux_status; 0 (SEGFLUX_OK) is success;
@@ -47,7 +50,9 @@ typedef enum segflux_status {
   SEGFLUX_ERR_INTERNAL = 5          /* anything else (e.g. out of memory) */
 } segflux_status;
 
-/* Out-of-range policy: error (default) or evaluate at the nearest table edge. */
+/* Out-of-range policy: error (default) or evaluate at the nearest table edge of μ
+ * or I. The size ratio is never clamped: a ratio outside a table's rows, or between
+ * rows it does not interpolate, is SEGFLUX_ERR_OUT_OF_RANGE under both policies. */
 enum { SEGFLUX_POLICY_ERROR = 0, SEGFLUX_POLICY_CLAMP = 1 };
 
 /* Opaque law handle: rheology, tables F, G, drag, diffusivity (any may be absent). */

@@ -5,7 +5,8 @@
 // error message is thread_local.
 //
 // The batch path is the hot loop an embedding code calls once per sweep. It
-// resolves the size ratio of every table once (Table::at_ratio), then per point
+// resolves the size ratio of every table once (Table::at_ratio; at R = 1 with a
+// law's exact_unit_ratio, F = 1/φ(μ) and G = 0 instead, as LawSet::F_at/G_at), then per point
 // does only arithmetic and inline PCHIP lookups (uniform-grid index by one
 // multiplication): no virtual call, no allocation, no string, no exception, no
 // locale. Validity (inputs, required tables, calibrated range) is folded into
@@ -149,9 +150,21 @@ const Table& zero_table() {
   return z;
 }
 
+// The exact F(μ, 1) = 1/φ(μ), G(μ, 1) = 0 of a law with exact_unit_ratio at R = 1
+// (LawSet::F_at/G_at): the table's μ range [lo, hi] and the rheology, inlined in
+// the same operation order as Rheology::phi_of_mu so that the batch and the
+// one-point path agree to the last bit.
+struct Exact {
+  bool on = false;
+  double lo = 0, hi = 0;
+};
+
 struct Rows {
   TableRow F, G, Cd, a;
   bool hasF, hasG, hasCd, hasA;  // present and resolvable at this R
+  Exact eF, eG;                  // exact path at R = 1 (then hasF/hasG: the table is present)
+  bool jop = false;
+  double mu_c = 0, b = 1, mu_2 = 0, I_0 = 0, phi_c = 1, a_phi = 0;
 };
 
 TableRow resolve(const std::optional<Table>& t, double R, OutOfRange p, bool& ok) {
@@ -180,6 +193,10 @@ std::size_t kernel(const Rows& rows, const segflux::flux::Grain& g, std::size_t 
   // double* outputs can no longer alias the rows' double members.
   const TableRow tF = rows.F, tG = rows.G, tCd = rows.Cd, ta = rows.a;
   const bool hasF = rows.hasF, hasG = rows.hasG, hasDrag = rows.hasCd & rows.hasA;
+  const Exact eF = rows.eF, eG = rows.eG;
+  const bool jop = rows.jop;
+  const double mu_c = rows.mu_c, b_lin = rows.b, mu_2 = rows.mu_2, I_0 = rows.I_0, phi_c = rows.phi_c,
+               a_phi = rows.a_phi;
   const double* __restrict mu_ = b.mu;
   const double* __restrict P_ = b.P;
   const double* __restrict gd_ = b.gammadot;
@@ -205,13 +222,27 @@ std::size_t kernel(const Rows& rows, const segflux::flux::Grain& g, std::size_t 
     bool ok = (P > 0.0) & (P < inf) & (gd >= 0.0) & (gd < inf) & (mu >= 0.0) & (mu < inf) &
               (std::abs(dp) < inf) & (std::abs(dt) < inf) & (std::abs(gz) < inf) & !(flowing & (mu == 0.0));
     ok &= !(needF & !hasF) & !(needG & !hasG) & !(flowing & !hasDrag);
-    if constexpr (!kClamp)
-      ok &= !(needF & !tF.contains(mu)) & !(needG & !tG.contains(mu)) &
-            !(flowing & !(tCd.contains(I) & ta.contains(I)));
+    // the exact path's μ, clamped into the table's range (a no-op under `error`,
+    // where a μ outside it fails the check below)
+    const double mF = mu < eF.lo ? eF.lo : (mu > eF.hi ? eF.hi : mu);
+    if constexpr (!kClamp) {
+      const bool inF = eF.on ? (mu >= eF.lo) & (mu <= eF.hi) : tF.contains(mu);
+      const bool inG = eG.on ? (mu >= eG.lo) & (mu <= eG.hi) : tG.contains(mu);
+      ok &= !(needF & !inF) & !(needG & !inG) & !(flowing & !(tCd.contains(I) & ta.contains(I)));
+    }
+    ok &= !(needF & eF.on & jop & !(mF < mu_2));  // the jop form has no I at mu >= mu_2
     if (!ok) [[unlikely]]
       return i;
-    const double Fe = dp != 0.0 ? tF.eval_clamped(mu) : 0.0;
-    const double Ge = dt != 0.0 ? tG.eval_clamped(mu) : 0.0;
+    double Fe = 0.0;
+    if (dp != 0.0) {
+      if (eF.on) {  // 1/phi(I_of_mu(mF)), as Rheology::phi_of_mu
+        const double Ie = mF <= mu_c ? 0.0 : (jop ? I_0 * (mF - mu_c) / (mu_2 - mF) : (mF - mu_c) / b_lin);
+        Fe = 1.0 / (phi_c - a_phi * Ie);
+      } else {
+        Fe = tF.eval_clamped(mu);
+      }
+    }
+    const double Ge = dt != 0.0 && !eG.on ? tG.eval_clamped(mu) : 0.0;
     const double fp = -area * Fe * dp;
     const double fs = -area * Ge * dt;
     const double fseg = fp + fs;
@@ -328,6 +359,20 @@ segflux_status segflux_evaluate_batch(const segflux_laws* laws, const segflux_gr
     Rows rows;
     rows.F = resolve(L.F, R, p, rows.hasF);
     rows.G = resolve(L.G, R, p, rows.hasG);
+    if (L.exact_at(R)) {  // LawSet::F_at/G_at: the constraints, over the tables' mu ranges
+      if (L.F) rows.eF = {true, L.F->x_min(), L.F->x_max()};
+      if (L.G) rows.eG = {true, L.G->x_min(), L.G->x_max()};
+      rows.hasF = L.F.has_value();
+      rows.hasG = L.G.has_value();
+    }
+    const segflux::laws::Rheology& rh = L.rheology;
+    rows.jop = rh.form == segflux::laws::RheologyForm::jop;
+    rows.mu_c = rh.mu_c;
+    rows.b = rh.b;
+    rows.mu_2 = rh.mu_2;
+    rows.I_0 = rh.I_0;
+    rows.phi_c = rh.phi_c;
+    rows.a_phi = rh.a_phi;
     rows.Cd = resolve(L.drag, R, p, rows.hasCd);
     rows.a = resolve(L.diffusivity, R, p, rows.hasA);
     const BatchIn in{mu, P, dPdz, dabstau_dz, gammadot, gz, F_seg, w, D, I, F_net};

@@ -9,7 +9,6 @@
 #include <cstddef>
 #include <optional>
 #include <string>
-
 #include <vector>
 
 #include "segflux/laws/rheology.hpp"
@@ -61,9 +60,21 @@ struct LawSet {
   /// F(μ, R) and G(μ, R) of eq. (3.3): the exact constraint at R = 1 when
   /// exact_unit_ratio, else the table (require("F") / require("G")). `policy`
   /// clamps μ only, never the ratio.
+  ///
+  /// The exact path still needs the table (require() names it when absent) and
+  /// keeps to its μ range: it replaces the table's R = 1 row, present or not, by
+  /// 1/φ(μ) (F) or 0 (G) over [x_min, x_max] of that table. μ outside that range
+  /// is an OutOfRangeError under `error` (as a table row would be) and is
+  /// clamped to the nearest edge under `clamp`; NaN is always an error. Where
+  /// μ ≤ μ_c the rheology has I = 0 and φ = φ_c, so F = 1/φ_c.
   double F_at(double mu, double ratio, OutOfRange policy = OutOfRange::error) const;
   double G_at(double mu, double ratio, OutOfRange policy = OutOfRange::error) const;
+  /// True when F_at/G_at take the exact path at this ratio.
+  bool exact_at(double ratio) const;
 };
+
+/// |R − 1| ≤ 1e-12: the ratio of the exact constraints (d_c = d up to round-off).
+bool is_unit_ratio(double ratio);
 
 /// The built-in default law: the law file laws/data/default_laws.h5, calibrated
 /// by `segflux calibrate examples/calibrate/paper.toml` on segflux's own DEM and

@@ -13,11 +13,12 @@
 //    roles for a large or small intruder.
 // A table with one R row and `ratio_independent = true` ignores R (e.g. a(I)).
 //
-// Out of range (x outside [x_min, x_max] or R outside the rows): by default an
-// OutOfRangeError naming the table, the value and the calibrated range;
-// OutOfRange::clamp evaluates at the nearest edge instead. R strictly between
-// two rows under `none` is not "out of range" but uncalibrated: it is an
-// OutOfRangeError under either policy (clamping there would invent a law).
+// Out of range: x outside [x_min, x_max] is by default an OutOfRangeError naming
+// the table, the value and the calibrated range; OutOfRange::clamp evaluates at
+// the nearest edge of x instead. The ratio is never clamped: R outside the rows,
+// or strictly between two rows under `none`, is an OutOfRangeError under either
+// policy, naming the table, R and the calibrated ratios (borrowing the nearest
+// row would silently give a law calibrated at another size ratio).
 //
 // Hot loops: Table::at_ratio(R) resolves the ratio once and returns a TableRow,
 // whose inline eval_clamped(x) does no allocation, no virtual call and throws
