@@ -3,6 +3,7 @@
 #include "segflux/laws/rheology.hpp"
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -15,6 +16,12 @@ std::string num(double v) {
   os.precision(17);
   os << v;
   return os.str();
+}
+
+std::string shortest(double v) {  // shortest text that reads back as v
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
 }
 
 [[noreturn]] void bad(const char* param, double value, const char* why) {
@@ -83,19 +90,19 @@ void Rheology::validate() const {
     for (std::size_t i = 0; i < 6; ++i)
       for (std::size_t j = 0; j < 6; ++j)
         if (!std::isfinite(covariance[i * 6 + j]))
-          throw std::invalid_argument("rheology: " + cell(i, j) + " = " + num(covariance[i * 6 + j]) +
+          throw std::invalid_argument("rheology: " + cell(i, j) + " = " + shortest(covariance[i * 6 + j]) +
                                       " must be finite");
     for (std::size_t i = 0; i < 6; ++i)
       if (covariance[i * 6 + i] < 0.0)
-        throw std::invalid_argument("rheology: " + cell(i, i) + " = " + num(covariance[i * 6 + i]) +
+        throw std::invalid_argument("rheology: " + cell(i, i) + " = " + shortest(covariance[i * 6 + i]) +
                                     " is a variance and must be >= 0");
     for (std::size_t i = 0; i < 6; ++i)
       for (std::size_t j = i + 1; j < 6; ++j) {
         const double a = covariance[i * 6 + j], c = covariance[j * 6 + i];
         const double scale = std::sqrt(covariance[i * 6 + i] * covariance[j * 6 + j]);
         if (std::abs(a - c) > kSymmetryTol * std::max({std::abs(a), std::abs(c), scale}))
-          throw std::invalid_argument("rheology: " + cell(i, j) + " = " + num(a) + " differs from " + cell(j, i) +
-                                      " = " + num(c) + " (a covariance is symmetric)");
+          throw std::invalid_argument("rheology: " + cell(i, j) + " = " + shortest(a) + " differs from " + cell(j, i) +
+                                      " = " + shortest(c) + " (a covariance is symmetric)");
       }
   }
 }

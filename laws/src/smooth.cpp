@@ -10,18 +10,17 @@
 #include "segflux/laws/smooth.hpp"
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
-#include <sstream>
 #include <stdexcept>
 
 namespace segflux::laws {
 namespace {
 
-std::string num(double v) {
-  std::ostringstream os;
-  os.precision(17);
-  os << v;
-  return os.str();
+std::string num(double v) {  // shortest text that reads back as v
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
 }
 
 // Relative tolerance of the covariance's symmetry: a matrix computed as

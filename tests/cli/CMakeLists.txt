@@ -60,6 +60,14 @@ set(NO_G ${CMAKE_CURRENT_BINARY_DIR}/laws_without_G.h5)
 add_test(NAME cli.make_law_file_without_G COMMAND make_law_file ${NO_G} G)
 set_tests_properties(cli.make_law_file_without_G PROPERTIES LABELS unit FIXTURES_SETUP laws_no_G)
 
+# Laws whose G is calibrated at R = 4 only, with and without the exact R = 1 constraints.
+set(G4_EXACT ${CMAKE_CURRENT_BINARY_DIR}/laws_G4_exact.h5)
+set(G4_NOT_EXACT ${CMAKE_CURRENT_BINARY_DIR}/laws_G4_not_exact.h5)
+add_test(NAME cli.make_law_file_G4_exact COMMAND make_law_file ${G4_EXACT} G@4 exact=1)
+add_test(NAME cli.make_law_file_G4_not_exact COMMAND make_law_file ${G4_NOT_EXACT} G@4 exact=0)
+set_tests_properties(cli.make_law_file_G4_exact cli.make_law_file_G4_not_exact PROPERTIES
+  LABELS unit FIXTURES_SETUP laws_G4)
+
 # --- predict: the built-in default scene and the outputs ---------------------
 segflux_cli_case(cli.predict_default unit RC 0 ARGS predict
   REGEX "scene 'default: paper cell.*\\(plane_shear\\), 200 cells.*laws: built-in \\(laws/data/default_laws\\.h5\\): campaign .*paper\\.toml.*steady: c_bottom = [0-9.e+-]+, c_top = [0-9.e+-]+"
@@ -127,6 +135,21 @@ segflux_cli_case(cli.force_out_of_range unit RC nonzero
 segflux_cli_case(cli.force_clamp unit RC 0
   ARGS force|--mu|0.2|--ratio|4|--dc|0.006|--dpdz|-15000|--dtaudz|0|--clamp|--laws|builtin:paper
   REGEX "F\\(mu, R\\) = 3\\.13")
+# R = 1 is never borrowed from the R = 4 row (the ratio is never clamped, --clamp or not):
+# G calibrated at R = 4 only fails naming G, R = 1 and the rows, unless the law has
+# exact_unit_ratio, which gives G(mu, 1) = 0 and F(mu, 1) = 1/phi(mu) =
+# 1/(0.82 - 0.31 (0.39 - 0.28)/1.1) = 1/0.789 = 1.2674271 (by hand).
+segflux_cli_case(cli.force_unit_ratio_not_exact unit RC nonzero
+  ARGS force|--mu|0.39|--ratio|1|--dc|0.006|--dpdz|-15000|--dtaudz|-3000|--clamp|--laws|${G4_NOT_EXACT}
+  REGEX "table G: size ratio R = 1 is outside the calibrated ratios \\[4, 4\\] \\(calibrated: 4; the ratio is never clamped"
+  FIXTURE laws_G4)
+segflux_cli_case(cli.force_unit_ratio_exact unit RC 0
+  ARGS force|--mu|0.39|--ratio|1|--dc|0.006|--dpdz|-15000|--dtaudz|-3000|--clamp|--laws|${G4_EXACT}
+  REGEX "F\\(mu, R\\) = 1\\.2674271[0-9]* \\(exact at R = 1.*G\\(mu, R\\) = 0 \\(exact at R = 1\\).*shear term .* = 0 N"
+  FIXTURE laws_G4)
+segflux_cli_case(cli.force_unit_ratio_paper unit RC 0
+  ARGS force|--mu|0.39|--ratio|1|--dc|0.006|--dpdz|-15000|--dtaudz|-3000|--laws|builtin:paper
+  REGEX "F\\(mu, R\\) = 1\\.2674271[0-9]* \\(exact at R = 1.*G\\(mu, R\\) = 0 \\(exact at R = 1\\)")
 segflux_cli_case(cli.force_nan unit RC nonzero
   ARGS force|--mu|nan|--ratio|4|--dc|0.006|--dpdz|-15000|--dtaudz|0
   REGEX "--mu nan: must be finite")

@@ -1,30 +1,56 @@
-// make_law_file OUT.h5 [WITHOUT...] — write the built-in law set to a law file,
-// leaving out the named tables (F, G, drag, diffusivity). The CLI tests use it
-// to make "a law file that has no G table" with laws::write_law_file.
+// make_law_file OUT.h5 [ARG...] — write the built-in paper law set to a law file,
+// changed by each ARG:
+//   F | G | drag | diffusivity   leave that table out ("a law file that has no G table")
+//   T@R                          keep only the R row of table T (e.g. G@4: G calibrated at R = 4 only)
+//   exact=0 | exact=1            the law's exact_unit_ratio (the paper law has 1)
+// The CLI tests use it to make such files with laws::write_law_file.
 #include <cstdio>
 #include <exception>
+#include <stdexcept>
 #include <string>
 
 #include "segflux/laws/law_set.hpp"
 
+namespace {
+
+void keep_row(std::optional<segflux::laws::Table>& slot, const std::string& name, double R) {
+  if (!slot) throw std::invalid_argument("no table " + name);
+  const segflux::laws::Table& t = *slot;
+  const std::size_t nx = t.x().size();
+  for (std::size_t k = 0; k < t.ratios().size(); ++k) {
+    if (t.ratios()[k] != R) continue;
+    auto row = [&](const auto& v) { return std::vector(v.begin() + k * nx, v.begin() + (k + 1) * nx); };
+    slot = segflux::laws::Table(t.name(), t.x_name(), t.x(), {R}, row(t.values()), row(t.stderrs()),
+                                row(t.counts()), t.ratio_interpolation(), t.ratio_independent());
+    return;
+  }
+  throw std::invalid_argument("table " + name + " has no row R = " + std::to_string(R));
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   if (argc < 2) {
-    std::fprintf(stderr, "usage: make_law_file OUT.h5 [F|G|drag|diffusivity ...]\n");
+    std::fprintf(stderr, "usage: make_law_file OUT.h5 [F|G|drag|diffusivity|T@R|exact=0|exact=1 ...]\n");
     return 2;
   }
   try {
     segflux::laws::LawSet l = segflux::laws::paper_law_set();
-    std::string dropped;
+    std::string changes;
     for (int i = 2; i < argc; ++i) {
       const std::string t = argv[i];
+      const auto at = t.find('@');
       if (t == "F") l.F.reset();
       else if (t == "G") l.G.reset();
       else if (t == "drag") l.drag.reset();
       else if (t == "diffusivity") l.diffusivity.reset();
-      else throw std::invalid_argument("unknown table '" + t + "'");
-      dropped += " " + t;
+      else if (t == "exact=0" || t == "exact=1") l.exact_unit_ratio = t == "exact=1";
+      else if (at != std::string::npos && (t.substr(0, at) == "F" || t.substr(0, at) == "G"))
+        keep_row(t[0] == 'F' ? l.F : l.G, t.substr(0, at), std::stod(t.substr(at + 1)));
+      else throw std::invalid_argument("unknown argument '" + t + "'");
+      changes += " " + t;
     }
-    l.provenance.source = "test law file: built-in law set without" + dropped;
+    l.provenance.source = "test law file: built-in law set without" + changes;
     l.provenance.command = "tests/cli/make_law_file";
     segflux::laws::write_law_file(argv[1], l);
   } catch (const std::exception& e) {

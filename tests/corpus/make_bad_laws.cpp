@@ -1,7 +1,9 @@
 // make_bad_laws OUTDIR — the law files of the bad-input corpus (tests/corpus/laws.toml).
 //
 // OUTDIR/valid.h5 is the paper law set (builtin:paper: GFP 2016 fits, which do not change
-// when the default law is recalibrated) written by laws::write_law_file;
+// when the default law is recalibrated) with the fields of format 2 filled in (a rheology
+// covariance and one smooth fit, /fits/F_R4_gfp_exp: the paper's F at R = 4) written by
+// laws::write_law_file;
 // every other OUTDIR/<name>.h5 is a copy of it with one defect made through the HDF5
 // C++ API: a missing attribute, group or dataset, a wrong type or shape, a NaN, Inf or
 // 1e308 value, a non-monotone grid. Byte-level defects (truncated files, random bytes,
@@ -120,6 +122,20 @@ void keep_rows(H5::Group& g, hsize_t nr) {
   }
 }
 
+// Drop the first ratio row (R = 1 of the paper law), keeping the others.
+void drop_first_row(H5::Group& g) {
+  Data r = read(g, "ratio");
+  r.v.erase(r.v.begin());
+  r.dims = {r.v.size()};
+  write(g, "ratio", r);
+  for (const char* n : {"value", "stderr", "count"}) {
+    Data d = read(g, n);
+    d.v.erase(d.v.begin(), d.v.begin() + static_cast<std::ptrdiff_t>(d.dims[1]));
+    d.dims[0] -= 1;
+    write(g, n, d, std::string(n) == "count" ? H5::PredType::NATIVE_INT : H5::PredType::NATIVE_DOUBLE);
+  }
+}
+
 using Mutation = std::function<void(H5::H5File&)>;
 
 H5::Group grp(H5::H5File& f, const char* name) { return f.openGroup(name); }
@@ -148,6 +164,28 @@ int main(int argc, char** argv) {
     const fs::path valid = dir / "valid.h5";
     segflux::laws::LawSet l = segflux::laws::paper_law_set();  // fixed fits: stable under recalibration
     l.provenance.source = "corpus: the paper law set (builtin:paper)";
+    // format 2: a rheology covariance (diagonal of made-up errors, one correlation) and
+    // the paper's F fit at R = 4 with a made-up covariance, so that both can be mutated
+    l.rheology.covariance.assign(36, 0.0);
+    const double var[6] = {1e-4, 4e-3, 0.0, 0.0, 1e-4, 1e-3};
+    for (int i = 0; i < 6; ++i) l.rheology.covariance[i * 6 + i] = var[i];
+    l.rheology.covariance[0 * 6 + 4] = l.rheology.covariance[4 * 6 + 0] = 5e-5;
+    segflux::laws::SmoothFit fit;
+    fit.table = "F";
+    fit.ratio = 4.0;
+    fit.form = segflux::laws::SmoothForm::gfp_exp;
+    fit.x_ref = 0.28;
+    fit.params = {2.4, 0.73, 0.051};
+    fit.covariance = {1e-3, -2e-4, 0.0, -2e-4, 4e-3, 1e-5, 0.0, 1e-5, 1e-5};
+    fit.x_min = 0.28;
+    fit.x_max = 0.55;
+    fit.chi2 = 12.5;
+    fit.points = 14;
+    fit.dof = 11;
+    fit.birge = 1.066;
+    fit.loo = 1.3;
+    fit.chosen = true;
+    l.fits = {fit};
     l.provenance.command = "tests/corpus/make_bad_laws";
     segflux::laws::write_law_file(valid.string(), l);
     (void)segflux::laws::read_law_file(valid.string());  // the base must be good
@@ -158,7 +196,23 @@ int main(int argc, char** argv) {
     m.push_back({"format_other", [](H5::H5File& f) { set_string_attr(f, "format", "netcdf-laws"); }});
     m.push_back({"format_int", [](H5::H5File& f) { set_int_attr(f, "format", 1); }});
     m.push_back({"no_format_version", [](H5::H5File& f) { f.removeAttr("format_version"); }});
-    m.push_back({"format_version_2", [](H5::H5File& f) { set_int_attr(f, "format_version", 2); }});
+    m.push_back({"format_version_3", [](H5::H5File& f) { set_int_attr(f, "format_version", 3); }});
+    m.push_back({"no_exact_unit_ratio", [](H5::H5File& f) { f.removeAttr("exact_unit_ratio"); }});
+    m.push_back({"exact_unit_ratio_2", [](H5::H5File& f) { set_int_attr(f, "exact_unit_ratio", 2); }});
+    m.push_back({"exact_unit_ratio_double", [](H5::H5File& f) { set_double_attr(f, "exact_unit_ratio", 1.0); }});
+    m.push_back({"exact_unit_ratio_string", [](H5::H5File& f) { set_string_attr(f, "exact_unit_ratio", "yes"); }});
+    // format 1 (no exact constraints, covariance nor fits read): still read; its G at R = 1 is the table row
+    m.push_back({"format_version_1", [](H5::H5File& f) {
+                   set_int_attr(f, "format_version", 1);
+                   f.removeAttr("exact_unit_ratio");
+                 }});
+    // G calibrated at R = 4 only: R = 1 must fail (never clamped) unless exact_unit_ratio = 1
+    m.push_back({"G_R4_only_exact", [](H5::H5File& f) { auto g = grp(f, "G"); drop_first_row(g); }});
+    m.push_back({"G_R4_only_not_exact", [](H5::H5File& f) {
+                   auto g = grp(f, "G");
+                   drop_first_row(g);
+                   set_int_attr(f, "exact_unit_ratio", 0);
+                 }});
     m.push_back({"format_version_0", [](H5::H5File& f) { set_int_attr(f, "format_version", 0); }});
     m.push_back({"format_version_string", [](H5::H5File& f) { set_string_attr(f, "format_version", "1"); }});
     m.push_back({"format_version_double", [](H5::H5File& f) { set_double_attr(f, "format_version", 1.0); }});
@@ -181,6 +235,19 @@ int main(int argc, char** argv) {
     m.push_back({"rheology_b_1e308", [](H5::H5File& f) { auto g = grp(f, "rheology"); set_double_attr(g, "b", 1e308); }});
     m.push_back({"rheology_a_phi_nan", [](H5::H5File& f) { auto g = grp(f, "rheology"); set_double_attr(g, "a_phi", kNaN); }});
     m.push_back({"rheology_mu_c_err_negative", [](H5::H5File& f) { auto g = grp(f, "rheology"); set_double_attr(g, "mu_c_err", -0.0078125); }});
+    m.push_back({"rheology_covariance_nan", [](H5::H5File& f) { auto g = grp(f, "rheology"); set_value(g, "covariance", 7, kNaN); }});
+    m.push_back({"rheology_covariance_negative_variance", [](H5::H5File& f) {
+                   auto g = grp(f, "rheology");
+                   set_value(g, "covariance", 4 * 6 + 4, -1e-4);
+                 }});
+    m.push_back({"rheology_covariance_asymmetric", [](H5::H5File& f) {
+                   auto g = grp(f, "rheology");
+                   set_value(g, "covariance", 0 * 6 + 4, 6e-5);
+                 }});
+    m.push_back({"rheology_covariance_5x5", [](H5::H5File& f) {
+                   auto g = grp(f, "rheology");
+                   write(g, "covariance", Data{{5, 5}, std::vector<double>(25, 0.0)});
+                 }});
     m.push_back({"rheology_jop_bad_mu_2", [](H5::H5File& f) {
                    auto g = grp(f, "rheology");
                    set_string_attr(g, "form", "jop");
@@ -343,12 +410,90 @@ int main(int argc, char** argv) {
     m.push_back({"diffusivity_value_1e308", fill_values("diffusivity", 1e308)});
     m.push_back({"diffusivity_value_negative", fill_values("diffusivity", -0.2)});
     m.push_back({"diffusivity_no_value", [](H5::H5File& f) { grp(f, "diffusivity").unlink("value"); }});
+    // --- /fits (format 2)
+    const char* kFit = "fits/F_R4_gfp_exp";
+    m.push_back({"fits_is_dataset", [](H5::H5File& f) {
+                   f.unlink("fits");
+                   H5::Group root = f.openGroup("/");
+                   write(root, "fits", Data{{3}, {1, 2, 3}});
+                 }});
+    m.push_back({"fit_is_dataset", [](H5::H5File& f) {
+                   auto g = grp(f, "fits");
+                   g.unlink("F_R4_gfp_exp");
+                   write(g, "F_R4_gfp_exp", Data{{3}, {2.4, 0.73, 0.051}});
+                 }});
+    m.push_back({"fit_form_cubic", [kFit](H5::H5File& f) { auto g = grp(f, kFit); set_string_attr(g, "form", "cubic"); }});
+    m.push_back({"fit_table_H", [kFit](H5::H5File& f) { auto g = grp(f, kFit); set_string_attr(g, "table", "H"); }});
+    m.push_back({"fit_no_table", [kFit](H5::H5File& f) { grp(f, kFit).removeAttr("table"); }});
+    m.push_back({"fit_ratio_zero", [kFit](H5::H5File& f) { auto g = grp(f, kFit); set_double_attr(g, "ratio", 0.0); }});
+    m.push_back({"fit_ratio_string", [kFit](H5::H5File& f) { auto g = grp(f, kFit); set_string_attr(g, "ratio", "4"); }});
+    m.push_back({"fit_x_ref_nan", [kFit](H5::H5File& f) { auto g = grp(f, kFit); set_double_attr(g, "x_ref", kNaN); }});
+    m.push_back({"fit_x_min_above_x_max", [kFit](H5::H5File& f) { auto g = grp(f, kFit); set_double_attr(g, "x_min", 0.6); }});
+    m.push_back({"fit_chi2_negative", [kFit](H5::H5File& f) { auto g = grp(f, kFit); set_double_attr(g, "chi2", -1.0); }});
+    m.push_back({"fit_dof_wrong", [kFit](H5::H5File& f) { auto g = grp(f, kFit); set_int_attr(g, "dof", 13); }});
+    m.push_back({"fit_dof_double", [kFit](H5::H5File& f) { auto g = grp(f, kFit); set_double_attr(g, "dof", 11.0); }});
+    m.push_back({"fit_points_too_few", [kFit](H5::H5File& f) {
+                   auto g = grp(f, kFit);
+                   set_int_attr(g, "points", 2);
+                   set_int_attr(g, "dof", -1);
+                 }});
+    m.push_back({"fit_birge_below_1", [kFit](H5::H5File& f) { auto g = grp(f, kFit); set_double_attr(g, "birge", 0.5); }});
+    m.push_back({"fit_loo_inf", [kFit](H5::H5File& f) { auto g = grp(f, kFit); set_double_attr(g, "loo", kInf); }});
+    m.push_back({"fit_chosen_2", [kFit](H5::H5File& f) { auto g = grp(f, kFit); set_int_attr(g, "chosen", 2); }});
+    m.push_back({"fit_no_params", [kFit](H5::H5File& f) { grp(f, kFit).unlink("params"); }});
+    m.push_back({"fit_params_short", [kFit](H5::H5File& f) {
+                   auto g = grp(f, kFit);
+                   write(g, "params", Data{{2}, {2.4, 0.73}});
+                 }});
+    m.push_back({"fit_params_nan", [kFit](H5::H5File& f) { auto g = grp(f, kFit); set_value(g, "params", 1, kNaN); }});
+    m.push_back({"fit_lambda_negative", [kFit](H5::H5File& f) { auto g = grp(f, kFit); set_value(g, "params", 2, -0.051); }});
+    m.push_back({"fit_covariance_1d", [kFit](H5::H5File& f) {
+                   auto g = grp(f, kFit);
+                   Data d = read(g, "covariance");
+                   write(g, "covariance", Data{{d.v.size()}, d.v});
+                 }});
+    m.push_back({"fit_covariance_inf", [kFit](H5::H5File& f) { auto g = grp(f, kFit); set_value(g, "covariance", 4, kInf); }});
+    m.push_back({"fit_covariance_negative_variance", [kFit](H5::H5File& f) {
+                   auto g = grp(f, kFit);
+                   set_value(g, "covariance", 8, -1e-5);
+                 }});
+    m.push_back({"fit_covariance_asymmetric", [kFit](H5::H5File& f) { auto g = grp(f, kFit); set_value(g, "covariance", 1, 2e-4); }});
+    m.push_back({"fit_no_param_names", [kFit](H5::H5File& f) { grp(f, kFit).unlink("param_names"); }});
+    m.push_back({"fit_param_names_wrong", [kFit](H5::H5File& f) {
+                   auto g = grp(f, kFit);
+                   g.unlink("param_names");
+                   const H5::StrType st(H5::PredType::C_S1, H5T_VARIABLE);
+                   const hsize_t n = 3;
+                   H5::DataSet ds = g.createDataSet("param_names", st, H5::DataSpace(1, &n));
+                   const char* names[3] = {"y_inf", "amplitude", "tau"};
+                   ds.write(names, st);
+                 }});
+    m.push_back({"fit_param_names_double", [kFit](H5::H5File& f) {
+                   auto g = grp(f, kFit);
+                   write(g, "param_names", Data{{3}, {1, 2, 3}});
+                 }});
+    m.push_back({"fit_second_chosen", [](H5::H5File& f) {  // a linear fit of the same row, also chosen
+                   H5::Group fits = grp(f, "fits");
+                   H5Ocopy(fits.getId(), "F_R4_gfp_exp", fits.getId(), "F_R4_linear", H5P_DEFAULT, H5P_DEFAULT);
+                   auto g = fits.openGroup("F_R4_linear");
+                   set_string_attr(g, "form", "linear");
+                   write(g, "params", Data{{2}, {3.0, -2.0}});
+                   write(g, "covariance", Data{{2, 2}, {1e-3, 0.0, 0.0, 1e-3}});
+                   set_int_attr(g, "dof", 12);
+                   g.unlink("param_names");
+                   const H5::StrType st(H5::PredType::C_S1, H5T_VARIABLE);
+                   const hsize_t n = 2;
+                   H5::DataSet ds = g.createDataSet("param_names", st, H5::DataSpace(1, &n));
+                   const char* names[2] = {"y_ref", "slope"};
+                   ds.write(names, st);
+                 }});
     // --- an HDF5 file that is not a law file
     m.push_back({"empty_hdf5", [](H5::H5File& f) {
                    for (const char* a : {"format", "format_version", "provisional", "provisional_parts", "provenance_source",
                                          "provenance_command", "provenance_version", "provenance_date"})
                      f.removeAttr(a);
-                   for (const char* g : {"rheology", "F", "G", "drag", "diffusivity"})
+                   f.removeAttr("exact_unit_ratio");
+                   for (const char* g : {"rheology", "F", "G", "drag", "diffusivity", "fits"})
                      if (f.nameExists(g)) f.unlink(g);
                  }});
 

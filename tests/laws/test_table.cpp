@@ -136,7 +136,22 @@ TEST(Table, ClampEvaluatesAtTheEdge) {
   const Table t = one_row(uniform_grid(5), {5, 4, 3, 2, 1});
   EXPECT_DOUBLE_EQ(t(0.1, 4.0, OutOfRange::clamp), 5.0);
   EXPECT_DOUBLE_EQ(t(0.9, 4.0, OutOfRange::clamp), 1.0);
-  EXPECT_DOUBLE_EQ(t(0.9, 7.0, OutOfRange::clamp), 1.0);  // R beyond the only row
+}
+
+// The ratio is never clamped (no silent borrowing of another ratio's law): R outside
+// the rows is an error under both policies, naming the table, R and the rows.
+TEST(Table, ClampNeverClampsTheRatio) {
+  const Table t = one_row(uniform_grid(5), {5, 4, 3, 2, 1}, "F");
+  for (OutOfRange p : {OutOfRange::error, OutOfRange::clamp})
+    for (double R : {1.0, 7.0}) {
+      const std::string m = what_of([&] { t(0.3, R, p); });
+      EXPECT_NE(m.find("table F"), std::string::npos) << m;
+      EXPECT_NE(m.find("R = " + std::string(R == 1.0 ? "1" : "7")), std::string::npos) << m;
+      EXPECT_NE(m.find("calibrated: 4"), std::string::npos) << m;
+      EXPECT_NE(m.find("never clamped"), std::string::npos) << m;
+      EXPECT_THROW(t.at_ratio(R, p), OutOfRangeError);
+      EXPECT_THROW(t.stderr_at(0.3, R, p), OutOfRangeError);
+    }
 }
 
 TEST(Table, RatioNoneListsCalibratedRatios) {
@@ -151,7 +166,8 @@ TEST(Table, RatioNoneListsCalibratedRatios) {
   const std::string m5 = what_of([&] { t(0.3, 5.0); });
   EXPECT_NE(m5.find("R = 5"), std::string::npos) << m5;
   EXPECT_NE(m5.find("1, 4"), std::string::npos) << m5;
-  EXPECT_DOUBLE_EQ(t(0.28, 5.0, OutOfRange::clamp), -7.0);
+  EXPECT_THROW(t(0.28, 5.0, OutOfRange::clamp), OutOfRangeError);  // beyond the rows: never clamped
+  EXPECT_THROW(t(0.28, 0.5, OutOfRange::clamp), OutOfRangeError);
   EXPECT_DOUBLE_EQ(t(0.28, 6e-3 / 1.5e-3), -7.0);  // d_c/d computed in floating point
   EXPECT_TRUE(t.covers_ratio(4.0));
   EXPECT_FALSE(t.covers_ratio(2.0));
