@@ -243,3 +243,160 @@ TEST(LawFile, ZeroRatioRowsAreNamed) {
   }
   EXPECT_EQ(read_error(p), "law file " + p + ": /F/ratio: is empty: a table needs at least one size-ratio row");
 }
+
+// ---- format 2 --------------------------------------------------------------
+
+namespace {
+
+SmoothFit fit_of(const std::string& table, double R, SmoothForm form, std::vector<double> p, bool chosen) {
+  SmoothFit f;
+  f.table = table;
+  f.ratio = R;
+  f.form = form;
+  f.x_ref = 0.28;
+  f.params = std::move(p);
+  const std::size_t n = f.params.size();
+  f.covariance.assign(n * n, 0.0);
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t j = 0; j < n; ++j) f.covariance[i * n + j] = (i == j ? 1e-3 : -2e-4) / static_cast<double>(1 + i + j);
+  f.x_min = 0.29;
+  f.x_max = 0.51;
+  f.points = 12;
+  f.dof = 12 - static_cast<int>(n);
+  f.chi2 = 14.25;
+  f.birge = std::sqrt(14.25 / f.dof);
+  f.loo = 1.75;
+  f.chosen = chosen;
+  return f;
+}
+
+void expect_same_fit(const SmoothFit& a, const SmoothFit& b) {
+  EXPECT_EQ(a.table, b.table);
+  EXPECT_EQ(a.ratio, b.ratio);
+  EXPECT_EQ(a.form, b.form);
+  EXPECT_EQ(a.x_ref, b.x_ref);
+  EXPECT_EQ(a.params, b.params);
+  EXPECT_EQ(a.covariance, b.covariance);
+  EXPECT_EQ(a.x_min, b.x_min);
+  EXPECT_EQ(a.x_max, b.x_max);
+  EXPECT_EQ(a.chi2, b.chi2);
+  EXPECT_EQ(a.dof, b.dof);
+  EXPECT_EQ(a.birge, b.birge);
+  EXPECT_EQ(a.loo, b.loo);
+  EXPECT_EQ(a.points, b.points);
+  EXPECT_EQ(a.chosen, b.chosen);
+}
+
+}  // namespace
+
+TEST(LawFile, Version2RoundTripsExactFlagCovarianceAndFitsInOrder) {
+  const std::string p = temp_path("v2_roundtrip");
+  LawSet a = calibrated_like();
+  a.exact_unit_ratio = true;
+  a.rheology.covariance.assign(36, 0.0);
+  for (int i = 0; i < 6; ++i) a.rheology.covariance[i * 7] = 1e-4 * (i + 1);
+  a.rheology.covariance[0 * 6 + 4] = a.rheology.covariance[4 * 6 + 0] = -3e-5;
+  // written in an order that is not the alphabetical one: read back as written
+  a.fits = {fit_of("G", 4.0, SmoothForm::gfp_exp, {-2.0, -5.5, 0.076}, true),
+            fit_of("F", 4.0, SmoothForm::quadratic, {2.5, -1.0, 3.0}, false),
+            fit_of("F", 4.0, SmoothForm::gfp_exp, {2.4, 0.73, 0.051}, true),
+            fit_of("F", 0.5, SmoothForm::linear, {0.9, 0.4}, true)};
+  write_law_file(p, a);
+  {
+    H5::H5File f(p, H5F_ACC_RDONLY);
+    int v = 0;
+    f.openAttribute("format_version").read(H5::PredType::NATIVE_INT, &v);
+    EXPECT_EQ(v, 2);
+    EXPECT_TRUE(f.nameExists("fits"));
+    EXPECT_TRUE(f.openGroup("fits").nameExists("F_R4_gfp_exp"));
+    EXPECT_TRUE(f.openGroup("fits").nameExists("F_R0.5_linear"));
+  }
+  const LawSet b = read_law_file(p);
+  EXPECT_TRUE(b.exact_unit_ratio);
+  EXPECT_EQ(b.rheology.covariance, a.rheology.covariance);
+  ASSERT_EQ(b.fits.size(), a.fits.size());
+  for (std::size_t i = 0; i < a.fits.size(); ++i) expect_same_fit(a.fits[i], b.fits[i]);
+  EXPECT_EQ(b.fits[2].eval(0.33), a.fits[2].eval(0.33));
+  EXPECT_EQ(b.fits[2].stderr_at(0.33), a.fits[2].stderr_at(0.33));
+  // exact_unit_ratio = false round-trips too, and an empty /fits is no fit
+  a.exact_unit_ratio = false;
+  a.fits.clear();
+  a.rheology.covariance.clear();
+  write_law_file(p, a);
+  const LawSet c = read_law_file(p);
+  EXPECT_FALSE(c.exact_unit_ratio);
+  EXPECT_TRUE(c.fits.empty());
+  EXPECT_TRUE(c.rheology.covariance.empty());
+}
+
+// A format 1 file (no exact_unit_ratio, covariance or fits) reads with
+// exact_unit_ratio = false: its R = 1 rows keep their meaning.
+TEST(LawFile, Version1ReadsAsNotExact) {
+  const std::string p = temp_path("v1");
+  LawSet a = paper_law_set();
+  write_law_file(p, a);
+  {
+    H5::H5File f(p, H5F_ACC_RDWR);
+    f.removeAttr("format_version");
+    const int one = 1;
+    f.createAttribute("format_version", H5::PredType::NATIVE_INT, H5::DataSpace(H5S_SCALAR))
+        .write(H5::PredType::NATIVE_INT, &one);
+    f.removeAttr("exact_unit_ratio");
+    f.unlink("fits");
+  }
+  const LawSet b = read_law_file(p);
+  EXPECT_FALSE(b.exact_unit_ratio);
+  EXPECT_TRUE(b.fits.empty());
+  EXPECT_EQ(b.F_at(0.4, 1.0), a.require("F")(0.4, 1.0));  // the table row, not the formula
+  EXPECT_EQ(b.G_at(0.4, 1.0), 0.0);
+}
+
+TEST(LawFile, Version2FieldErrorsNameFileAndGroup) {
+  LawSet a = paper_law_set();
+  a.fits = {fit_of("F", 4.0, SmoothForm::gfp_exp, {2.4, 0.73, 0.051}, true)};
+  const std::string p = temp_path("v2_bad");
+  // the writer refuses what the reader would refuse, naming the file and the fit
+  LawSet w = a;
+  w.fits[0].params[2] = -1.0;
+  try {
+    write_law_file(p, w);
+    FAIL() << "no throw";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("law file " + p + ": /fits/F_R4_gfp_exp: params[2] (lambda) = -1"),
+              std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(fs::exists(p));
+  EXPECT_FALSE(fs::exists(p + ".tmp"));
+  w = a;
+  w.fits.push_back(w.fits[0]);
+  EXPECT_THROW(write_law_file(p, w), std::runtime_error);  // the same (table, ratio, form) twice
+  w = a;
+  w.rheology.covariance.assign(36, 0.0);
+  w.rheology.covariance[1] = 1e-3;  // (mu_c, b) without (b, mu_c)
+  try {
+    write_law_file(p, w);
+    FAIL() << "no throw";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("covariance[0][1] (mu_c, b) = 0.001 differs from covariance[1][0]"),
+              std::string::npos) << e.what();
+  }
+  // reader: exact_unit_ratio must be 0 or 1; a fit's attribute missing names the group
+  write_law_file(p, a);
+  {
+    H5::H5File f(p, H5F_ACC_RDWR);
+    f.removeAttr("exact_unit_ratio");
+    const int two = 2;
+    f.createAttribute("exact_unit_ratio", H5::PredType::NATIVE_INT, H5::DataSpace(H5S_SCALAR))
+        .write(H5::PredType::NATIVE_INT, &two);
+    f.openGroup("fits/F_R4_gfp_exp").removeAttr("chi2");
+  }
+  EXPECT_EQ(read_error(p), "law file " + p + ": attribute /exact_unit_ratio: is 2, expected 0 or 1");
+  {
+    H5::H5File f(p, H5F_ACC_RDWR);
+    f.removeAttr("exact_unit_ratio");
+    const int one = 1;
+    f.createAttribute("exact_unit_ratio", H5::PredType::NATIVE_INT, H5::DataSpace(H5S_SCALAR))
+        .write(H5::PredType::NATIVE_INT, &one);
+  }
+  EXPECT_EQ(read_error(p), "law file " + p + ": /fits/F_R4_gfp_exp: missing attribute chi2");
+}

@@ -126,3 +126,64 @@ TEST(LawSet, RequireNamesMissingTable) {
   EXPECT_NO_THROW(s.require("F"));
   EXPECT_THROW(s.require("H"), std::invalid_argument);
 }
+
+// F_at/G_at at R = 1 with exact_unit_ratio: 1/φ(μ) and 0 from the rheology, exactly
+// (not a PCHIP sample), over the table's μ range; elsewhere the table.
+TEST(LawSet, ExactUnitRatioEvaluatesTheConstraints) {
+  const LawSet& s = paper_law_set();
+  EXPECT_TRUE(s.exact_unit_ratio);
+  EXPECT_TRUE(s.exact_at(1.0));
+  EXPECT_TRUE(s.exact_at(1.0 + 1e-13));
+  EXPECT_FALSE(s.exact_at(1.0 + 1e-9));
+  EXPECT_FALSE(s.exact_at(4.0));
+  for (double mu : {0.28, 0.3, 0.3333, 0.39, 0.5, 0.55}) {
+    EXPECT_EQ(s.F_at(mu, 1.0), 1.0 / s.rheology.phi_of_mu(mu)) << mu;
+    EXPECT_EQ(s.G_at(mu, 1.0), 0.0) << mu;
+    EXPECT_EQ(s.F_at(mu, 4.0), s.require("F")(mu, 4.0)) << mu;
+    EXPECT_EQ(s.G_at(mu, 4.0), s.require("G")(mu, 4.0)) << mu;
+  }
+  // the range is the table's: error under `error`, the edge under `clamp`
+  try {
+    (void)s.F_at(0.27, 1.0);
+    ADD_FAILURE() << "mu = 0.27 accepted at R = 1";
+  } catch (const OutOfRangeError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("table F: mu = 0.27 is outside the calibrated range [0.28, 0.55] at R = 1"), std::string::npos) << m;
+  }
+  EXPECT_THROW((void)s.G_at(0.6, 1.0), OutOfRangeError);
+  EXPECT_THROW((void)s.F_at(std::nan(""), 1.0, OutOfRange::clamp), OutOfRangeError);
+  EXPECT_EQ(s.F_at(0.2, 1.0, OutOfRange::clamp), 1.0 / 0.82);  // mu_c: I = 0, phi = phi_c
+  EXPECT_EQ(s.F_at(0.7, 1.0, OutOfRange::clamp), 1.0 / s.rheology.phi_of_mu(0.55));
+  EXPECT_EQ(s.G_at(0.7, 1.0, OutOfRange::clamp), 0.0);
+  // without the flag, R = 1 is the table's row (PCHIP of the samples), not the formula
+  LawSet t = paper_law_set();
+  t.exact_unit_ratio = false;
+  EXPECT_EQ(t.F_at(0.3333, 1.0), t.require("F")(0.3333, 1.0));
+  EXPECT_NEAR(t.F_at(0.3333, 1.0), 1.0 / phi_of_mu(0.3333), 1e-6);
+}
+
+// The exact path needs no R = 1 row, but it still needs the table (its μ range, and a
+// scene names a missing table the same way at every ratio). Without the flag, R = 1 is
+// never borrowed from R = 4, under either policy.
+TEST(LawSet, UnitRatioWithoutARowOnlyWhenExact) {
+  LawSet s = paper_law_set();
+  const Table& G = *s.G;
+  const std::size_t nx = G.x().size();
+  s.G = Table("G", "mu", G.x(), {4.0}, std::vector<double>(G.values().begin() + nx, G.values().end()),
+              std::vector<double>(nx, std::nan("")), std::vector<int>(nx, 0), RatioInterpolation::none);
+  EXPECT_EQ(s.G_at(0.4, 1.0, OutOfRange::clamp), 0.0);
+  s.exact_unit_ratio = false;
+  for (OutOfRange p : {OutOfRange::error, OutOfRange::clamp}) {
+    try {
+      (void)s.G_at(0.4, 1.0, p);
+      ADD_FAILURE() << "R = 1 borrowed from R = 4 under " << to_string(p);
+    } catch (const OutOfRangeError& e) {
+      const std::string m = e.what();
+      EXPECT_NE(m.find("table G: size ratio R = 1 is outside the calibrated ratios [4, 4] (calibrated: 4"),
+                std::string::npos) << m;
+    }
+  }
+  s.exact_unit_ratio = true;
+  s.G.reset();
+  EXPECT_THROW((void)s.G_at(0.4, 1.0), std::runtime_error);  // "has no G table"
+}
