@@ -2,8 +2,10 @@
 // and messages, thread-local last error, concurrent evaluation on one handle.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <numbers>
 #include <random>
 #include <string>
 #include <thread>
@@ -98,6 +100,61 @@ TEST(CApi, BatchMatchesOnePoint) {
     plugs += pts.gd[i] == 0.0;
   }
   EXPECT_GT(plugs, 50);  // the plug branch was exercised
+}
+
+// R = 1 with the paper law (exact_unit_ratio): F = 1/φ(μ), G = 0 from the rheology, in
+// the batch exactly as in the one-point path and LawSet::F_at; a buoyant-only intruder
+// in a bulk with ∂P/∂z = ρφ(μ) g_z has F_net = 0 to round-off; clamping uses the
+// table's μ range; without an R = 1 row it still works, and the ratio is never clamped.
+TEST(CApi, UnitRatioIsExactInBatchAndOnePoint) {
+  Handle L;
+  const segflux::laws::LawSet& law = segflux::laws::paper_law_set();
+  const segflux_grain g1{1.5e-3, 1.5e-3, 2500.0};
+  Points pts(600, 13);
+  for (std::size_t i = 0; i < pts.mu.size(); i += 3) pts.mu[i] = i % 2 ? 0.6 : 0.2;  // beyond the table: clamped
+  const std::size_t n = pts.mu.size();
+  std::vector<double> Fs(n), w(n), D(n), I(n), Fn(n);
+  ASSERT_EQ(segflux_evaluate_batch(L.h, &g1, n, pts.mu.data(), pts.P.data(), pts.dPdz.data(), pts.dtau.data(),
+                                   pts.gd.data(), pts.gz.data(), SEGFLUX_POLICY_CLAMP, Fs.data(), w.data(), D.data(),
+                                   I.data(), Fn.data(), nullptr),
+            SEGFLUX_OK)
+      << segflux_last_error();
+  const double area = std::numbers::pi * 1.5e-3 * 1.5e-3 / 4;
+  for (std::size_t i = 0; i < n; ++i) {
+    const segflux_state s{pts.mu[i], pts.P[i], pts.dPdz[i], pts.dtau[i], pts.gd[i], pts.gz[i]};
+    segflux_result r;
+    ASSERT_EQ(segflux_evaluate(L.h, &g1, &s, SEGFLUX_POLICY_CLAMP, &r), SEGFLUX_OK) << segflux_last_error();
+    EXPECT_TRUE(same(Fs[i], r.F_seg)) << i << ": " << Fs[i] << " vs " << r.F_seg;
+    EXPECT_TRUE(same(w[i], r.w)) << i;
+    EXPECT_TRUE(same(Fn[i], r.F_net)) << i;
+    if (pts.gd[i] == 0.0) continue;
+    const double mu = std::clamp(pts.mu[i], 0.28, 0.55);
+    if (pts.dPdz[i] != 0.0) EXPECT_EQ(r.F, 1.0 / law.rheology.phi_of_mu(mu)) << i;
+    if (pts.dtau[i] != 0.0) EXPECT_EQ(r.G, 0.0) << i;
+    EXPECT_EQ(r.F_shear, 0.0) << i;
+    EXPECT_NEAR(r.F_pressure, -area * pts.dPdz[i] / law.rheology.phi_of_mu(mu), 1e-15 * area * std::abs(pts.dPdz[i]));
+  }
+  // buoyancy only: dP/dz = rho phi(mu) g_z, no shear gradient → F_net = 0 to round-off
+  std::vector<double> mu(n), P(n, 3000.0), dp(n), gd(n, 40.0), gz(n, -9.81);
+  for (std::size_t i = 0; i < n; ++i) {
+    mu[i] = 0.28 + 0.27 * static_cast<double>(i) / static_cast<double>(n - 1);
+    dp[i] = 2500.0 * law.rheology.phi_of_mu(mu[i]) * gz[i];
+  }
+  ASSERT_EQ(segflux_evaluate_batch(L.h, &g1, n, mu.data(), P.data(), dp.data(), nullptr, gd.data(), gz.data(),
+                                   SEGFLUX_POLICY_ERROR, Fs.data(), w.data(), D.data(), I.data(), Fn.data(), nullptr),
+            SEGFLUX_OK)
+      << segflux_last_error();
+  const double weight = 2500.0 * area * 9.81;
+  for (std::size_t i = 0; i < n; ++i) EXPECT_LE(std::abs(Fn[i]), 4e-16 * weight) << i << " mu = " << mu[i];
+  // under `error`, mu beyond the table's range at R = 1 is refused, naming it
+  mu[5] = 0.6;
+  size_t bad = 0;
+  EXPECT_EQ(segflux_evaluate_batch(L.h, &g1, n, mu.data(), P.data(), dp.data(), nullptr, gd.data(), gz.data(),
+                                   SEGFLUX_POLICY_ERROR, Fs.data(), w.data(), D.data(), I.data(), Fn.data(), &bad),
+            SEGFLUX_ERR_OUT_OF_RANGE);
+  EXPECT_EQ(bad, 5u);
+  EXPECT_NE(std::string(segflux_last_error()).find("table F: mu = 0.6 is outside the calibrated range [0.28, 0.55] at R = 1"),
+            std::string::npos) << segflux_last_error();
 }
 
 TEST(CApi, BatchNullGradientsMeanZeroAndNeedNoTable) {
