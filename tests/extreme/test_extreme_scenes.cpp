@@ -416,26 +416,23 @@ TEST(ExtremeScene, SizeRatioEdgesAndReversal) {
     const double t_end = 1e3 * 0.06 * 0.06 / min_positive(p.D);
     for (const std::string m : {"implicit", "cvode"}) expect_transient_reaches_steady(p, c0, m, t_end, 1e-6, what);
   }
-  // Beyond the edges: an error naming R and the calibrated ratios, or the edge row under clamp.
-  for (double R : {0.4, 12.0}) {
-    scenes::SceneSpec spec = plane_shear_spec(2.5, 50);
-    spec.grain.dc = R * spec.grain.d;
-    try {
-      (void)scenes::build_scene(spec, L);
-      ADD_FAILURE() << "R = " << R << " accepted under policy 'error'";
-    } catch (const laws::OutOfRangeError& e) {
-      const std::string msg = e.what();
-      EXPECT_NE(msg.find("R = " + std::string(R < 1 ? "0.4" : "12")), std::string::npos) << msg;
-      EXPECT_NE(msg.find("[0.5, 10]"), std::string::npos) << msg;
+  // Beyond the edges: an error naming R and the calibrated ratios under either policy
+  // (the ratio is never clamped: no silent borrowing of the edge row's law).
+  for (double R : {0.4, 12.0})
+    for (auto policy : {laws::OutOfRange::error, laws::OutOfRange::clamp}) {
+      scenes::SceneSpec spec = plane_shear_spec(2.5, 50);
+      spec.grain.dc = R * spec.grain.d;
+      spec.policy = policy;
+      try {
+        (void)scenes::build_scene(spec, L);
+        ADD_FAILURE() << "R = " << R << " accepted under policy " << laws::to_string(policy);
+      } catch (const laws::OutOfRangeError& e) {
+        const std::string msg = e.what();
+        EXPECT_NE(msg.find("R = " + std::string(R < 1 ? "0.4" : "12")), std::string::npos) << msg;
+        EXPECT_NE(msg.find("[0.5, 10]"), std::string::npos) << msg;
+        EXPECT_NE(msg.find("never clamped"), std::string::npos) << msg;
+      }
     }
-    spec.policy = laws::OutOfRange::clamp;
-    const scenes::SceneResult r = scenes::build_scene(spec, L);
-    const double A = area(spec.grain.dc), edge = R < 1 ? 0.5 : 10.0;
-    for (std::size_t i = 0; i < r.cells.size(); ++i) {
-      const double F = r.cells.F_pressure[i] / (-A * r.cells.dPdz[i]);
-      EXPECT_NEAR(F, F_syn(r.cells.mu[i], edge), 1e-6 * F_syn(r.cells.mu[i], edge)) << "R = " << R << " cell " << i;
-    }
-  }
 }
 
 // Péclet numbers far beyond a double's range of e^x: a plane shear at R = 4

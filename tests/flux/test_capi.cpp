@@ -129,8 +129,12 @@ TEST(CApi, UnitRatioIsExactInBatchAndOnePoint) {
     EXPECT_TRUE(same(Fn[i], r.F_net)) << i;
     if (pts.gd[i] == 0.0) continue;
     const double mu = std::clamp(pts.mu[i], 0.28, 0.55);
-    if (pts.dPdz[i] != 0.0) EXPECT_EQ(r.F, 1.0 / law.rheology.phi_of_mu(mu)) << i;
-    if (pts.dtau[i] != 0.0) EXPECT_EQ(r.G, 0.0) << i;
+    if (pts.dPdz[i] != 0.0) {
+      EXPECT_EQ(r.F, 1.0 / law.rheology.phi_of_mu(mu)) << i;
+    }
+    if (pts.dtau[i] != 0.0) {
+      EXPECT_EQ(r.G, 0.0) << i;
+    }
     EXPECT_EQ(r.F_shear, 0.0) << i;
     EXPECT_NEAR(r.F_pressure, -area * pts.dPdz[i] / law.rheology.phi_of_mu(mu), 1e-15 * area * std::abs(pts.dPdz[i]));
   }
