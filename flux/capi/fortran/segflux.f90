@@ -5,7 +5,9 @@
 ! SI units, 2D with unit depth (segflux.h). Every function returns a status
 ! (SEGFLUX_OK = 0); segflux_error_message() gives the message of the last
 ! failure in the calling thread. A handle (type(c_ptr)) may be shared by
-! threads (e.g. OpenMP) for evaluation.
+! threads (e.g. OpenMP) for evaluation. SEGFLUX_POLICY_CLAMP clamps mu and I,
+! never the size ratio; at R = 1 a law with exact_unit_ratio (builtin:paper)
+! gives F = 1/phi(mu), G = 0 from its rheology (segflux.h).
 !
 !   use segflux
 !   type(c_ptr) :: laws

@@ -46,7 +46,9 @@ struct LawSet {
   std::optional<Table> diffusivity;  ///< a(I) = D/(γ̇ d²), x = I, ratio-independent
   /// The exact constraints of GFP 2016 at R = 1, F(μ, 1) = 1/φ(μ) and G(μ, 1) = 0, are
   /// part of the law: F_at/G_at evaluate them from the rheology at R = 1 (not a table
-  /// row), and the tables' R = 1 rows, when present, are their samples.
+  /// row), and the tables' R = 1 rows, when present, are their samples. True for a
+  /// default-constructed LawSet and builtin:paper; a format 1 law file reads as false
+  /// (its R = 1 rows, if any, stay the law there); format 2 stores it.
   bool exact_unit_ratio = true;
   /// Smooth fits behind the F and G rows (calibrate/), with covariance; may be empty.
   std::vector<SmoothFit> fits;
