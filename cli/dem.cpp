@@ -4,6 +4,7 @@
 // stderr; the summary's main numbers to stdout.
 #include <cmath>
 #include <cstdio>
+#include <string>
 #include <cstdlib>
 #include <fstream>
 #include <memory>
@@ -20,15 +21,32 @@ void print_kind(const dem::SegregationSummary& s) {
   std::printf("  F_seg_spring = %.4g ± %.2g N, F_seg_contact = %.4g ± %.2g N, weight = %.4g N, "
               "dP/dz = %.4g, d|tau|/dz = %.4g Pa/m\n",
               s.F_seg_spring, s.F_seg_spring_err, s.F_seg_contact, s.F_seg_contact_err, s.weight, s.dPdz, s.dtaudz);
-  std::printf("  intruder at z/h = %.3f", s.z_mean_over_h);
+  std::printf("  intruder at z/h = %.3f, phi_local = %.4g", s.z_mean_over_h, s.phi_local);
   if (s.hold_shift) std::printf(" (the clamp moved the trap centre by %.3g m)", *s.hold_shift);
   std::printf("\n");
-  if (!s.intruder_settled)
+  // several intruders: one line each (the first is the flat values above)
+  if (s.intruders.size() > 1)
+    for (std::size_t k = 0; k < s.intruders.size(); ++k) {
+      const dem::IntruderMeasure& m = s.intruders[k];
+      std::printf("  intruder %zu (x0 = %.4g m): z/h = %.3f, F_seg_spring = %.4g ± %.2g N, F_seg_contact = %.4g ± "
+                  "%.2g N, dP/dz = %.4g Pa/m\n",
+                  k, m.x0, m.z_mean_over_h, m.F_seg_spring, m.F_seg_spring_err, m.F_seg_contact, m.F_seg_contact_err,
+                  m.dPdz);
+    }
+  auto warn = [](const char* which, double diff, double err, double tau) {
     std::fprintf(stderr,
-                 "segflux dem: warning: the intruder drifted: k × (second-half − first-half mean extension) = %.3g ± "
+                 "segflux dem: warning: %s drifted: k × (second-half − first-half mean extension) = %.3g ± "
                  "%.2g N; the trap relaxes over ≈ C_d μ P / k strains (intruder_tau_int_strain = %.3g): measure "
                  "longer or use a stiffer trap\n",
-                 s.F_seg_halves_diff, s.F_seg_halves_diff_err, s.intruder_tau_int_strain);
+                 which, diff, err, tau);
+  };
+  if (s.intruders.size() > 1) {
+    for (std::size_t k = 0; k < s.intruders.size(); ++k)
+      if (!s.intruders[k].intruder_settled)
+        warn(("intruder " + std::to_string(k)).c_str(), s.intruders[k].F_seg_halves_diff,
+             s.intruders[k].F_seg_halves_diff_err, s.intruders[k].intruder_tau_int_strain);
+  } else if (!s.intruder_settled)
+    warn("the intruder", s.F_seg_halves_diff, s.F_seg_halves_diff_err, s.intruder_tau_int_strain);
 }
 void print_kind(const dem::DragSummary& s) { std::printf("  C_d = %.4g ± %.2g\n", s.C_d, s.C_d_err); }
 void print_kind(const dem::DiffusionSummary& s) { std::printf("  a = %.4g ± %.2g\n", s.a, s.a_err); }

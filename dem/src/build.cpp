@@ -20,6 +20,10 @@ void CellSpec::validate() const {
   need(roughness >= 0 && roughness <= 2, "roughness", roughness);
   need(dc_d >= 0 && dc_d < width_d / 2, "dc_d", dc_d);
   need(intruder_height > 0 && intruder_height < 1, "intruder_height", intruder_height);
+  need(intruder_x.size() == intruder_heights.size(), "intruder_x (size against intruder_heights)",
+       static_cast<double>(intruder_x.size()));
+  for (double x : intruder_x) need(x >= 0 && x < 1, "intruder_x", x);
+  for (double h : intruder_heights) need(h > 0 && h < 1, "intruder_heights", h);
 }
 
 double lightest_pair_meff(const CellSpec& s) {
@@ -33,10 +37,11 @@ CellEstimate estimate_cell(const CellSpec& s, double skin_d, int threads) {
   const double p = s.polydispersity, dmax = 1 + p;  // in units of d
   e.wall_disks = 2 * std::floor(s.width_d);
   const double N = static_cast<double>(s.particles);
-  e.disks = e.wall_disks + N + (s.dc_d > 0 ? 1 : 0);
+  e.disks = e.wall_disks + N + static_cast<double>(s.intruder_count());
   // ⟨d_i²⟩ of diameters uniform in d(1 ± p): d²(1 + p²/3)
   const double area = std::numbers::pi / 4 * (1 + p * p / 3);
-  e.gap_d = (N * area + std::numbers::pi / 4 * s.dc_d * s.dc_d) / (CellEstimate::kPackingFraction * s.width_d);
+  e.gap_d = (N * area + static_cast<double>(s.intruder_count()) * std::numbers::pi / 4 * s.dc_d * s.dc_d) /
+            (CellEstimate::kPackingFraction * s.width_d);
   // the loose grid of build_cell: spacing 1.1 dmax, floor(width / spacing) columns
   const double sp = 1.1 * dmax, cols = std::max(1.0, std::floor(s.width_d / sp));
   const double height = std::ceil(N / cols) * sp + s.dc_d + 2 * (2 * dmax + s.roughness) + 2;
@@ -91,12 +96,17 @@ Particles build_cell(const CellSpec& s, std::mt19937_64& rng) {
   const long nrow_est = (s.particles + ncol - 1) / ncol;
   const double z0 = wall_top + 0.6 * dmax;
   const double rc = 0.5 * s.dc_d * s.d;
-  double xi = 0, zi = 0;
+  std::vector<double> xi, zi;  // the intruders' centres
   long extra_rows = 0;
   if (s.dc_d > 0) {
-    xi = 0.5 * L;
-    zi = z0 + s.intruder_height * static_cast<double>(nrow_est) * sp;
-    extra_rows = static_cast<long>(std::ceil((2 * rc + sp) * (2 * rc + sp) / (sx * sp) / ncol)) + 1;
+    const std::size_t n = s.intruder_count();
+    for (std::size_t k = 0; k < n; ++k) {
+      const double fx = s.intruder_x.empty() ? 0.5 : s.intruder_x[k];
+      const double fz = s.intruder_heights.empty() ? s.intruder_height : s.intruder_heights[k];
+      xi.push_back(fx * L);
+      zi.push_back(z0 + fz * static_cast<double>(nrow_est) * sp);
+    }
+    extra_rows = static_cast<long>(n) * (static_cast<long>(std::ceil((2 * rc + sp) * (2 * rc + sp) / (sx * sp) / ncol)) + 1);
   }
   long placed = 0, row = 0;
   double ztop = z0;
@@ -104,11 +114,14 @@ Particles build_cell(const CellSpec& s, std::mt19937_64& rng) {
     const double zr = z0 + static_cast<double>(row) * sp;
     for (long c = 0; c < ncol && placed < s.particles; ++c) {
       const double xr = (static_cast<double>(c) + 0.5 + 0.05 * (U01(rng) - 0.5)) * sx;
-      if (s.dc_d > 0) {
-        const double dx = xr - xi, dz = zr - zi;
+      bool inside = false;
+      for (std::size_t k = 0; k < xi.size(); ++k) {
+        // the minimum image in x only with several intruders (one sits at L/2, far from the edges)
+        const double dx = xi.size() > 1 ? std::remainder(xr - xi[k], L) : xr - xi[k], dz = zr - zi[k];
         const double lim = rc + 0.5 * sp + 0.05 * s.d;
-        if (dx * dx + dz * dz < lim * lim) continue;
+        if (dx * dx + dz * dz < lim * lim) inside = true;
       }
+      if (inside) continue;
       P.add(xr, zr, 0.5 * Ud(rng), s.rho, Kind::bulk);
       ++placed;
       ztop = zr;
@@ -116,7 +129,7 @@ Particles build_cell(const CellSpec& s, std::mt19937_64& rng) {
     ++row;
     if (row > nrow_est + extra_rows + 1000) throw std::logic_error("build_cell: grid does not close");
   }
-  if (s.dc_d > 0) ztop = std::max(ztop, zi + rc);
+  for (double z : zi) ztop = std::max(ztop, z + rc);
   wall_row(s, L, rng, rad, xc);
   // the top wall is the mirror image of the bottom one: the surface it shows
   // the flow (the disks' lower edges) at base − 2r − roughness·d·U
@@ -125,7 +138,7 @@ Particles build_cell(const CellSpec& s, std::mt19937_64& rng) {
     const double zc = base - rad[k] - s.roughness * s.d * U01(rng);
     P.add(xc[k], zc, rad[k], s.rho, Kind::top);
   }
-  if (s.dc_d > 0) P.add(xi, zi, rc, s.rho, Kind::intruder);
+  for (std::size_t k = 0; k < xi.size(); ++k) P.add(xi[k], zi[k], rc, s.rho, Kind::intruder);
   return P;
 }
 

@@ -48,10 +48,11 @@ std::string state_checksum(const System& s) {
 }
 
 namespace {
-constexpr char kCheckpointMagic[] = "SFDEMCK5";  // 4: the state grouped by step and kind; 5: sealed (length, FNV-1a 64)
+constexpr char kCheckpointMagic[] = "SFDEMCK6";  // 4: the state grouped by step and kind; 5: sealed (length, FNV-1a 64); 6: several intruders
 
 // The sums of one step, from its record of System::run (the values of the accessors after it).
-void accumulate(Accum& a, const StepRecord& r, bool intruder, double Lx) {
+void accumulate(Accum& a, const StepRecord& r, const IntruderRecord* others, std::size_t nother, bool intruder,
+                double Lx) {
   ++a.n;
   a.gap += r.gap;
   a.tau_top += -r.top_fx / Lx;
@@ -63,6 +64,12 @@ void accumulate(Accum& a, const StepRecord& r, bool intruder, double Lx) {
     a.ifz += r.intruder_fz;
     a.ifx += r.intruder_fx;
     a.ivz += r.intruder_vz;
+  }
+  for (std::size_t s = 0; s < nother; ++s) {
+    a.oz[s] += others[s].z;
+    a.ofz[s] += others[s].fz;
+    a.ofx[s] += others[s].fx;
+    a.ovz[s] += others[s].vz;
   }
 }
 
@@ -79,11 +86,13 @@ struct Driver {
   int phase = kCompact;
   Compaction compaction;
   SpinUp spin;
-  TrapCentre trap;
+  std::size_t nin = 0;            // intruders
+  std::vector<TrapCentre> traps;  // by slot
   Measurement meas;
   double next_ckpt = 0;
   double wall_s = 0;  // accumulated over resumed sessions
   std::vector<StepRecord> records;
+  std::vector<IntruderRecord> others;  // slots 1 … of each record
 
   Driver(const ExperimentConfig& cfg, const std::string& src, const RunOptions& o)
       : c(cfg), source(src), opt(o), intruder(intruder_of(cfg.kind)),
@@ -91,7 +100,19 @@ struct Driver {
     rc = intruder ? 0.5 * intruder->diameter_d * d : 0.0;
     m_c = c.cell.rho * std::numbers::pi * rc * rc;
     meas.kind = variant_of_index<KindMeasure>(c.kind.index());
-    if (intruder) meas.intruder.emplace();
+    nin = intruder ? intruder->count() : 0;
+    traps.resize(nin);
+    meas.intruders.resize(nin);
+  }
+  // every trap centre to the engine (slot 0 also as SystemParams::trap_z0)
+  void set_centres(const std::vector<double>& z0) {
+    sys.mutable_params().trap_z0 = z0.at(0);
+    sys.set_trap_centres(z0);
+  }
+  void set_centres() {
+    std::vector<double> z0;
+    for (const TrapCentre& t : traps) z0.push_back(t.z0);
+    set_centres(z0);
   }
 
   // the steps
@@ -116,11 +137,11 @@ struct Driver {
 
   // System::run up to stop_here (or a due checkpoint), the steps' sums added to a
   void run_until(Accum& a, const System::StopFn& stop_here);
-  // The clamp's move of the trap centre over dstrain, from the intruder's mean height z
+  // The clamp's move of trap `slot`'s centre over dstrain, from its intruder's mean height z
   // in a gap g: dz0 = dstrain (hold·g − (z − bottom)) / hold_strain; 0 without the clamp.
-  double hold_step(double dstrain, double g, double z) const {
+  double hold_step(std::size_t slot, double dstrain, double g, double z) const {
     if (!intruder || !intruder->trap || !intruder->trap->clamped()) return 0;
-    return dstrain / intruder->trap->hold_strain * (sys.bottom_surface() + intruder->trap->hold * g - z);
+    return dstrain / intruder->trap->hold_strain * (sys.bottom_surface() + intruder->hold_of(slot) * g - z);
   }
   // f(config, measurement state) of the run's kind (meas.kind holds the alternative of
   // c.kind's index); Self: Driver or const Driver
@@ -154,11 +175,13 @@ void sample(const Driver& r, const DiffusionConfig&, DiffusionMeasure& m) {
   for (int id : r.bulk_ids) m.zsnap.push_back(r.sys.particles().z[r.sys.index_of(id)]);
 }
 
-// The disk the profiles leave out: the trapped intruder's surroundings.
-Exclusion profile_exclusion(const Driver&, const auto&, const auto&) { return {}; }
-Exclusion profile_exclusion(const Driver& r, const SegregationConfig&, const SegregationMeasure&) {
+// The disks the profiles leave out: the trapped intruders' surroundings.
+std::vector<Exclusion> profile_exclusion(const Driver&, const auto&, const auto&) { return {}; }
+std::vector<Exclusion> profile_exclusion(const Driver& r, const SegregationConfig&, const SegregationMeasure&) {
   const Particles& P = r.sys.particles();
-  return {P.x[r.sys.intruder()], P.z[r.sys.intruder()], r.rc + r.c.measure.exclusion_margin_d * r.d};
+  std::vector<Exclusion> ex;
+  for (int i : r.sys.intruders()) ex.push_back({P.x[i], P.z[i], r.rc + r.c.measure.exclusion_margin_d * r.d});
+  return ex;
 }
 
 // The kind's own end of the measurement (besides its strain): the drag's intruder
@@ -176,6 +199,14 @@ void Driver::build() {
   CellSpec spec = c.cell;
   spec.dc_d = intruder ? intruder->diameter_d : 0.0;
   if (intruder && intruder->trap && std::isfinite(intruder->trap->start)) spec.intruder_height = intruder->trap->start;
+  if (intruder && (nin > 1 || !intruder->x0s.empty()))
+    for (std::size_t k = 0; k < nin; ++k) {
+      // several: each built at its start, else at its trap's height (one: at mid-packing as always)
+      const double st = intruder->trap ? intruder->start_of(k) : NAN;
+      const double h = std::isfinite(st) ? st : nin > 1 ? intruder->z0_of(k) : spec.intruder_height;
+      spec.intruder_x.push_back(intruder->x0_of(k));
+      spec.intruder_heights.push_back(std::clamp(h, 0.05, 0.95));
+    }
   Particles P = build_cell(spec, rng);
   SystemParams p;
   p.contact = c.contact;
@@ -211,10 +242,14 @@ void Driver::compact() {
     // trap at z0, or at `start` with the trap centre raised by the weight's sag
     const Trap& t = *intruder->trap;
     sys.mutable_params().intruder_mode = IntruderMode::trap;
-    sys.mutable_params().trap_z0 =
-        std::isfinite(t.start)
-            ? sys.bottom_surface() + t.start * sys.gap() - laws::intruder_weight_z(c.cell.rho, 2 * rc, c.load.gz) / t.k
-            : sys.bottom_surface() + intruder->z0 * sys.gap();
+    std::vector<double> z0(nin);
+    for (std::size_t k = 0; k < nin; ++k) {
+      const double st = intruder->start_of(k);
+      z0[k] = std::isfinite(st) ? sys.bottom_surface() + st * sys.gap() -
+                                      laws::intruder_weight_z(c.cell.rho, 2 * rc, c.load.gz) / t.k
+                                : sys.bottom_surface() + intruder->z0_of(k) * sys.gap();
+    }
+    set_centres(z0);
   }
   sys.run(chunk);
   compaction.steps += chunk;
@@ -236,9 +271,9 @@ void Driver::start_shear() {
   p.plate_vmax = 0;
   spin.shear_start_time = sys.time();
   if (intruder) {
-    trap.z0 = sys.bottom_surface() + intruder->z0 * sys.gap();
+    for (std::size_t k = 0; k < nin; ++k) traps[k].z0 = sys.bottom_surface() + intruder->z0_of(k) * sys.gap();
     p.intruder_mode = intruder->trap ? IntruderMode::trap : IntruderMode::free;
-    p.trap_z0 = trap.z0;
+    set_centres();
   }
   sys.refresh_forces();
   phase = kSteady;
@@ -285,13 +320,17 @@ void Driver::close_window() {
   spin.tau.push_back(w.tau_top / w.n);
   // momentum balance of the grains along x: τ_top − τ_bottom + M g_x / L = 0 when steady
   spin.imbalance.push_back((w.tau_top - w.tau_bot) / w.n + bulk_mass * c.load.gx / Lx);
-  spin.intruder_z.push_back(sys.intruder() >= 0 ? w.iz / w.n : 0.0);
+  if (sys.intruder() < 0) spin.intruder_z.push_back(0.0);
+  for (std::size_t k = 0; k < nin; ++k) spin.intruder_z.push_back(w.z_of(k) / w.n);
   if (intruder) {
     // the trap centre is a fraction of the *sheared* gap: follow the dilation; the
     // clamp moves it by its integral of the height error
-    trap.hold_shift += hold_step(c.run.steady_window, spin.gap.back(), spin.intruder_z.back());
-    trap.z0 = sys.bottom_surface() + intruder->z0 * spin.gap.back() + trap.hold_shift;
-    sys.mutable_params().trap_z0 = trap.z0;
+    for (std::size_t k = 0; k < nin; ++k) {
+      TrapCentre& t = traps[k];
+      t.hold_shift += hold_step(k, c.run.steady_window, spin.gap.back(), spin.intruder_z[spin.intruder_z.size() - nin + k]);
+      t.z0 = sys.bottom_surface() + intruder->z0_of(k) * spin.gap.back() + t.hold_shift;
+    }
+    set_centres();
   }
   spin.end.push_back(sys.strain());
   spin.window = Accum{};
@@ -305,10 +344,8 @@ bool Driver::steady_now() const {
   const std::size_t nw = spin.gap.size();
   std::vector<double> x(spin.end.end() - 4, spin.end.end()), yg(spin.gap.end() - 4, spin.gap.end()),
       yt(spin.tau.end() - 4, spin.tau.end());
-  std::vector<double> yi(spin.intruder_z.end() - 4, spin.intruder_z.end());
   const LinearFit fg = weighted_linear_fit(x, yg, {});
   const LinearFit ft = weighted_linear_fit(x, yt, {});
-  const LinearFit fi = weighted_linear_fit(x, yi, {});
   double imb = 0;
   for (std::size_t k = nw - 4; k < nw; ++k) imb += spin.imbalance[k] / 4;
   const double span = x.back() - x.front();
@@ -319,8 +356,13 @@ bool Driver::steady_now() const {
   const bool tau_ok = std::fabs(ft.slope * span) < rc_.steady_tol_tau * std::fabs(tmean) ||
                       std::fabs(ft.slope) < 2 * ft.slope_err;
   // the intruder has stopped drifting (it relaxes slowly where the flow creeps)
-  const bool iz_ok = sys.intruder() < 0 || std::fabs(fi.slope * span) < rc_.steady_tol_gap_d * d ||
-                     std::fabs(fi.slope) < 2 * fi.slope_err;
+  bool iz_ok = true;
+  for (std::size_t k = 0; k < nin; ++k) {
+    std::vector<double> yi;
+    for (std::size_t w = nw - 4; w < nw; ++w) yi.push_back(spin.intruder_z[w * nin + k]);
+    const LinearFit fi = weighted_linear_fit(x, yi, {});
+    iz_ok = iz_ok && (std::fabs(fi.slope * span) < rc_.steady_tol_gap_d * d || std::fabs(fi.slope) < 2 * fi.slope_err);
+  }
   // The x-momentum balance of the grains must close to 2·steady_tol_tau of the larger
   // wall stress. No escape through the windows' scatter (imb_se): at high I the walls
   // disagree by 20 % for ≈ 200 strains while the velocity profile spins up, and the
@@ -367,18 +409,22 @@ void Driver::take_sample() {
   f.P_top.push_back(a.P_top / n);
   f.tau_bot.push_back(a.tau_bot / n);
   f.P_bot.push_back(a.P_bot / n);
-  if (IntruderSeries* s = meas.intruder ? &*meas.intruder : nullptr) {
-    s->z.push_back(a.iz / n);
-    s->trap_z0.push_back(trap.z0);
-    if (const double dz0 = hold_step(c.run.sample_strain, f.gap.back(), s->z.back()); dz0 != 0) {
-      trap.hold_shift += dz0;
-      trap.z0 += dz0;
-      sys.mutable_params().trap_z0 = trap.z0;
+  bool moved = false;
+  for (std::size_t k = 0; k < nin; ++k) {
+    IntruderSeries* s = &meas.intruders[k];
+    TrapCentre& t = traps[k];
+    s->z.push_back(a.z_of(k) / n);
+    s->trap_z0.push_back(t.z0);
+    if (const double dz0 = hold_step(k, c.run.sample_strain, f.gap.back(), s->z.back()); dz0 != 0) {
+      t.hold_shift += dz0;
+      t.z0 += dz0;
+      moved = true;
     }
-    s->contact_fz.push_back(a.ifz / n);
-    s->contact_fx.push_back(a.ifx / n);
-    s->vz.push_back(a.ivz / n);
+    s->contact_fz.push_back((k == 0 ? a.ifz : a.ofz[k - 1]) / n);
+    s->contact_fx.push_back((k == 0 ? a.ifx : a.ofx[k - 1]) / n);
+    s->vz.push_back((k == 0 ? a.ivz : a.ovz[k - 1]) / n);
   }
+  if (moved) set_centres();
   with_kind(*this, [&](const auto& k, auto& m) { sample(*this, k, m); });
   meas.acc = Accum{};
   ++meas.samples;
@@ -393,8 +439,10 @@ void Driver::snapshot_profile() {
   for (std::size_t k = 0; k < cs.size(); ++k) {
     ci[k] = cs[k].i, cj[k] = cs[k].j, cfx[k] = cs[k].fx, cfz[k] = cs[k].fz, cbx[k] = cs[k].bx, cbz[k] = cs[k].bz;
   }
-  const Exclusion ex = with_kind(*this, [&](const auto& k, const auto& m) { return profile_exclusion(*this, k, m); });
-  meas.prof->add(ParticleView{P.x, P.z, P.vx, P.vz, P.r, P.m}, ContactView{ci, cj, cfx, cfz, cbx, cbz}, ex);
+  const std::vector<Exclusion> ex =
+      with_kind(*this, [&](const auto& k, const auto& m) { return profile_exclusion(*this, k, m); });
+  meas.prof->add(ParticleView{P.x, P.z, P.vx, P.vz, P.r, P.m}, ContactView{ci, cj, cfx, cfz, cbx, cbz},
+                 std::span<const Exclusion>(ex));
 }
 
 void Driver::run_until(Accum& a, const System::StopFn& stop_here) {
@@ -402,9 +450,12 @@ void Driver::run_until(Accum& a, const System::StopFn& stop_here) {
   constexpr long kChunk = 4096;
   const double ck = opt.checkpoint_every > 0 ? next_ckpt : std::numeric_limits<double>::infinity();
   records.clear();
-  sys.run(kChunk, [&](const System::StepInfo& i) { return stop_here(i) || i.strain >= ck; }, &records);
+  others.clear();
+  sys.run(kChunk, [&](const System::StepInfo& i) { return stop_here(i) || i.strain >= ck; }, &records, &others);
   const bool with_intruder = sys.intruder() >= 0;
-  for (const StepRecord& r : records) accumulate(a, r, with_intruder, Lx);
+  const std::size_t nother = nin > 1 ? nin - 1 : 0;
+  for (std::size_t q = 0; q < records.size(); ++q)
+    accumulate(a, records[q], nother ? others.data() + q * nother : nullptr, nother, with_intruder, Lx);
 }
 
 // Progress lines on stderr (every 2 s): the phase, the strain against the plan, the
@@ -507,11 +558,11 @@ void Driver::save(const std::filesystem::path& path) const {
   w.all(compaction.steps, compaction.last_gap);
   w.all(spin.shear_start_time, spin.window_start, spin.window, spin.gap, spin.tau, spin.end, spin.imbalance,
         spin.intruder_z, spin.steady_strain, spin.steady);
-  w.all(trap.z0, trap.hold_shift);
+  for (const TrapCentre& t : traps) w.all(t.z0, t.hold_shift);
   const FlowSeries& f = meas.flow;
   w.all(meas.start, meas.start_time, meas.start_step, meas.samples, meas.acc);
   w.all(f.t, f.strain, f.gap, f.tau_top, f.P_top, f.tau_bot, f.P_bot);
-  if (const auto& s = meas.intruder) w.all(s->z, s->trap_z0, s->contact_fz, s->contact_fx, s->vz);
+  for (const IntruderSeries& s : meas.intruders) w.all(s.z, s.trap_z0, s.contact_fz, s.contact_fx, s.vz);
   std::visit([&](const auto& m) { m.save(w); }, meas.kind);
   w.all(meas.prof_lo, meas.prof_hi, static_cast<bool>(meas.prof));
   if (meas.prof) meas.prof->save(o);
@@ -559,11 +610,11 @@ void Driver::load(const std::filesystem::path& path) {
   r.all(compaction.steps, compaction.last_gap);
   r.all(spin.shear_start_time, spin.window_start, spin.window, spin.gap, spin.tau, spin.end, spin.imbalance,
         spin.intruder_z, spin.steady_strain, spin.steady);
-  r.all(trap.z0, trap.hold_shift);
+  for (TrapCentre& t : traps) r.all(t.z0, t.hold_shift);
   FlowSeries& f = meas.flow;
   r.all(meas.start, meas.start_time, meas.start_step, meas.samples, meas.acc);
   r.all(f.t, f.strain, f.gap, f.tau_top, f.P_top, f.tau_bot, f.P_bot);
-  if (auto& s = meas.intruder) r.all(s->z, s->trap_z0, s->contact_fz, s->contact_fx, s->vz);
+  for (IntruderSeries& s : meas.intruders) r.all(s.z, s.trap_z0, s.contact_fz, s.contact_fx, s.vz);
   std::visit([&](auto& k) { k.load(r); }, meas.kind);
   bool have_prof = false;
   r.all(meas.prof_lo, meas.prof_hi, have_prof);
@@ -578,7 +629,7 @@ void Driver::load(const std::filesystem::path& path) {
 
 // --------------------------------------------------------------- outputs ---
 Summary Driver::finish() const {
-  Summary s = summarise(RunFacts{c, sys, d, rc, m_c, bulk_ids, spin, trap, wall_s, opt.progress}, meas);
+  Summary s = summarise(RunFacts{c, sys, d, rc, m_c, bulk_ids, spin, traps, wall_s, opt.progress}, meas);
   flow(s).config = config_table(c, opt.threads);
   return s;
 }
@@ -615,15 +666,19 @@ void Driver::write_h5(const std::filesystem::path& path, const Summary& s, const
   common::h5::dataset(ts, "P_top", f.P_top, "Pa");
   common::h5::dataset(ts, "tau_bottom", f.tau_bot, "Pa");
   common::h5::dataset(ts, "P_bottom", f.P_bot, "Pa");
-  if (const auto& in = meas.intruder) {
-    common::h5::dataset(ts, "intruder_z", in->z, "m");
-    // the drag's intruder is pulled, not trapped, while it is measured
-    if (intruder->trap && !std::holds_alternative<DragConfig>(c.kind))
-      common::h5::dataset(ts, "trap_z0", in->trap_z0, "m");
-    common::h5::dataset(ts, "intruder_contact_fz", in->contact_fz, "N");
-    common::h5::dataset(ts, "intruder_contact_fx", in->contact_fx, "N");
-    common::h5::dataset(ts, "intruder_vz", in->vz, "m/s");
-  }
+  // the first intruder under the names of one; with several, every one as intruderK_… too
+  for (std::size_t k = 0; k < meas.intruders.size(); ++k)
+    for (const std::string& pre : {std::string("intruder_"), "intruder" + std::to_string(k) + "_"}) {
+      if (pre == "intruder_" ? k != 0 : nin < 2) continue;
+      const IntruderSeries* in = &meas.intruders[k];
+      common::h5::dataset(ts, pre + "z", in->z, "m");
+      // the drag's intruder is pulled, not trapped, while it is measured
+      if (intruder->trap && !std::holds_alternative<DragConfig>(c.kind))
+        common::h5::dataset(ts, pre == "intruder_" ? std::string("trap_z0") : pre + "trap_z0", in->trap_z0, "m");
+      common::h5::dataset(ts, pre + "contact_fz", in->contact_fz, "N");
+      common::h5::dataset(ts, pre + "contact_fx", in->contact_fx, "N");
+      common::h5::dataset(ts, pre + "vz", in->vz, "m/s");
+    }
   common::h5::dataset(ts, "steady_window_strain", spin.end, "1");
   common::h5::dataset(ts, "steady_window_gap", spin.gap, "m");
   common::h5::dataset(ts, "steady_window_tau", spin.tau, "Pa");

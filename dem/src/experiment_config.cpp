@@ -15,6 +15,7 @@
 
 #include "experiment_steps.hpp"
 #include "segflux/common/config.hpp"
+#include "segflux/common/format.hpp"
 
 namespace segflux::dem {
 
@@ -26,7 +27,7 @@ std::optional<Intruder> intruder_of(const ExperimentKind& k) {
         using T = std::decay_t<decltype(x)>;
         if constexpr (std::is_same_v<T, SegregationConfig>) return x.intruder;
         // held by a trap at z0 until the measurement starts pulling it
-        else if constexpr (std::is_same_v<T, DragConfig>) return Intruder{x.diameter_d, x.z0, Trap{x.k}};
+        else if constexpr (std::is_same_v<T, DragConfig>) return Intruder{x.diameter_d, x.z0, Trap{x.k}, {}, {}, {}, {}};
         else return x.intruder;
       },
       k);
@@ -132,10 +133,97 @@ Trap read_trap(const Section& in) {
   return t;
 }
 
+bool is_array(const Section& in, const char* key) {
+  const toml::node* n = in.raw().get(key);
+  return n && n->is_array();
+}
+
+
+// Several trapped intruders (segregation): z0 an array of gap fractions, x0 (optional) of
+// width fractions, start and hold a number (all) or an array of the same length. The
+// positions must be distinct and far enough apart that the disks never overlap, and
+// from the walls (checked against the estimated gap in check_feasible).
+void read_several(const Section& in, double width_d, Intruder& i) {
+  i.z0s = in.numbers("z0");
+  const std::size_t n = i.z0s.size();
+  if (n > kMaxIntruders)
+    in.fail("z0", "has " + std::to_string(n) + " entries: at most " + std::to_string(kMaxIntruders) +
+                      " intruders per run");
+  for (double z : i.z0s)
+    if (z < -1 || z > 2) in.fail("z0", "every entry must be in [-1, 2] (a fraction of the gap)");
+  i.z0 = i.z0s[0];
+  if (in.has("x0")) {
+    i.x0s = in.numbers("x0", n);
+    for (double x : i.x0s)
+      if (!(x >= 0 && x < 1)) in.fail("x0", "every entry must be in [0, 1) (a fraction of the cell width)");
+  }
+  auto per = [&](const char* key, std::vector<double>& v) {
+    if (!in.has(key)) return;
+    if (is_array(in, key)) {
+      v = in.numbers(key, n);
+      for (double x : v)
+        if (!(x > 0.05 && x < 0.95)) in.fail(key, "every entry must be in (0.05, 0.95) (a fraction of the gap)");
+    }
+  };
+  per("start", i.starts);
+  per("hold", i.holds);
+  // the disks: two at about the same height (their traps' centres closer than a diameter
+  // plus two grains, in units of the cell width) must be apart along x by more than a
+  // diameter plus two grains in the periodic cell, else they collide
+  const double need = i.diameter_d + 2;  // in d
+  for (std::size_t a = 0; a < n; ++a)
+    for (std::size_t b = a + 1; b < n; ++b) {
+      const double dxw = std::fabs(std::remainder(i.x0_of(a) - i.x0_of(b), 1.0)) * width_d;
+      if (i.z0s[a] == i.z0s[b] && dxw == 0)
+        in.fail(in.has("x0") ? "x0" : "z0", "intruders " + std::to_string(a) + " and " + std::to_string(b) +
+                                              " have the same position (z0 = " + common::num(i.z0s[a]) + ", x0 = " +
+                                              common::num(i.x0_of(a)) + ")");
+      if (dxw < need)
+        in.fail(in.has("x0") ? "x0" : "z0",
+                "intruders " + std::to_string(a) + " and " + std::to_string(b) + " start " + common::num(dxw) +
+                    " d apart along x (x0 = " + common::num(i.x0_of(a)) + ", " + common::num(i.x0_of(b)) + " of width_d = " +
+                    common::num(width_d) + "): they must be more than diameter_d + 2 = " + common::num(need) +
+                    " d apart (intruders at different heights drift past each other: see also z0)");
+    }
+}
+
 // A trapped (default) or free intruder; `in` absent: the default trapped one.
-Intruder read_intruder(const std::optional<Section>& in, double width_d) {
+Intruder read_intruder(const std::optional<Section>& in, double width_d, bool several_allowed) {
   Intruder i;
   if (!in) return i;
+  if (is_array(*in, "z0")) {
+    if (!several_allowed) in->fail("z0", "an array (several intruders) is for the segregation experiment only");
+    i.diameter_d = in->positive("diameter_d", 4.0);
+    if (i.diameter_d >= width_d / 2) in->fail("diameter_d", "must be below half the cell width");
+    read_several(*in, width_d, i);
+    if (in->choice("mode", {"trap"}, "trap") == "trap") {
+      // start and hold as arrays were read per intruder: read_trap takes their numbers only
+      Trap t;
+      t.k = in->positive("k", t.k);
+      if (in->has("start") && !is_array(*in, "start")) {
+        t.start = in->number("start");
+        if (!(t.start > 0.05 && t.start < 0.95)) in->fail("start", "must be in (0.05, 0.95) (a fraction of the gap)");
+      }
+      if (in->has("hold")) {
+        if (!is_array(*in, "hold")) {
+          t.hold = in->number("hold");
+          if (!(t.hold > 0.05 && t.hold < 0.95)) in->fail("hold", "must be in (0.05, 0.95) (a fraction of the gap)");
+        } else
+          t.hold = i.holds[0];
+        if (!in->has("hold_strain"))
+          in->fail("hold", "needs hold_strain, the clamp's time in strains (≥ 2 C_d μ P / k, the trap's relaxation)");
+        t.hold_strain = in->positive("hold_strain");
+      }
+      if (!i.starts.empty()) t.start = i.starts[0];
+      i.trap = t;
+    }
+    return i;
+  }
+  if (in->has("x0")) {
+    const double x = in->number("x0");
+    if (!(x >= 0 && x < 1)) in->fail("x0", "must be in [0, 1) (a fraction of the cell width)");
+    i.x0s = {x};
+  }
   read_intruder_place(*in, width_d, i.diameter_d, i.z0);
   if (in->choice("mode", {"trap", "free"}, "trap") == "trap")
     i.trap = read_trap(*in);
@@ -162,10 +250,10 @@ ExperimentKind read_kind(const std::string& name, const Section& root, double wi
   const auto in = root.optional_table("intruder");
   auto passenger = [&]() -> std::optional<Intruder> {
     if (!in) return std::nullopt;
-    return read_intruder(in, width_d);
+    return read_intruder(in, width_d, false);
   };
   if (name == "rheology") return RheologyConfig{passenger()};
-  if (name == "segregation") return SegregationConfig{read_intruder(in, width_d)};
+  if (name == "segregation") return SegregationConfig{read_intruder(in, width_d, true)};
   if (name == "drag") return read_drag(root, in, width_d);
   return DiffusionConfig{passenger()};
 }
@@ -233,6 +321,28 @@ void check_feasible(const ExperimentConfig& c, const Section& root, const std::o
     intruder.fail("diameter_d", "the gap is only ≈ " + num(e.gap_d) + " d (particles × area per disk / (0.8 × width), "
                                 "the intruder included): an intruder needs at least a grain above and below it, "
                                 "so diameter_d must be below " + num(e.gap_d - 2) + "; add particles or narrow the cell");
+  // several intruders: each clear of the walls, and two at different heights far enough
+  // apart along z to drift past each other (they move at different speeds along x)
+  if (in && in->count() > 1) {
+    const double rc = 0.5 * in->diameter_d, gap = e.gap_d;
+    for (std::size_t a = 0; a < in->count(); ++a) {
+      const double z = in->z0_of(a) * gap;
+      if (z < rc + 1 || z > gap - rc - 1)
+        intruder.fail("z0", "intruder " + std::to_string(a) + " at z0 = " + common::num(in->z0_of(a)) + " of a gap of ≈ " +
+                                num(gap) + " d: its trap centre must leave diameter_d/2 + 1 d to each wall (z0 in [" +
+                                num((rc + 1) / gap) + ", " + num(1 - (rc + 1) / gap) + "] with several intruders)");
+      for (std::size_t b = a + 1; b < in->count(); ++b) {
+        const double dz = std::fabs(in->z0_of(a) - in->z0_of(b)) * gap;
+        if (dz > 0 && dz < in->diameter_d + 2)
+          intruder.fail("z0", "intruders " + std::to_string(a) + " and " + std::to_string(b) + " (z0 = " +
+                                  common::num(in->z0_of(a)) + ", " + common::num(in->z0_of(b)) + ") are ≈ " + num(dz) +
+                                  " d apart across a gap of ≈ " + num(gap) +
+                                  " d: at different heights they drift past each other along x, so they must be "
+                                  "at the same height or more than diameter_d + 2 = " +
+                                  num(in->diameter_d + 2) + " d apart");
+      }
+    }
+  }
   // stiffness number κ = k_n/P0 (2D: both N/m). A contact carries ≈ P0 d, so the
   // overlaps are δ/d ≈ 1/κ. κ < 10: overlaps of 10 % and more, near the blow-up limit
   // (numerics.max_overlap, 30 %) and far from hard grains (the paper: κ ≈ 500).
@@ -309,6 +419,16 @@ toml::table intruder_table(const ExperimentKind& kind, const Intruder& in) {
                 {"z0", in.z0}, {"force", pull.force}, {"stop", pull.stop}};
   if (in.trap && std::isfinite(in.trap->start)) t.insert("start", in.trap->start);
   if (in.trap && in.trap->clamped()) t.insert("hold", in.trap->hold), t.insert("hold_strain", in.trap->hold_strain);
+  // several intruders (or a chosen x0): every one's, as arrays (z0 above is the first's)
+  auto arr = [](const std::vector<double>& v) {
+    toml::array a;
+    for (double x : v) a.push_back(x);
+    return a;
+  };
+  if (!in.z0s.empty()) t.insert("z0s", arr(in.z0s));
+  if (!in.x0s.empty()) t.insert("x0s", arr(in.x0s));
+  if (!in.starts.empty()) t.insert("starts", arr(in.starts));
+  if (!in.holds.empty()) t.insert("holds", arr(in.holds));
   return t;
 }
 }  // namespace

@@ -38,6 +38,10 @@ enum Phase : int { kCompact = 0, kSteady = 1, kMeasure = 2, kDone = 3 };
 struct Accum {
   long n = 0;
   double gap = 0, tau_top = 0, P_top = 0, tau_bot = 0, P_bot = 0, iz = 0, ifz = 0, ifx = 0, ivz = 0;
+  /// the same sums of the other intruders (slots 1 …), with several
+  double oz[kMaxIntruders - 1] = {}, ofz[kMaxIntruders - 1] = {}, ofx[kMaxIntruders - 1] = {},
+         ovz[kMaxIntruders - 1] = {};
+  double z_of(std::size_t s) const { return s == 0 ? iz : oz[s - 1]; }
 };
 
 struct Compaction {
@@ -50,7 +54,8 @@ struct SpinUp {
   double shear_start_time = 0;
   double window_start = 0;
   Accum window;
-  std::vector<double> gap, tau, end, imbalance, intruder_z;
+  std::vector<double> gap, tau, end, imbalance;
+  std::vector<double> intruder_z;  ///< per window, every intruder's mean height (window-major, n per window)
   double steady_strain = -1;
   bool steady = false;
 };
@@ -65,7 +70,7 @@ struct TrapCentre {
 struct FlowSeries {
   std::vector<double> t, strain, gap, tau_top, P_top, tau_bot, P_bot;
 };
-/// The intruder's sample series (with an intruder, whatever the kind).
+/// An intruder's sample series (with intruders, whatever the kind; one per intruder).
 struct IntruderSeries {
   std::vector<double> z, trap_z0, contact_fz, contact_fx, vz;
 };
@@ -96,7 +101,7 @@ struct Measurement {
   long samples = 0;
   Accum acc;
   FlowSeries flow;
-  std::optional<IntruderSeries> intruder;
+  std::vector<IntruderSeries> intruders;  ///< by slot; empty without an intruder
   KindMeasure kind;
   double prof_lo = 0, prof_hi = 0;  ///< the profile's range (bottom surface to a whole number of bins)
   std::unique_ptr<SlabAverager> prof;
@@ -109,7 +114,7 @@ struct RunFacts {
   double d, rc, m_c;
   const std::vector<int>& bulk_ids;
   const SpinUp& spin;
-  const TrapCentre& trap;
+  const std::vector<TrapCentre>& traps;  ///< by slot
   double wall_s;
   bool progress = true;  ///< warnings on stderr
 };

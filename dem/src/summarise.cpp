@@ -180,20 +180,23 @@ LocalStress stress_at(const RunFacts& run, const Measurement& m, const FlowValue
 void summarise_kind(const RunFacts&, const Measurement&, const FlowValues&, const RheologyConfig&,
                     RheologySummary&) {}
 
-// F_seg by the spring and by the contacts, the intruder's drift, and the stresses at
-// its mean height measured away from it.
-void summarise_kind(const RunFacts& run, const Measurement& m, const FlowValues& flow, const SegregationConfig& k,
-                    SegregationSummary& s) {
+// One intruder's F_seg by the spring and by the contacts, its drift, and the stresses at
+// its mean height measured away from every intruder (heights: all their mean heights).
+IntruderMeasure measure_intruder(const RunFacts& run, const Measurement& m, const FlowValues& flow,
+                                 const SegregationConfig& k, std::size_t slot, const SlabProfile& pr,
+                                 const std::vector<double>& heights) {
   const ExperimentConfig& c = run.c;
-  const IntruderSeries& in = *m.intruder;
+  const IntruderSeries& in = m.intruders.at(slot);
   const double trap_k = k.intruder.trap_k();
+  IntruderMeasure s;
   // the spring's extension z − z0 sample by sample (z0 moves only under the clamp)
   std::vector<double> ext(in.z.size());
   for (std::size_t i = 0; i < ext.size(); ++i) ext[i] = in.z[i] - in.trap_z0[i];
   const Stat zm = stat(in.z), xm = stat(ext), fc = stat(in.contact_fz);
-  const double gz = c.load.gz, rc = run.rc, d = run.d;
-  s.z0 = run.trap.z0;
-  if (k.intruder.trap && k.intruder.trap->clamped()) s.hold_shift = run.trap.hold_shift;
+  const double gz = c.load.gz, rc = run.rc;
+  s.x0 = k.intruder.x0_of(slot) * c.cell.width_d * run.d;
+  s.z0 = run.traps.at(slot).z0;
+  if (k.intruder.trap && k.intruder.trap->clamped()) s.hold_shift = run.traps.at(slot).hold_shift;
   s.z_mean = zm.mean, s.z_mean_err = zm.err;
   s.z_mean_over_h = (zm.mean - run.sys.bottom_surface()) / flow.gap.mean;
   s.F_seg_spring = trap_k * xm.mean - laws::intruder_weight_z(c.cell.rho, 2 * rc, gz);
@@ -214,23 +217,46 @@ void summarise_kind(const RunFacts& run, const Measurement& m, const FlowValues&
     s.F_seg_halves_diff = trap_k * dz, s.F_seg_halves_diff_err = trap_k * dz_err;
     s.intruder_settled = std::isfinite(dz_err) && std::fabs(dz) <= 3 * dz_err;
   }
-  s.weight = -laws::intruder_weight_z(c.cell.rho, 2 * rc, gz);  // m_c g_z of the paper (> 0 for g downward)
-  s.m_c = run.m_c;
-  s.dc = 2 * rc;
-  // stresses at z̄ measured away from the intruder, without its contact-force step
-  const SlabProfile pr = m.prof->result();
-  const std::vector<double> heights{zm.mean};
+  // stresses at z̄ measured away from the intruders, without their contact-force steps
   const LocalStress ls = stress_at(run, m, flow, pr, zm.mean, heights);
   s.P = ls.P, s.P_err = ls.P_err, s.tau = ls.tau, s.tau_err = ls.tau_err;
   s.dPdz = ls.dPdz, s.dPdz_err = ls.dPdz_err, s.dtaudz = ls.dtaudz, s.dtaudz_err = ls.dtaudz_err;
   s.phi_local = ls.phi, s.phi_local_err = ls.phi_err;
   s.mu = ls.mu, s.mu_err = ls.mu_err, s.I = ls.I, s.I_err = ls.I_err;
+  return s;
+}
+
+// Every intruder's measure; the flat fields are the first's.
+void summarise_kind(const RunFacts& run, const Measurement& m, const FlowValues& flow, const SegregationConfig& k,
+                    SegregationSummary& s) {
+  const ExperimentConfig& c = run.c;
+  const SlabProfile pr = m.prof->result();
+  std::vector<double> heights;
+  for (const IntruderSeries& in : m.intruders) heights.push_back(stat(in.z).mean);
+  for (std::size_t slot = 0; slot < m.intruders.size(); ++slot)
+    s.intruders.push_back(measure_intruder(run, m, flow, k, slot, pr, heights));
+  const IntruderMeasure& f = s.intruders.at(0);
+  s.z0 = f.z0, s.hold_shift = f.hold_shift;
+  s.z_mean = f.z_mean, s.z_mean_err = f.z_mean_err, s.z_mean_over_h = f.z_mean_over_h;
+  s.F_seg_spring = f.F_seg_spring, s.F_seg_spring_err = f.F_seg_spring_err;
+  s.F_seg_contact = f.F_seg_contact, s.F_seg_contact_err = f.F_seg_contact_err;
+  s.F_seg_spring_err_reliable = f.F_seg_spring_err_reliable, s.F_seg_contact_err_reliable = f.F_seg_contact_err_reliable;
+  s.intruder_tau_int_strain = f.intruder_tau_int_strain;
+  s.F_seg_halves_diff = f.F_seg_halves_diff, s.F_seg_halves_diff_err = f.F_seg_halves_diff_err;
+  s.intruder_settled = f.intruder_settled;
+  s.weight = -laws::intruder_weight_z(c.cell.rho, 2 * run.rc, c.load.gz);  // m_c g_z of the paper (> 0 for g downward)
+  s.m_c = run.m_c;
+  s.dc = 2 * run.rc;
+  s.P = f.P, s.P_err = f.P_err, s.tau = f.tau, s.tau_err = f.tau_err;
+  s.dPdz = f.dPdz, s.dPdz_err = f.dPdz_err, s.dtaudz = f.dtaudz, s.dtaudz_err = f.dtaudz_err;
+  s.phi_local = f.phi_local, s.phi_local_err = f.phi_local_err;
+  s.mu = f.mu, s.mu_err = f.mu_err, s.I = f.I, s.I_err = f.I_err;
 }
 
 // ξ = F / ⟨v_z,intruder − v_z,bulk⟩ and C_d = ξ γ̇ / (μ P) with μ, P at the top wall.
 void summarise_kind(const RunFacts& run, const Measurement& m, const FlowValues& flow, const DragConfig& k,
                     DragSummary& s) {
-  const std::vector<double>& ivz = m.intruder->vz;
+  const std::vector<double>& ivz = m.intruders.at(0).vz;
   const std::vector<double>& bvz = std::get<DragMeasure>(m.kind).bulk_vz;
   std::vector<double> rel(ivz.size());
   for (std::size_t i = 0; i < rel.size(); ++i) rel[i] = ivz[i] - bvz[i];

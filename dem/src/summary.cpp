@@ -55,6 +55,24 @@ void segregation_fields(S& s, F&& f) {
   f("phi_local", s.phi_local, opt), f("phi_local_err", s.phi_local_err, opt);
 }
 
+// One entry of `intruders` (an array of tables in summary.toml).
+template <class S, class F>
+void intruder_fields(S& s, F&& f) {
+  f("x0", s.x0, opt), f("z0", s.z0, opt), f("hold_shift", s.hold_shift, opt);
+  f("z_mean", s.z_mean, opt), f("z_mean_err", s.z_mean_err, opt), f("z_mean_over_h", s.z_mean_over_h, opt);
+  f("F_seg_spring", s.F_seg_spring, opt), f("F_seg_spring_err", s.F_seg_spring_err, opt);
+  f("F_seg_contact", s.F_seg_contact, opt), f("F_seg_contact_err", s.F_seg_contact_err, opt);
+  f("F_seg_spring_err_reliable", s.F_seg_spring_err_reliable, opt);
+  f("F_seg_contact_err_reliable", s.F_seg_contact_err_reliable, opt);
+  f("intruder_tau_int_strain", s.intruder_tau_int_strain, opt);
+  f("F_seg_halves_diff", s.F_seg_halves_diff, opt), f("F_seg_halves_diff_err", s.F_seg_halves_diff_err, opt);
+  f("intruder_settled", s.intruder_settled, opt);
+  f("P", s.P, opt), f("P_err", s.P_err, opt), f("tau", s.tau, opt), f("tau_err", s.tau_err, opt);
+  f("dPdz", s.dPdz, opt), f("dPdz_err", s.dPdz_err, opt), f("dtaudz", s.dtaudz, opt), f("dtaudz_err", s.dtaudz_err, opt);
+  f("phi_local", s.phi_local, opt), f("phi_local_err", s.phi_local_err, opt);
+  f("mu", s.mu, opt), f("mu_err", s.mu_err, opt), f("I", s.I, opt), f("I_err", s.I_err, opt);
+}
+
 template <class S, class F>
 void drag_fields(S& s, F&& f) {
   f("v_rel", s.v_rel, opt), f("v_rel_err", s.v_rel_err, opt), f("v_rel_err_reliable", s.v_rel_err_reliable, opt);
@@ -182,6 +200,15 @@ toml::table to_toml(const Summary& s) {
   toml::table t;
   t.insert("experiment", std::string(experiment_name(s)));
   std::visit([&](const auto& x) { all_fields(x, Writer{t}); }, s);
+  if (const auto* seg = std::get_if<SegregationSummary>(&s); seg && !seg->intruders.empty()) {
+    toml::array a;
+    for (const IntruderMeasure& m : seg->intruders) {
+      toml::table e;
+      intruder_fields(m, Writer{e});
+      a.push_back(std::move(e));
+    }
+    t.insert("intruders", std::move(a));
+  }
   t.insert("config", flow(s).config);
   return t;
 }
@@ -195,6 +222,19 @@ Summary from_toml(const toml::table& t, const std::string& source) {
     throw std::runtime_error(source + ": key 'experiment' = \"" + ex->get() + "\": unknown experiment");
   Summary s = summary_of_kind(index);
   std::visit([&](auto& x) { all_fields(x, Reader{t, source, kExperimentNames[index]}); }, s);
+  // `intruders` (absent in summaries written before several intruders existed)
+  if (auto* seg = std::get_if<SegregationSummary>(&s); seg && t.contains("intruders")) {
+    const toml::array* a = t.get_as<toml::array>("intruders");
+    if (!a) throw std::runtime_error(source + ": key 'intruders' must be an array of tables");
+    for (std::size_t i = 0; i < a->size(); ++i) {
+      const toml::table* e = a->get_as<toml::table>(i);
+      if (!e) throw std::runtime_error(source + ": intruders[" + std::to_string(i) + "] must be a table");
+      const std::string where = source + " (intruders[" + std::to_string(i) + "])";
+      IntruderMeasure m;
+      intruder_fields(m, Reader{*e, where, kExperimentNames[index]});
+      seg->intruders.push_back(std::move(m));
+    }
+  }
   const toml::table* cfg = t.get_as<toml::table>("config");
   if (!cfg) throw std::runtime_error(source + ": missing table [config] (the configuration the run used)");
   flow(s).config = *cfg;

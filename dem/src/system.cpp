@@ -94,15 +94,18 @@ System::System(SystemParams p, Particles particles, int threads) : p_(p), P_(std
         st += P_.z[i] - P_.r[i];
         break;
       case Kind::intruder:
-        if (intruder_ >= 0) throw std::invalid_argument("dem: more than one intruder (disks " +
-                                                        std::to_string(intruder_) + " and " + std::to_string(i) + ")");
-        intruder_ = static_cast<int>(i);
+        if (intruders_.size() == kMaxIntruders)
+          throw std::invalid_argument("dem: more than " + std::to_string(kMaxIntruders) + " intruders (disk " +
+                                      std::to_string(i) + ")");
+        intruders_.push_back(static_cast<int>(i));
         break;
       case Kind::bulk: break;
     }
     if (P_.kind[i] != Kind::intruder) r_small_max_ = std::max(r_small_max_, P_.r[i]);
   }
-  if (intruder_ >= 0 && r_small_max_ == 0) r_small_max_ = P_.r[intruder_];
+  if (!intruders_.empty() && r_small_max_ == 0) r_small_max_ = P_.r[intruders_[0]];
+  ifx_.assign(intruders_.size(), 0.0);
+  ifz_.assign(intruders_.size(), 0.0);
   bottom_surface_ = nb ? sb / nb : 0.0;
   top_ref_surface_ = top_idx_.empty() ? 0.0 : st / static_cast<double>(top_idx_.size());
   set_threads(threads);
@@ -279,7 +282,7 @@ std::vector<int> System::sort_by_cell(int ncells) {
   auto remap = [&](int& i) {
     if (i >= 0) i = inv[static_cast<std::size_t>(i)];
   };
-  remap(intruder_);
+  for (int& i : intruders_) remap(i);
   remap(S_.wi);
   remap(S_.wj);
   return inv;
@@ -566,12 +569,7 @@ void System::finish_part(int t) {
   for (int i = i0; i < i1; ++i) {
     const Kind k = P_.kind[i];
     if (!is_free(k)) continue;
-    if (k == Kind::intruder) {
-      intruder_fx_ = fx[i];
-      intruder_fz_ = fz[i];
-      if (p_.intruder_mode == IntruderMode::trap) fz[i] += -p_.trap_k * (P_.z[i] - p_.trap_z0);
-      else if (p_.intruder_mode == IntruderMode::force) fz[i] += p_.pull_fz;
-    }
+    if (k == Kind::intruder) intruder_force(i, fx[i], fz[i]);
     const double m = P_.m[i];
     fx[i] += m * gx;
     fz[i] += m * gz;
@@ -656,12 +654,7 @@ void System::compute_forces(bool advance) {
       S_.bottom_fx += P_.fx[i];
       S_.bottom_fz += P_.fz[i];
     } else {
-      if (k == Kind::intruder) {
-        intruder_fx_ = P_.fx[i];
-        intruder_fz_ = P_.fz[i];
-        if (p_.intruder_mode == IntruderMode::trap) P_.fz[i] += -p_.trap_k * (P_.z[i] - p_.trap_z0);
-        else if (p_.intruder_mode == IntruderMode::force) P_.fz[i] += p_.pull_fz;
-      }
+      if (k == Kind::intruder) intruder_force(i, P_.fx[i], P_.fz[i]);
       P_.fx[i] += P_.m[i] * p_.gx;
       P_.fz[i] += P_.m[i] * p_.gz;
     }
@@ -860,8 +853,23 @@ void System::end_step(int t, Scalars& L) {
   ++L.step;
 }
 
-// the record of the step just ended: the scalars by thread 0, the intruder by its owner
-void System::record_step(int t, const Scalars& L, StepRecord& r) const {
+int System::slot_of(int i) const {
+  for (std::size_t s = 0; s < intruders_.size(); ++s)
+    if (intruders_[s] == i) return static_cast<int>(s);
+  throw std::logic_error("dem: disk " + std::to_string(i) + " is an intruder without a slot");
+}
+
+// The contact force on intruder i is recorded, then its own trap (or the pull) is added.
+void System::intruder_force(int i, double& fx, double& fz) {
+  const auto s = static_cast<std::size_t>(slot_of(i));
+  ifx_[s] = fx;
+  ifz_[s] = fz;
+  if (p_.intruder_mode == IntruderMode::trap) fz += -p_.trap_k * (P_.z[i] - trap_centre(s));
+  else if (p_.intruder_mode == IntruderMode::force) fz += p_.pull_fz;
+}
+
+// the record of the step just ended: the scalars by thread 0, each intruder by its owner
+void System::record_step(int t, const Scalars& L, StepRecord& r, IntruderRecord* others) const {
   if (t == 0) {
     r.time = L.time;
     r.strain = L.strain;
@@ -870,13 +878,19 @@ void System::record_step(int t, const Scalars& L, StepRecord& r) const {
     r.top_fz = L.top_fz;
     r.bottom_fx = L.bottom_fx;
     r.bottom_fz = L.bottom_fz;
-    if (intruder_ < 0) r.intruder_z = r.intruder_vz = r.intruder_fx = r.intruder_fz = 0;
+    if (intruders_.empty()) r.intruder_z = r.intruder_vz = r.intruder_fx = r.intruder_fz = 0;
   }
-  if (intruder_ >= 0 && part_[t] <= intruder_ && intruder_ < part_[t + 1]) {
-    r.intruder_z = P_.z[intruder_];
-    r.intruder_vz = P_.vz[intruder_];
-    r.intruder_fx = intruder_fx_;
-    r.intruder_fz = intruder_fz_;
+  for (std::size_t s = 0; s < intruders_.size(); ++s) {
+    const int i = intruders_[s];
+    if (!(part_[t] <= i && i < part_[t + 1])) continue;
+    if (s == 0) {
+      r.intruder_z = P_.z[i];
+      r.intruder_vz = P_.vz[i];
+      r.intruder_fx = ifx_[0];
+      r.intruder_fz = ifz_[0];
+    } else if (others) {
+      others[s - 1] = {P_.z[i], P_.vz[i], ifx_[s], ifz_[s]};
+    }
   }
 }
 
@@ -887,9 +901,19 @@ System::StepInfo System::info(const Scalars& L) const {
 
 void System::step() { run(1); }
 
-void System::run(long nsteps) { run(nsteps, StopFn{}, nullptr); }
+void System::run(long nsteps) { run(nsteps, StopFn{}, nullptr, nullptr); }
 
 long System::run(long nsteps, const StopFn& stop, std::vector<StepRecord>* records) {
+  return run(nsteps, stop, records, nullptr);
+}
+
+long System::run(long nsteps, const StopFn& stop, std::vector<StepRecord>* records,
+                 std::vector<IntruderRecord>* others) {
+  const std::size_t nother = intruders_.size() > 1 ? intruders_.size() - 1 : 0;
+  if (!records || nother == 0) others = nullptr;
+  auto size_others = [&](std::size_t nrec) {
+    if (others) others->resize(nrec * nother);
+  };
   const int T = threads_;
   long done = 0;
   const std::size_t rec0 = records ? records->size() : 0;
@@ -904,7 +928,9 @@ long System::run(long nsteps, const StopFn& stop, std::vector<StepRecord>* recor
       if (records) {
         records->resize(rec0 + static_cast<std::size_t>(done + todo));
         rec = records->data() + rec0;
+        size_others(records->size());
       }
+      IntruderRecord* oth = others ? others->data() + rec0 * nother : nullptr;
       Scalars out = s0;
       Exit exit_why = Exit::none;
       long steps = 0;
@@ -935,7 +961,7 @@ long System::run(long nsteps, const StopFn& stop, std::vector<StepRecord>* recor
             break;
           }
           end_step(t, L);
-          if (rec) record_step(t, L, rec[done + k]);
+          if (rec) record_step(t, L, rec[done + k], oth ? oth + static_cast<std::size_t>(done + k) * nother : nullptr);
           ++k;
           if (stop && stop(info(L))) {
             why = Exit::stopped;
@@ -964,6 +990,7 @@ long System::run(long nsteps, const StopFn& stop, std::vector<StepRecord>* recor
       S_ = out;
       done += steps;
       if (records) records->resize(rec0 + static_cast<std::size_t>(done + (exit_why == Exit::suspicious)));
+      if (records) size_others(records->size());
       if (exit_why == Exit::error) std::rethrow_exception(err);
       if (exit_why == Exit::overlap) overlap_blow_up(kAfterKick);
       if (exit_why == Exit::stopped) break;
@@ -983,16 +1010,18 @@ long System::run(long nsteps, const StopFn& stop, std::vector<StepRecord>* recor
         ++L.step;
         S_ = L;
         if (records)
-          for (int t = 0; t < T; ++t) record_step(t, L, (*records)[rec0 + static_cast<std::size_t>(done)]);
+          for (int t = 0; t < T; ++t)
+            record_step(t, L, (*records)[rec0 + static_cast<std::size_t>(done)],
+                        others ? others->data() + (rec0 + static_cast<std::size_t>(done)) * nother : nullptr);
         ++done;
         if (stop && stop(info(L))) break;
       }
     }
   } catch (...) {
-    if (records) records->resize(rec0 + static_cast<std::size_t>(done));
+    if (records) records->resize(rec0 + static_cast<std::size_t>(done)), size_others(records->size());
     throw;
   }
-  if (records) records->resize(rec0 + static_cast<std::size_t>(done));
+  if (records) records->resize(rec0 + static_cast<std::size_t>(done)), size_others(records->size());
   return done;
 }
 
@@ -1045,7 +1074,7 @@ double System::kinetic_energy() const {
 
 // --- checkpoint state: raw binary (common/binary.hpp), versioned ----------
 namespace {
-constexpr char kMagic[8] = {'S', 'F', 'D', 'E', 'M', 'S', 'T', '2'};  // 2: disk ids, sort_every
+constexpr char kMagic[8] = {'S', 'F', 'D', 'E', 'M', 'S', 'T', '3'};  // 2: disk ids, sort_every; 3: several intruders
 }  // namespace
 
 void System::save(std::ostream& o) const {
@@ -1053,9 +1082,9 @@ void System::save(std::ostream& o) const {
   common::BinaryWriter w(o);
   w.all(p_, P_.x, P_.z, P_.vx, P_.vz, P_.w, P_.r, P_.m, P_.inertia, P_.fx, P_.fz, P_.tq, P_.kind, P_.id);
   w.all(S_.step, S_.time, S_.strain, top_idx_, top_zref_);
-  w.all(S_.plate_z, S_.plate_vz, plate_mass_, bottom_surface_, top_ref_surface_, intruder_);
+  w.all(S_.plate_z, S_.plate_vz, plate_mass_, bottom_surface_, top_ref_surface_, intruders_, trap_z0s_);
   w.all(first_, nbr_, shift_, spring_, xb_, zb_, rebuilds_, r_small_max_);
-  w.all(S_.top_fx, S_.top_fz, S_.bottom_fx, S_.bottom_fz, intruder_fx_, intruder_fz_, S_.max_seen);
+  w.all(S_.top_fx, S_.top_fz, S_.bottom_fx, S_.bottom_fz, ifx_, ifz_, S_.max_seen);
   if (!w.ok()) throw std::runtime_error("dem checkpoint: write failed");
 }
 
@@ -1069,12 +1098,14 @@ void System::load(common::BinaryReader& r) {
   std::array<char, 8> magic{};
   r.get(magic);
   if (std::memcmp(magic.data(), kMagic, sizeof kMagic) != 0)
-    r.fail("not a segflux DEM state of this version (bad magic; states before disk ids, SFDEMST1, are not read)");
+    r.fail("not a segflux DEM state of this version (bad magic; states before several intruders, SFDEMST2, are not read)");
   r.all(p_, P_.x, P_.z, P_.vx, P_.vz, P_.w, P_.r, P_.m, P_.inertia, P_.fx, P_.fz, P_.tq, P_.kind, P_.id);
   r.all(S_.step, S_.time, S_.strain, top_idx_, top_zref_);
-  r.all(S_.plate_z, S_.plate_vz, plate_mass_, bottom_surface_, top_ref_surface_, intruder_);
+  r.all(S_.plate_z, S_.plate_vz, plate_mass_, bottom_surface_, top_ref_surface_, intruders_, trap_z0s_);
   r.all(first_, nbr_, shift_, spring_, xb_, zb_, rebuilds_, r_small_max_);
-  r.all(S_.top_fx, S_.top_fz, S_.bottom_fx, S_.bottom_fz, intruder_fx_, intruder_fz_, S_.max_seen);
+  r.all(S_.top_fx, S_.top_fz, S_.bottom_fx, S_.bottom_fz, ifx_, ifz_, S_.max_seen);
+  if (ifx_.size() != intruders_.size() || ifz_.size() != intruders_.size() || intruders_.size() > kMaxIntruders)
+    r.fail("the intruders' forces do not match their number");
   index_ids();
   set_threads(threads_);
 }

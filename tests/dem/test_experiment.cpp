@@ -2,6 +2,7 @@
 // experiment files, and blow-up reports.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -72,6 +73,58 @@ TEST(Experiment, ResumedRunContinuesTheSameTrajectoryBitForBit) {
     on_disk << toml::parse_file(file);
     EXPECT_EQ(read_back.str(), on_disk.str());
   }
+}
+
+// Two trapped intruders at the same height: each has its own series and summary entry,
+// the run resumes bit for bit (their traps, series and sums are in the checkpoint), and
+// summary.toml's [[intruders]] reads back to the same text.
+TEST(Experiment, TwoIntrudersResumeBitForBitAndEachIsSummarised) {
+  std::string text = kSmall;
+  text.replace(text.find("width_d = 9"), 11, "width_d = 12");
+  text.replace(text.find("particles = 70"), 14, "particles = 95");
+  text.replace(text.find("z0 = 0.5"), 8, "z0 = [0.5, 0.5]");
+  const ExperimentConfig cfg = parse_experiment(text, "two.toml");
+  RunOptions a;
+  a.out_dir = fresh("two_a");
+  a.progress = false;
+  const RunResult ra = run_experiment(cfg, text, a);
+  RunOptions b = a;
+  b.out_dir = fresh("two_b");
+  b.checkpoint_every = 0.15;
+  b.stop_after_steps = 1;
+  RunResult rb = run_experiment(cfg, text, b);
+  int interruptions = 0;
+  while (rb.stopped_early) {
+    ASSERT_LT(++interruptions, 100);
+    b.resume = true;
+    b.stop_after_steps = static_cast<long>(flow(rb.summary).steps) + 1;
+    rb = run_experiment(cfg, text, b);
+  }
+  EXPECT_GE(interruptions, 4);
+  EXPECT_EQ(flow(rb.summary).state_checksum, flow(ra.summary).state_checksum);
+  const auto& sa = std::get<SegregationSummary>(ra.summary);
+  const auto& sb = std::get<SegregationSummary>(rb.summary);
+  ASSERT_EQ(sa.intruders.size(), 2u);
+  ASSERT_EQ(sb.intruders.size(), 2u);
+  const double Lx = 12 * cfg.cell.d;
+  EXPECT_DOUBLE_EQ(sa.intruders[0].x0, 0.25 * Lx);  // (i + ½)/n of the width
+  EXPECT_DOUBLE_EQ(sa.intruders[1].x0, 0.75 * Lx);
+  for (std::size_t k = 0; k < 2; ++k) {
+    EXPECT_EQ(sb.intruders[k].F_seg_spring, sa.intruders[k].F_seg_spring) << k;
+    EXPECT_EQ(sb.intruders[k].F_seg_contact, sa.intruders[k].F_seg_contact) << k;
+    EXPECT_EQ(sb.intruders[k].dPdz, sa.intruders[k].dPdz) << k;
+    EXPECT_TRUE(std::isfinite(sa.intruders[k].F_seg_spring) && std::isfinite(sa.intruders[k].phi_local)) << k;
+  }
+  // the flat fields are the first intruder's; the two are distinct disks with their own series
+  EXPECT_EQ(sa.F_seg_spring, sa.intruders[0].F_seg_spring);
+  EXPECT_EQ(sa.phi_local, sa.intruders[0].phi_local);
+  EXPECT_NE(sa.intruders[0].F_seg_contact, sa.intruders[1].F_seg_contact);
+  const std::string file = (b.out_dir / "summary.toml").string();
+  std::ostringstream read_back, on_disk;
+  read_back << to_toml(read_summary(file));
+  on_disk << toml::parse_file(file);
+  EXPECT_EQ(read_back.str(), on_disk.str());
+  EXPECT_EQ(std::get<SegregationSummary>(read_summary(file)).intruders.size(), 2u);
 }
 
 // The kinds with series of their own in the checkpoint (the drag's bulk velocity, the
@@ -167,6 +220,13 @@ TEST(Experiment, BadFilesNameFileLineAndKey) {
   expect_error("experiment = \"segregation\"\n[intruder]\nhold = 0.5\n", "hold_strain");  // its time is needed
   expect_error("experiment = \"segregation\"\n[intruder]\nhold_strain = 5\n", "hold_strain");  // unused
   expect_error("experiment = \"segregation\"\n[intruder]\nmode = \"free\"\nhold = 0.5\nhold_strain = 5\n", "hold");
+  // several intruders
+  expect_error("experiment = \"segregation\"\n[intruder]\nz0 = [0.5, 0.5]\nx0 = [0.1, 0.12]\n", "x0");  // collide
+  expect_error("experiment = \"segregation\"\n[intruder]\nz0 = [0.5, 0.55]\n", "z0");  // would drift into each other
+  expect_error("experiment = \"segregation\"\n[intruder]\nz0 = [0.5, 0.5]\nx0 = [0.1]\n", "x0");  // one per intruder
+  expect_error("experiment = \"rheology\"\n[intruder]\nz0 = [0.5, 0.5]\n", "segregation");
+  EXPECT_EQ(parse_experiment("experiment = \"segregation\"\n[intruder]\nz0 = [0.3, 0.7]\n", "ok.toml")
+                .kind.index(), 1u);
 }
 
 // The position clamp: a stiff trap centred at 0.3 h holds the intruder there without

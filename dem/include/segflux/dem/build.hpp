@@ -9,7 +9,9 @@
 // the row closes over the period), each centre raised by a random amount in
 // [0, roughness·d]: the paper's "random layer of particles glued together".
 #include <cstdint>
+#include <algorithm>
 #include <random>
+#include <vector>
 
 #include "segflux/dem/system.hpp"
 
@@ -24,11 +26,15 @@ struct CellSpec {
   double roughness = 0.5;     ///< random z offset of wall disks, in units of d
   double dc_d = 0;            ///< intruder diameter in units of d (0: no intruder)
   double intruder_height = 0.5;  ///< initial intruder height as a fraction of the loose packing
+  /// Several intruders (of diameter dc_d): their start positions, x as fractions of the
+  /// width and heights as fractions of the loose packing; empty: one at (½, intruder_height).
+  std::vector<double> intruder_x, intruder_heights;
+  std::size_t intruder_count() const { return dc_d > 0 ? std::max<std::size_t>(1, intruder_x.size()) : 0; }
   void validate() const;
 };
 
-/// Bottom wall, loose packing, top wall (and the intruder), in that order of indices
-/// except the intruder, which comes last. Deterministic for a given rng state.
+/// Bottom wall, loose packing, top wall (and the intruders), in that order of indices
+/// except the intruders, which come last (in their order). Deterministic for a given rng state.
 Particles build_cell(const CellSpec& spec, std::mt19937_64& rng);
 
 /// What a cell will be, known before it is built (for refusals up front).

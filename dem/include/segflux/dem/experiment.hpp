@@ -26,6 +26,7 @@
 #include <string>
 #include <string_view>
 #include <variant>
+#include <vector>
 
 #include "segflux/dem/build.hpp"
 #include "segflux/dem/summary.hpp"
@@ -89,21 +90,41 @@ struct Trap {
   bool clamped() const { return std::isfinite(hold); }
 };
 
-/// [intruder] of a trapped or free intruder.
+/// [intruder] of a trapped or free intruder, or of several trapped ones (segregation:
+/// `z0` an array). All share diameter_d, k and the clamp's time; each has its own trap
+/// along z (centre z0s[i]), start and hold (a number in the file: the same for all).
 struct Intruder {
   double diameter_d = 4.0;
-  double z0 = 0.5;            ///< trap centre, a fraction of the gap
+  double z0 = 0.5;            ///< trap centre, a fraction of the gap (the first intruder's)
   std::optional<Trap> trap;   ///< none: free
+  /// Several intruders: every trap centre (z0s[0] == z0), fractions of the gap; empty: one.
+  std::vector<double> z0s;
+  /// Their horizontal start positions, fractions of the cell width; empty: (i + ½)/n
+  /// (evenly spaced; one intruder at ½, where it has always been built).
+  std::vector<double> x0s;
+  /// Per intruder (several only; empty: trap->start / trap->hold for all).
+  std::vector<double> starts, holds;
   /// The trap's stiffness; a free intruder's is Trap's default (unused by the engine, but
   /// in SystemParams, in F_seg_spring's k · (z̄ − z0) and in the recorded [config]).
   double trap_k() const { return trap ? trap->k : Trap{}.k; }
+  std::size_t count() const { return z0s.empty() ? 1 : z0s.size(); }
+  double z0_of(std::size_t i) const { return z0s.empty() ? z0 : z0s[i]; }
+  double x0_of(std::size_t i) const {
+    return x0s.empty() ? (static_cast<double>(i) + 0.5) / static_cast<double>(count()) : x0s[i];
+  }
+  double start_of(std::size_t i) const {
+    return starts.empty() ? (trap ? trap->start : std::numeric_limits<double>::quiet_NaN()) : starts[i];
+  }
+  double hold_of(std::size_t i) const {
+    return holds.empty() ? (trap ? trap->hold : std::numeric_limits<double>::quiet_NaN()) : holds[i];
+  }
 };
 
 struct RheologyConfig {
   std::optional<Intruder> intruder;  ///< optional passenger (trapped or free)
 };
 struct SegregationConfig {
-  Intruder intruder{4.0, 0.5, Trap{}};
+  Intruder intruder{4.0, 0.5, Trap{}, {}, {}, {}, {}};
 };
 /// [intruder] of the drag: held by a trap at z0 until the measurement, then pulled.
 struct DragConfig {

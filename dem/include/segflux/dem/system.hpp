@@ -2,8 +2,10 @@
 // The 2D DEM system: disks in a cell periodic in x, between two rough walls
 // made of glued disks (bottom fixed; top a rigid body moving at V along x,
 // free along z, pushed towards −z with the total force P0·L), gravity any
-// vector in the x–z plane, and optionally one intruder held along z by a trap
-// F = −k (z − z0), pulled by a constant force, or free.
+// vector in the x–z plane, and optionally intruders (up to kMaxIntruders, in slots
+// 0, 1, … in index order at construction) held along z each by its own trap
+// F = −k (z − z0_s) (set_trap_centres; SystemParams::trap_z0 for a slot it does not
+// set), pulled by a constant force, or free.
 //
 // Integration: velocity Verlet (kick–drift–kick; symplectic for conservative
 // forces); the velocity-dependent contact forces use the half-step velocities,
@@ -62,6 +64,9 @@ struct Particles {
 
 enum class IntruderMode { none, trap, force, free };
 
+/// The most intruders a System takes (the driver's per-step sums are sized by it).
+inline constexpr std::size_t kMaxIntruders = 8;
+
 struct SystemParams {
   ContactParams contact;
   double Lx = 0;               ///< periodic width [m]
@@ -73,7 +78,7 @@ struct SystemParams {
   double max_overlap = 0;      ///< blow-up threshold on δ / min(d_i, d_j)
   IntruderMode intruder_mode = IntruderMode::none;
   double trap_k = 70;          ///< trap stiffness [N/m]
-  double trap_z0 = 0;          ///< trap centre [m]
+  double trap_z0 = 0;          ///< trap centre [m] (of every slot set_trap_centres does not set)
   double pull_fz = 0;          ///< constant force along z on the intruder (mode force) [N]
   double plate_vmax = 0;       ///< preparation only: cap on |dZ/dt| of the top plate [m/s] (0: none)
   /// Reorder the disks by neighbour cell (z-major) at every sort_every-th neighbour build
@@ -106,7 +111,11 @@ struct SpringRecord {
 struct StepRecord {
   double time, strain, gap;
   double top_fx, top_fz, bottom_fx, bottom_fz;
-  double intruder_z, intruder_vz, intruder_fx, intruder_fz;
+  double intruder_z, intruder_vz, intruder_fx, intruder_fz;  ///< the first intruder's
+};
+/// The same of the other intruders (slots 1 … n − 1), n − 1 per step (System::run).
+struct IntruderRecord {
+  double z, vz, fx, fz;
 };
 
 class System {
@@ -135,6 +144,9 @@ class System {
   /// number of steps done. The same trajectory as that many step() calls. (With records
   /// a region covers at most 2^16 steps, the records being sized before each.)
   long run(long n, const StopFn& stop, std::vector<StepRecord>* records = nullptr);
+  /// The same, and with several intruders their slots 1 … n − 1 in *others (n − 1 per
+  /// record, in step order; others->size() == records->size() × (n − 1) on return).
+  long run(long n, const StopFn& stop, std::vector<StepRecord>* records, std::vector<IntruderRecord>* others);
 
   const SystemParams& params() const { return p_; }
   SystemParams& mutable_params() { return p_; }
@@ -159,12 +171,20 @@ class System {
   double bottom_fx() const { return S_.bottom_fx; }
   double bottom_fz() const { return S_.bottom_fz; }
 
-  int intruder() const { return intruder_; }   ///< index or −1
+  int intruder() const { return intruders_.empty() ? -1 : intruders_[0]; }  ///< index of slot 0 or −1
+  /// Current indices of the intruders by slot.
+  const std::vector<int>& intruders() const { return intruders_; }
+  /// Each slot's own trap centre [m] (size ≤ number of intruders; unset slots use
+  /// SystemParams::trap_z0).
+  void set_trap_centres(std::vector<double> z0) { trap_z0s_ = std::move(z0); }
+  double trap_centre(std::size_t slot) const { return slot < trap_z0s_.size() ? trap_z0s_[slot] : p_.trap_z0; }
   /// Current index of the disk with identity id (Particles::id).
   int index_of(int id) const { return where_.at(static_cast<std::size_t>(id)); }
   /// z contact force on the intruder from the grains, last evaluation [N].
-  double intruder_contact_fz() const { return intruder_fz_; }
-  double intruder_contact_fx() const { return intruder_fx_; }
+  double intruder_contact_fz() const { return ifz_.empty() ? 0.0 : ifz_[0]; }
+  double intruder_contact_fx() const { return ifx_.empty() ? 0.0 : ifx_[0]; }
+  double intruder_contact_fz(std::size_t slot) const { return ifz_.at(slot); }
+  double intruder_contact_fx(std::size_t slot) const { return ifx_.at(slot); }
 
   /// Contacts of the current configuration (recomputes forces without touching
   /// the tangential springs: s is advanced on a copy).
@@ -221,7 +241,9 @@ class System {
   void end_plate(Scalars& L) const;  // plate second half kick
   void end_top(int t, double vz);
   void end_step(int t, Scalars& L);
-  void record_step(int t, const Scalars& L, StepRecord& r) const;
+  void record_step(int t, const Scalars& L, StepRecord& r, IntruderRecord* others) const;
+  int slot_of(int i) const;  // the slot of intruder disk i
+  void intruder_force(int i, double& fx, double& fz);  // contact force recorded, trap or pull added
   StepInfo info(const Scalars& L) const;
   bool need_rebuild() const;
   void compute_forces(bool advance_springs);
@@ -238,7 +260,8 @@ class System {
   std::vector<double> top_zref_;
   double plate_mass_ = 0;
   double bottom_surface_ = 0, top_ref_surface_ = 0;
-  int intruder_ = -1;
+  std::vector<int> intruders_;      // index by slot
+  std::vector<double> trap_z0s_;    // trap centre by slot
 
   // half neighbour list (CSR) with the tangential spring of each pair
   std::vector<int> first_, nbr_;
@@ -277,7 +300,7 @@ class System {
     std::vector<double> shift, spring;
   };
   std::vector<Rows> rows_;
-  double intruder_fx_ = 0, intruder_fz_ = 0;
+  std::vector<double> ifx_, ifz_;  // contact force on each intruder (by slot), last evaluation
 };
 
 }  // namespace segflux::dem
