@@ -9,14 +9,15 @@ segflux_add_gtest(test_dem_experiment unit SOURCES test_experiment.cpp test_chec
 # full one (labels validation;slow), one ctest test per case so that
 # `ctest -L slow -j2` runs them side by side (the trap-stiffness suite is 12 runs,
 # ≈ 2.2 h of core time; the whole slow label ≈ 1.4 h on two cores).
-segflux_add_gtest(test_dem_validation validation SOURCES test_validation.cpp LIBS segflux::dem tomlplusplus::tomlplusplus)
+segflux_add_gtest(test_dem_validation validation SOURCES test_validation.cpp LIBS segflux::dem segflux::common HDF5::HDF5 tomlplusplus::tomlplusplus)
 add_executable(test_dem_validation_full test_validation.cpp)
-target_link_libraries(test_dem_validation_full PRIVATE segflux::dem tomlplusplus::tomlplusplus GTest::gtest_main segflux_warnings)
+target_link_libraries(test_dem_validation_full PRIVATE segflux::dem segflux::common HDF5::HDF5 tomlplusplus::tomlplusplus GTest::gtest_main segflux_warnings)
 target_compile_definitions(test_dem_validation_full PRIVATE SEGFLUX_DEM_FULL=1
   SEGFLUX_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SEGFLUX_BINARY_DIR="${PROJECT_BINARY_DIR}")
 foreach(case SegregationForceDoesNotDependOnTrapStiffness Fig1cPointGivesAboutTwiceTheWeightByBothEstimators
         SegregationForceVanishesWithoutGravity PlaneShearAtZeroGravityHasLinearVelocityAndUniformStress
-        ProfilesOfPlaneShearAreLinearAndUniformInTheBulk)
+        ProfilesOfPlaneShearAreLinearAndUniformInTheBulk SlabProfilesSatisfyTheMomentumBalanceUnderInclinedGravity
+        SeveralIntrudersDoNotChangeTheForceOnOne)
   add_test(NAME dem_validation_full.${case} COMMAND test_dem_validation_full --gtest_filter=DemValidation.${case})
   set_tests_properties(dem_validation_full.${case} PROPERTIES LABELS "validation;slow" TIMEOUT 7200)
 endforeach()

@@ -14,6 +14,7 @@
 #include <boost/math/distributions/students_t.hpp>
 #include <toml++/toml.h>
 
+#include "segflux/common/h5.hpp"
 #include "segflux/dem/experiment.hpp"
 #include "segflux/dem/profiles.hpp"
 #include "segflux/dem/stats.hpp"
@@ -131,6 +132,55 @@ TEST(DemValidation, SegregationForceVanishesWithoutGravity) {
   // Student's 95 % limit, 4.3 standard errors)
   EXPECT_LT(std::fabs(ms.mean), 2 * ss);
   EXPECT_LT(std::fabs(mc.mean), 2 * sc);
+}
+
+namespace {
+// The momentum balance of the slab profiles of a finished run (run.h5 /profiles), between
+// the first and the last bin farther than `skip` from the walls: steady and fully
+// developed, ∂P/∂z = ρ φ g_z and ∂σ_xz/∂z = −ρ φ g_x (docs/conventions.md; P = −σ_zz,
+// τ = σ_xz), so ΔP = ρ g_z ∫φ dz and Δτ = −ρ g_x ∫φ dz with the local φ (trapezoid rule
+// over the bins). Returns measured / predicted for both.
+struct Balance {
+  double P, tau;
+};
+Balance momentum_balance(const fs::path& dir, double rho, double gx, double gz, double skip) {
+  H5::H5File f((dir / "run.h5").string(), H5F_ACC_RDONLY);
+  const H5::Group g = f.openGroup("profiles");
+  const auto z = segflux::common::h5::read_dataset(g, "z"), phi = segflux::common::h5::read_dataset(g, "phi");
+  const auto P = segflux::common::h5::read_dataset(g, "P"), tau = segflux::common::h5::read_dataset(g, "tau");
+  const double h = z[1] - z[0], lo = z.front() - h / 2 + skip, hi = z.back() + h / 2 - skip;
+  std::size_t a = 0, b = z.size() - 1;
+  while (z[a] < lo) ++a;
+  while (z[b] > hi) --b;
+  double I = 0;
+  for (std::size_t k = a; k < b; ++k) I += 0.5 * h * (phi[k] + phi[k + 1]);
+  const Balance r{(P[b] - P[a]) / (rho * gz * I), (tau[b] - tau[a]) / (-rho * gx * I)};
+  std::printf("momentum balance over bins %zu..%zu (%.1f mm): dP = %.2f Pa (rho g_z int phi = %.2f), dtau = %.2f Pa "
+              "(-rho g_x int phi = %.2f): ratios %.4f, %.4f\n",
+              a, b, (z[b] - z[a]) * 1e3, P[b] - P[a], rho * gz * I, tau[b] - tau[a], -rho * gx * I, r.P, r.tau);
+  return r;
+}
+}  // namespace
+
+// Steady inclined gravity (θ = 50°, g = 7.5 m/s²), no intruder: the slab profiles satisfy
+// the momentum balance along z and x. The full version (40 d, 150 strains of shear before
+// 150 measured: the x momentum of the bath spins up over ≈ 100 strains, and a profile
+// averaged while it does misses ρφ ∂v_x/∂t: −2.5 % in τ after 40 + 60 strains) holds it to
+// 1 %. The smoke version (20 d, 30 + 30 strains, ≈ 5 CPU-s) holds it to its noise: seeds
+// 2, 3, 4 gave ΔP ratios 1.008, 0.936, 1.083 and Δτ ratios 1.087, 1.016, 1.096 (sd 0.07
+// and 0.04, mean offsets within 3 sd), so its tolerance is 0.25 (≈ 3 sd plus the offset).
+TEST(DemValidation, SlabProfilesSatisfyTheMomentumBalanceUnderInclinedGravity) {
+  const double g = 7.5, th = 50 * 3.14159265358979 / 180, gx = g * std::sin(th), gz = -g * std::cos(th);
+  const std::string text = "experiment = \"rheology\"\nseed = 2\n" +
+                           (kFull ? cell(40, 1700, 1900, 4.0, gx, gz) + run_table(150, 300, 150)
+                                  : cell(20, 420, 1900, 2.0, gx, gz) + run_table(30, 40, 30));
+  const RunResult r = run("momentum_theta50", text);
+  std::printf("steady: %s (strain %.1f)\n", flow(r.summary).steady.value_or(false) ? "yes" : "no", flow(r.summary).steady_strain);
+  const fs::path dir = fs::path(SEGFLUX_BINARY_DIR) / "tests" / "dem" / (std::string(kFull ? "full_" : "smoke_") + "momentum_theta50");
+  const Balance b = momentum_balance(dir, 2500, gx, gz, 3 * 1.5e-3);
+  const double tol = kFull ? 0.01 : 0.25;
+  EXPECT_NEAR(b.P, 1.0, tol);
+  EXPECT_NEAR(b.tau, 1.0, tol);
 }
 
 #if SEGFLUX_DEM_FULL
@@ -320,4 +370,42 @@ TEST(DemValidation, SegregationForceDoesNotDependOnTrapStiffness) {
   EXPECT_LT(std::fabs(fit.slope), tcrit * fit.slope_err);
   EXPECT_LT(std::fabs(hd.mean), tcrit_h * hd_se);
 }
+// Several intruders in one run measure what one does alone (dem/README.md, "Several
+// intruders"): at two points, the fig. 1c file (k = 70 N/m, z0 = 0.64, 80 strains) and a
+// stiff trap low in the cell (k = 810 N/m, z0 = 0.35, 60 strains), the force on the
+// intruder at x0 = ½ with a second one at x0 = 0 (20 d away, the same height) agrees with
+// the single intruder's within 2 combined standard errors, by both estimators (seed 1 for
+// all four runs; ≈ 14 CPU-min).
+TEST(DemValidation, SeveralIntrudersDoNotChangeTheForceOnOne) {
+  struct Point {
+    const char* name;
+    double k, z0, measure;
+  };
+  for (const Point& pt : {Point{"A", 70, 0.64, 80}, Point{"B", 810, 0.35, 60}}) {
+    auto text = [&](const std::string& z0) {
+      return "experiment = \"segregation\"\nseed = 1\n" + cell(40, 1700, 1900, 4.0, 0, -7.5) +
+             "[intruder]\ndiameter_d = 4\nmode = \"trap\"\nk = " + std::to_string(pt.k) + "\n" + z0 +
+             "[run]\nsteady_min = 3\nsteady_max = 40\nmeasure_strain = " + std::to_string(pt.measure) +
+             "\nsample_strain = 0.02\n";
+    };
+    const std::string z = std::to_string(pt.z0);
+    const auto one = std::get<SegregationSummary>(run(std::string("several_") + pt.name + "1", text("z0 = " + z + "\n")).summary);
+    const auto two = std::get<SegregationSummary>(
+        run(std::string("several_") + pt.name + "2", text("z0 = [" + z + ", " + z + "]\nx0 = [0.5, 0.0]\n")).summary);
+    ASSERT_EQ(two.intruders.size(), 2u);
+    const IntruderMeasure& a = two.intruders[0];
+    std::printf("point %s: alone F_spring = %.4f ± %.4f, F_contact = %.4f ± %.4f N; with another F_spring = %.4f ± "
+                "%.4f, F_contact = %.4f ± %.4f N (the other: %.4f ± %.4f, %.4f ± %.4f)\n",
+                pt.name, one.F_seg_spring, one.F_seg_spring_err, one.F_seg_contact, one.F_seg_contact_err,
+                a.F_seg_spring, a.F_seg_spring_err, a.F_seg_contact, a.F_seg_contact_err,
+                two.intruders[1].F_seg_spring, two.intruders[1].F_seg_spring_err, two.intruders[1].F_seg_contact,
+                two.intruders[1].F_seg_contact_err);
+    EXPECT_LT(std::fabs(a.F_seg_spring - one.F_seg_spring), 2 * std::hypot(a.F_seg_spring_err, one.F_seg_spring_err))
+        << pt.name;
+    EXPECT_LT(std::fabs(a.F_seg_contact - one.F_seg_contact),
+              2 * std::hypot(a.F_seg_contact_err, one.F_seg_contact_err))
+        << pt.name;
+  }
+}
+
 #endif
