@@ -408,6 +408,7 @@ void System::build_end(int parts) {
   nbr_ = std::move(nnbr);
   shift_ = std::move(nshift);
   spring_ = std::move(nspring);
+  sliding_.assign(spring_.size(), 0);  // written by the next step's force loop
   xb_ = P_.x;
   zb_ = P_.z;
   ++rebuilds_;
@@ -429,9 +430,9 @@ template <bool Advance, bool Split>
 inline Worst pair_rows_t(int i0, int i1, const double* __restrict x, const double* __restrict z,
                          const double* __restrict vx, const double* __restrict vz, const double* __restrict w,
                          const double* __restrict r, const int* __restrict first, const int* __restrict nbr,
-                         const double* __restrict shift, double* __restrict spring, const ContactParams& cp,
-                         double dt, double* fx, double* fz, double* tq, double* bx, double* bz, double* bt,
-                         int jsplit) {
+                         const double* __restrict shift, double* __restrict spring,
+                         unsigned char* __restrict slide, const ContactParams& cp, double dt, double* fx, double* fz,
+                         double* tq, double* bx, double* bz, double* bt, int jsplit) {
   Worst worst;
   for (int i = i0; i < i1; ++i) {
     const double xi = x[i], zi = z[i], ri = r[i], vxi = vx[i], vzi = vz[i], wri = r[i] * w[i];
@@ -443,7 +444,7 @@ inline Worst pair_rows_t(int i0, int i1, const double* __restrict x, const doubl
       const double rj = r[j];
       const double rs = ri + rj;
       if (sep.rsq >= rs * rs) {
-        if constexpr (Advance) spring[k] = 0.0;
+        if constexpr (Advance) spring[k] = 0.0, slide[k] = 0;
         continue;
       }
       const double dist = std::sqrt(sep.rsq);
@@ -453,7 +454,7 @@ inline Worst pair_rows_t(int i0, int i1, const double* __restrict x, const doubl
       const SurfaceVelocity v = surface_velocity(vxi - vx[j], vzi - vz[j], nx, nz, wri + rj * w[j]);
       double sp = spring[k];
       const ContactForce f = hooke_history(cp, delta, v.vn, v.vt, dt, sp);
-      if constexpr (Advance) spring[k] = sp;
+      if constexpr (Advance) spring[k] = sp, slide[k] = f.sliding;
       const auto [Fx, Fz] = force_xz(f.fn, f.ft, nx, nz);
       fxi += Fx;
       fzi += Fz;
@@ -487,12 +488,12 @@ inline Worst pair_rows_t(int i0, int i1, const double* __restrict x, const doubl
 
 inline Worst pair_rows(int i0, int i1, const double* x, const double* z, const double* vx, const double* vz,
                        const double* w, const double* r, const int* first, const int* nbr, const double* shift,
-                       double* spring, const ContactParams& cp, double dt, bool advance, double* fx, double* fz,
-                       double* tq) {
-  return advance ? pair_rows_t<true, false>(i0, i1, x, z, vx, vz, w, r, first, nbr, shift, spring, cp, dt, fx, fz,
-                                            tq, nullptr, nullptr, nullptr, i1)
-                 : pair_rows_t<false, false>(i0, i1, x, z, vx, vz, w, r, first, nbr, shift, spring, cp, dt, fx, fz,
-                                             tq, nullptr, nullptr, nullptr, i1);
+                       double* spring, unsigned char* slide, const ContactParams& cp, double dt, bool advance,
+                       double* fx, double* fz, double* tq) {
+  return advance ? pair_rows_t<true, false>(i0, i1, x, z, vx, vz, w, r, first, nbr, shift, spring, slide, cp, dt, fx,
+                                            fz, tq, nullptr, nullptr, nullptr, i1)
+                 : pair_rows_t<false, false>(i0, i1, x, z, vx, vz, w, r, first, nbr, shift, spring, slide, cp, dt, fx,
+                                             fz, tq, nullptr, nullptr, nullptr, i1);
 }
 }  // namespace
 
@@ -511,12 +512,12 @@ void System::forces_part(int t) {
     std::fill(bz + i1, bz + hi, 0.0);
     std::fill(bt + i1, bt + hi, 0.0);
     wr = pair_rows_t<true, true>(i0, i1, P_.x.data(), P_.z.data(), P_.vx.data(), P_.vz.data(), P_.w.data(),
-                              P_.r.data(), first_.data(), nbr_.data(), shift_.data(), spring_.data(), cp, p_.dt,
-                              P_.fx.data(), P_.fz.data(), P_.tq.data(), bx, bz, bt, i1);
+                              P_.r.data(), first_.data(), nbr_.data(), shift_.data(), spring_.data(), sliding_.data(),
+                              cp, p_.dt, P_.fx.data(), P_.fz.data(), P_.tq.data(), bx, bz, bt, i1);
   } else {
     wr = pair_rows_t<true, false>(i0, i1, P_.x.data(), P_.z.data(), P_.vx.data(), P_.vz.data(), P_.w.data(),
-                               P_.r.data(), first_.data(), nbr_.data(), shift_.data(), spring_.data(), cp, p_.dt,
-                               P_.fx.data(), P_.fz.data(), P_.tq.data(), nullptr, nullptr, nullptr, i1);
+                               P_.r.data(), first_.data(), nbr_.data(), shift_.data(), spring_.data(), sliding_.data(),
+                               cp, p_.dt, P_.fx.data(), P_.fz.data(), P_.tq.data(), nullptr, nullptr, nullptr, i1);
   }
   tls_[t].worst = wr.ratio;
   tls_[t].wi = wr.i;
@@ -599,7 +600,7 @@ void System::compute_forces(bool advance) {
     std::fill(P_.fx.begin(), P_.fx.end(), 0.0);
     std::fill(P_.fz.begin(), P_.fz.end(), 0.0);
     std::fill(P_.tq.begin(), P_.tq.end(), 0.0);
-    const Worst wr = pair_rows(0, n, x, z, vx, vz, w, r, first, nbr, shift, spring, cp, dt, advance, P_.fx.data(),
+    const Worst wr = pair_rows(0, n, x, z, vx, vz, w, r, first, nbr, shift, spring, sliding_.data(), cp, dt, advance, P_.fx.data(),
                                P_.fz.data(), P_.tq.data());
     worst[0] = wr.ratio, wi[0] = wr.i, wj[0] = wr.j;
   } else {
@@ -619,7 +620,7 @@ void System::compute_forces(bool advance) {
       };
       const int i0 = row_at(npairs * tid / threads_);
       const int i1 = tid == threads_ - 1 ? n : row_at(npairs * (tid + 1) / threads_);
-      const Worst wr = pair_rows(i0, i1, x, z, vx, vz, w, r, first, nbr, shift, spring, cp, dt, advance, fx, fz, tq);
+      const Worst wr = pair_rows(i0, i1, x, z, vx, vz, w, r, first, nbr, shift, spring, sliding_.data(), cp, dt, advance, fx, fz, tq);
       worst[tid] = wr.ratio, wi[tid] = wr.i, wj[tid] = wr.j;
 #pragma omp barrier
 #pragma omp for schedule(static) nowait  // the end of the parallel region is the barrier
@@ -1042,7 +1043,15 @@ std::vector<ContactRecord> System::contacts() const {
                                                  P_.r[i] * P_.w[i] + P_.r[j] * P_.w[j]);
       double s = spring_[k];
       s -= v.vt * p_.dt;  // the stored spring already includes this step's increment
-      const ContactForce f = hooke_history(p_.contact, rs - dist, v.vn, v.vt, p_.dt, s);
+      ContactForce f = hooke_history(p_.contact, rs - dist, v.vn, v.vt, p_.dt, s);
+      // A contact that slid in the last step carried ft = −k_t s exactly (s was set to the
+      // cap): re-evaluated with the step's end velocities its normal force can come out a
+      // little larger, the cap then not bind, and ft gain a damping term −γ_t v_t the
+      // dynamics never applied, always against the sliding: that inflated |σ_xz| by ≈ 4 %
+      // (dem/README.md, "Momentum balance").
+      // Likewise one that stuck keeps −k_t s − γ_t v_t even if the re-evaluated cap is lower.
+      if (k < static_cast<int>(sliding_.size()))
+        f.ft = sliding_[k] ? -p_.contact.kt * spring_[k] : -p_.contact.kt * spring_[k] - p_.contact.gamma_t * v.vt;
       const ForceXZ F = force_xz(f.fn, f.ft, nx, nz);
       // the branch vector j − i is −(r_i − r_j) exactly (IEEE subtraction is antisymmetric)
       out.push_back({static_cast<int>(i), j, F.fx, F.fz, -sep.dx, -sep.dz});
@@ -1104,6 +1113,7 @@ void System::load(common::BinaryReader& r) {
   r.all(S_.plate_z, S_.plate_vz, plate_mass_, bottom_surface_, top_ref_surface_, intruders_, trap_z0s_);
   r.all(first_, nbr_, shift_, spring_, xb_, zb_, rebuilds_, r_small_max_);
   r.all(S_.top_fx, S_.top_fz, S_.bottom_fx, S_.bottom_fz, ifx_, ifz_, S_.max_seen);
+  sliding_.assign(spring_.size(), 0);  // not saved: the next step's force loop writes it before any use
   if (ifx_.size() != intruders_.size() || ifz_.size() != intruders_.size() || intruders_.size() > kMaxIntruders)
     r.fail("the intruders' forces do not match their number");
   index_ids();

@@ -167,8 +167,8 @@ Balance momentum_balance(const fs::path& dir, double rho, double gx, double gz, 
 // 150 measured: the x momentum of the bath spins up over ≈ 100 strains, and a profile
 // averaged while it does misses ρφ ∂v_x/∂t: −2.5 % in τ after 40 + 60 strains) holds it to
 // 1 %. The smoke version (20 d, 30 + 30 strains, ≈ 5 CPU-s) holds it to its noise: seeds
-// 2, 3, 4 gave ΔP ratios 1.008, 0.936, 1.083 and Δτ ratios 1.087, 1.016, 1.096 (sd 0.07
-// and 0.04, mean offsets within 3 sd), so its tolerance is 0.25 (≈ 3 sd plus the offset).
+// 2, 3, 4 gave ΔP ratios 1.004, 0.934, 1.089 and Δτ ratios 1.040, 0.977, 1.064 (sd 0.08
+// and 0.04, mean offsets within 2 sd), so its tolerance is 0.25 (≈ 3 sd plus the offset).
 TEST(DemValidation, SlabProfilesSatisfyTheMomentumBalanceUnderInclinedGravity) {
   const double g = 7.5, th = 50 * 3.14159265358979 / 180, gx = g * std::sin(th), gz = -g * std::cos(th);
   const std::string text = "experiment = \"rheology\"\nseed = 2\n" +

@@ -88,6 +88,7 @@ inline double restitution(const ContactParams& p, double m_eff) {
 struct ContactForce {
   double fn;  ///< normal force on i along n [N]
   double ft;  ///< tangential force on i along t [N]
+  bool sliding = false;  ///< at the Coulomb cap (ft = ±μ_g|fn|, no damping term)
 };
 
 /// One evaluation of the contact law; updates the tangential spring s [m].
@@ -101,6 +102,7 @@ inline ContactForce hooke_history(const ContactParams& p, double delta, double v
   const double cap = p.mu_g * std::fabs(f.fn);
   if (std::fabs(spring) > cap) {
     f.ft = std::copysign(cap, spring);
+    f.sliding = true;
     s = p.kt > 0 ? -f.ft / p.kt : 0.0;
   } else {
     f.ft = spring - p.gamma_t * vt;

@@ -266,6 +266,7 @@ class System {
   // half neighbour list (CSR) with the tangential spring of each pair
   std::vector<int> first_, nbr_;
   std::vector<double> shift_, spring_;
+  std::vector<unsigned char> sliding_;  // per pair: at the Coulomb cap in the last step (for contacts())
   std::vector<double> xb_, zb_;  // positions at the last build
   // springs to carry into the next list: row i (new index) holds its pairs (i, j > i)
   // with a non-zero spring of the old list, sorted by j
