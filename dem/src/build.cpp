@@ -116,8 +116,8 @@ Particles build_cell(const CellSpec& s, std::mt19937_64& rng) {
       const double xr = (static_cast<double>(c) + 0.5 + 0.05 * (U01(rng) - 0.5)) * sx;
       bool inside = false;
       for (std::size_t k = 0; k < xi.size(); ++k) {
-        // the minimum image in x only with several intruders (one sits at L/2, far from the edges)
-        const double dx = xi.size() > 1 ? std::remainder(xr - xi[k], L) : xr - xi[k], dz = zr - zi[k];
+        // the minimum image in x (exact: for |xr − xi| ≤ L/2, as with the one intruder at L/2, it is xr − xi)
+        const double dx = std::remainder(xr - xi[k], L), dz = zr - zi[k];
         const double lim = rc + 0.5 * sp + 0.05 * s.d;
         if (dx * dx + dz * dz < lim * lim) inside = true;
       }
