@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <limits>
+#include <numbers>
 #include <string>
 #include <type_traits>
 #include <variant>
@@ -42,11 +43,29 @@ void read_material(const Section& m, CellSpec& cell) {
   cell.rho = m.positive("rho", cell.rho);
 }
 
+// damping = "absolute" (default; gamma_n, gamma_t in kg/s) | "per_mass" (LAMMPS:
+// gamma_n_per_mass, gamma_t_per_mass in 1/s, both required; the kg/s keys refused);
+// coulomb = "spring" (default, LIGGGHTS) | "total" (LAMMPS). contact.hpp has the law.
 void read_contact(const Section& k, ContactParams& c) {
   c.kn = k.positive("kn", c.kn);
   c.kt = k.non_negative("kt", c.kt);
-  c.gamma_n = k.non_negative("gamma_n", c.gamma_n);
-  c.gamma_t = k.non_negative("gamma_t", c.gamma_t);
+  c.damping = k.choice("damping", {"absolute", "per_mass"}, "absolute") == "per_mass" ? Damping::per_mass
+                                                                                       : Damping::absolute;
+  if (c.damping == Damping::absolute) {
+    for (const char* key : {"gamma_n_per_mass", "gamma_t_per_mass"})
+      if (k.has(key))
+        k.fail(key, "is read only with contact.damping = \"per_mass\" (with absolute damping give gamma_n, gamma_t in kg/s)");
+    c.gamma_n = k.non_negative("gamma_n", c.gamma_n);
+    c.gamma_t = k.non_negative("gamma_t", c.gamma_t);
+  } else {
+    for (const char* key : {"gamma_n", "gamma_t"})
+      if (k.has(key))
+        k.fail(key, std::string("is absolute damping in kg/s: with contact.damping = \"per_mass\" give ") + key +
+                        "_per_mass (1/s; the dashpot is m_eff × gamma × velocity) instead");
+    c.gamma_n_per_mass = k.non_negative("gamma_n_per_mass");
+    c.gamma_t_per_mass = k.non_negative("gamma_t_per_mass");
+  }
+  c.coulomb = k.choice("coulomb", {"spring", "total"}, "spring") == "total" ? Coulomb::total : Coulomb::spring;
   c.mu_g = k.non_negative("mu_g", c.mu_g);
 }
 
@@ -250,8 +269,21 @@ void check_feasible(const ExperimentConfig& c, const Section& root, const std::o
   try {
     tc = collision_time(c.contact, meff);
   } catch (const std::invalid_argument& err) {
-    contact.fail("gamma_n", "overdamped for the lightest pair (m_eff = " + num(meff) +
-                                " kg): the contact has no collision time; lower gamma_n or raise kn");
+    const std::string key = c.contact.damping == Damping::per_mass ? "gamma_n_per_mass" : "gamma_n";
+    contact.fail(key.c_str(), "overdamped for the lightest pair (m_eff = " + num(meff) +
+                          " kg): the contact has no collision time; lower " + key + " or raise kn");
+  }
+  // per-mass damping damps heavy pairs most (β = γ'_n √(m_eff/k_n)/2): the heaviest free
+  // disk against a fixed wall (m_eff = its mass) must still rebound
+  if (c.contact.damping == Damping::per_mass) {
+    const double dmax = std::max(c.cell.d * (1 + c.cell.polydispersity), in ? in->diameter_d * c.cell.d : 0.0);
+    const double mmax = c.cell.rho * std::numbers::pi * 0.25 * dmax * dmax;
+    const double beta = 0.5 * c.contact.gamma_n_per_mass * std::sqrt(mmax / c.contact.kn);
+    if (!(beta < 1))
+      contact.fail("gamma_n_per_mass", "overdamped for the heaviest disk against a wall (m_eff = " + num(mmax) +
+                                           " kg, damping ratio " + num(beta) +
+                                           " >= 1): no rebound; lower gamma_n_per_mass below " +
+                                           num(2 * std::sqrt(c.contact.kn / mmax)) + " 1/s or raise kn");
   }
   const double dt = c.numerics.dt_fraction * tc;
   // the tangential contact oscillates too (contact.hpp, tangential_time): the same
@@ -328,8 +360,22 @@ toml::table config_table(const ExperimentConfig& c, int threads) {
   t.insert("seed", static_cast<int64_t>(c.seed));
   t.insert("threads", static_cast<int64_t>(threads));
   t.insert("material", toml::table{{"d", cell.d}, {"polydispersity", cell.polydispersity}, {"rho", cell.rho}});
-  t.insert("contact", toml::table{{"kn", c.contact.kn}, {"kt", c.contact.kt}, {"gamma_n", c.contact.gamma_n},
-                                  {"gamma_t", c.contact.gamma_t}, {"mu_g", c.contact.mu_g}});
+  {
+    // the default law's table as it always was; the LAMMPS-like options only when chosen
+    const ContactParams& k = c.contact;
+    toml::table ct{{"kn", k.kn}, {"kt", k.kt}};
+    if (k.damping == Damping::per_mass) {
+      ct.insert("damping", "per_mass");
+      ct.insert("gamma_n_per_mass", k.gamma_n_per_mass);
+      ct.insert("gamma_t_per_mass", k.gamma_t_per_mass);
+    } else {
+      ct.insert("gamma_n", k.gamma_n);
+      ct.insert("gamma_t", k.gamma_t);
+    }
+    ct.insert("mu_g", k.mu_g);
+    if (k.coulomb == Coulomb::total) ct.insert("coulomb", "total");
+    t.insert("contact", std::move(ct));
+  }
   t.insert("cell", toml::table{{"width_d", cell.width_d}, {"particles", static_cast<int64_t>(cell.particles)},
                                {"roughness", cell.roughness}, {"P0", c.load.P0}, {"V", c.load.V},
                                {"gravity", toml::array{c.load.gx, c.load.gz}}});

@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <cstring>
 #include <exception>
 #include <istream>
@@ -149,6 +150,15 @@ void System::inverse_masses() {
   const std::size_t n = P_.size();
   im_.resize(n);
   for (std::size_t i = 0; i < n; ++i) im_[i] = 1.0 / P_.m[i];
+  // per-mass damping: 1/m of the body a disk belongs to (contact.hpp): a free disk's
+  // own, the top plate's total (it moves as one rigid body), 0 for the fixed bottom
+  imd_.clear();
+  if (p_.contact.damping != Damping::per_mass) return;
+  imd_.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const Kind k = P_.kind[i];
+    imd_[i] = k == Kind::bottom ? 0.0 : k == Kind::top ? 1.0 / plate_mass_ : im_[i];
+  }
 }
 
 void System::partition() {
@@ -413,6 +423,12 @@ void System::build_end(int parts) {
 }
 
 namespace {
+// m_eff = 1/(1/m_i + 1/m_j) from the bodies' inverse masses (a pair of two fixed disks,
+// which the neighbour list never holds, would get 0: no dashpot)
+inline double pair_meff(double a, double b) {
+  const double s = a + b;
+  return s > 0 ? 1.0 / s : 0.0;
+}
 struct Worst {
   double ratio = 0;
   int i = -1, j = -1;
@@ -427,11 +443,12 @@ inline Worst pair_rows_t(int i0, int i1, const double* __restrict x, const doubl
                          const double* __restrict vx, const double* __restrict vz, const double* __restrict w,
                          const double* __restrict r, const int* __restrict first, const int* __restrict nbr,
                          const double* __restrict shift, double* __restrict spring, const ContactParams& cp,
-                         double dt, double* fx, double* fz, double* tq, double* bx, double* bz, double* bt,
-                         int jsplit) {
+                         const double* __restrict imd, double dt, double* fx, double* fz, double* tq, double* bx,
+                         double* bz, double* bt, int jsplit) {
   Worst worst;
   for (int i = i0; i < i1; ++i) {
     const double xi = x[i], zi = z[i], ri = r[i], vxi = vx[i], vzi = vz[i], wri = r[i] * w[i];
+    const double imdi = imd ? imd[i] : 0.0;
     double fxi = 0, fzi = 0, tqi = 0;
     const int ke = first[i + 1];
     for (int k = first[i]; k < ke; ++k) {
@@ -449,7 +466,7 @@ inline Worst pair_rows_t(int i0, int i1, const double* __restrict x, const doubl
       const double delta = rs - dist;
       const SurfaceVelocity v = surface_velocity(vxi - vx[j], vzi - vz[j], nx, nz, wri + rj * w[j]);
       double sp = spring[k];
-      const ContactForce f = hooke_history(cp, delta, v.vn, v.vt, dt, sp);
+      const ContactForce f = hooke_history(cp, delta, v.vn, v.vt, dt, sp, imd ? pair_meff(imdi, imd[j]) : 0.0);
       if constexpr (Advance) spring[k] = sp;
       const auto [Fx, Fz] = force_xz(f.fn, f.ft, nx, nz);
       fxi += Fx;
@@ -484,12 +501,12 @@ inline Worst pair_rows_t(int i0, int i1, const double* __restrict x, const doubl
 
 inline Worst pair_rows(int i0, int i1, const double* x, const double* z, const double* vx, const double* vz,
                        const double* w, const double* r, const int* first, const int* nbr, const double* shift,
-                       double* spring, const ContactParams& cp, double dt, bool advance, double* fx, double* fz,
-                       double* tq) {
-  return advance ? pair_rows_t<true, false>(i0, i1, x, z, vx, vz, w, r, first, nbr, shift, spring, cp, dt, fx, fz,
-                                            tq, nullptr, nullptr, nullptr, i1)
-                 : pair_rows_t<false, false>(i0, i1, x, z, vx, vz, w, r, first, nbr, shift, spring, cp, dt, fx, fz,
-                                             tq, nullptr, nullptr, nullptr, i1);
+                       double* spring, const ContactParams& cp, const double* imd, double dt, bool advance,
+                       double* fx, double* fz, double* tq) {
+  return advance ? pair_rows_t<true, false>(i0, i1, x, z, vx, vz, w, r, first, nbr, shift, spring, cp, imd, dt, fx,
+                                            fz, tq, nullptr, nullptr, nullptr, i1)
+                 : pair_rows_t<false, false>(i0, i1, x, z, vx, vz, w, r, first, nbr, shift, spring, cp, imd, dt, fx,
+                                             fz, tq, nullptr, nullptr, nullptr, i1);
 }
 }  // namespace
 
@@ -499,6 +516,7 @@ void System::forces_part(int t) {
   std::fill(P_.fz.begin() + i0, P_.fz.begin() + i1, 0.0);
   std::fill(P_.tq.begin() + i0, P_.tq.begin() + i1, 0.0);
   const ContactParams cp = p_.contact;
+  const double* imd = imd_.empty() ? nullptr : imd_.data();
   Worst wr;
   if (hi > i1) {
     double* bx = tfx_[t].data();
@@ -508,12 +526,12 @@ void System::forces_part(int t) {
     std::fill(bz + i1, bz + hi, 0.0);
     std::fill(bt + i1, bt + hi, 0.0);
     wr = pair_rows_t<true, true>(i0, i1, P_.x.data(), P_.z.data(), P_.vx.data(), P_.vz.data(), P_.w.data(),
-                              P_.r.data(), first_.data(), nbr_.data(), shift_.data(), spring_.data(), cp, p_.dt,
-                              P_.fx.data(), P_.fz.data(), P_.tq.data(), bx, bz, bt, i1);
+                              P_.r.data(), first_.data(), nbr_.data(), shift_.data(), spring_.data(), cp, imd,
+                              p_.dt, P_.fx.data(), P_.fz.data(), P_.tq.data(), bx, bz, bt, i1);
   } else {
     wr = pair_rows_t<true, false>(i0, i1, P_.x.data(), P_.z.data(), P_.vx.data(), P_.vz.data(), P_.w.data(),
-                               P_.r.data(), first_.data(), nbr_.data(), shift_.data(), spring_.data(), cp, p_.dt,
-                               P_.fx.data(), P_.fz.data(), P_.tq.data(), nullptr, nullptr, nullptr, i1);
+                               P_.r.data(), first_.data(), nbr_.data(), shift_.data(), spring_.data(), cp, imd,
+                               p_.dt, P_.fx.data(), P_.fz.data(), P_.tq.data(), nullptr, nullptr, nullptr, i1);
   }
   tls_[t].worst = wr.ratio;
   tls_[t].wi = wr.i;
@@ -594,6 +612,7 @@ void System::compute_forces(bool advance) {
   const double* shift = shift_.data();
   double* spring = spring_.data();
   const ContactParams cp = p_.contact;
+  const double* imd = imd_.empty() ? nullptr : imd_.data();
   const double dt = p_.dt;
   std::vector<double> worst(threads_, 0.0);
   std::vector<int> wi(threads_, -1), wj(threads_, -1);
@@ -601,7 +620,7 @@ void System::compute_forces(bool advance) {
     std::fill(P_.fx.begin(), P_.fx.end(), 0.0);
     std::fill(P_.fz.begin(), P_.fz.end(), 0.0);
     std::fill(P_.tq.begin(), P_.tq.end(), 0.0);
-    const Worst wr = pair_rows(0, n, x, z, vx, vz, w, r, first, nbr, shift, spring, cp, dt, advance, P_.fx.data(),
+    const Worst wr = pair_rows(0, n, x, z, vx, vz, w, r, first, nbr, shift, spring, cp, imd, dt, advance, P_.fx.data(),
                                P_.fz.data(), P_.tq.data());
     worst[0] = wr.ratio, wi[0] = wr.i, wj[0] = wr.j;
   } else {
@@ -621,7 +640,8 @@ void System::compute_forces(bool advance) {
       };
       const int i0 = row_at(npairs * tid / threads_);
       const int i1 = tid == threads_ - 1 ? n : row_at(npairs * (tid + 1) / threads_);
-      const Worst wr = pair_rows(i0, i1, x, z, vx, vz, w, r, first, nbr, shift, spring, cp, dt, advance, fx, fz, tq);
+      const Worst wr = pair_rows(i0, i1, x, z, vx, vz, w, r, first, nbr, shift, spring, cp, imd, dt, advance, fx,
+                                 fz, tq);
       worst[tid] = wr.ratio, wi[tid] = wr.i, wj[tid] = wr.j;
 #pragma omp barrier
 #pragma omp for schedule(static) nowait  // the end of the parallel region is the barrier
@@ -1013,7 +1033,8 @@ std::vector<ContactRecord> System::contacts() const {
                                                  P_.r[i] * P_.w[i] + P_.r[j] * P_.w[j]);
       double s = spring_[k];
       s -= v.vt * p_.dt;  // the stored spring already includes this step's increment
-      const ContactForce f = hooke_history(p_.contact, rs - dist, v.vn, v.vt, p_.dt, s);
+      const double meff = imd_.empty() ? 0.0 : pair_meff(imd_[i], imd_[static_cast<std::size_t>(j)]);
+      const ContactForce f = hooke_history(p_.contact, rs - dist, v.vn, v.vt, p_.dt, s, meff);
       const ForceXZ F = force_xz(f.fn, f.ft, nx, nz);
       // the branch vector j − i is −(r_i − r_j) exactly (IEEE subtraction is antisymmetric)
       out.push_back({static_cast<int>(i), j, F.fx, F.fz, -sep.dx, -sep.dz});
@@ -1045,7 +1066,16 @@ double System::kinetic_energy() const {
 
 // --- checkpoint state: raw binary (common/binary.hpp), versioned ----------
 namespace {
-constexpr char kMagic[8] = {'S', 'F', 'D', 'E', 'M', 'S', 'T', '2'};  // 2: disk ids, sort_every
+// 2: disk ids, sort_every; 3: ContactParams::damping, coulomb, gamma_*_per_mass
+constexpr char kMagic[8] = {'S', 'F', 'D', 'E', 'M', 'S', 'T', '3'};
+constexpr char kMagicV2[8] = {'S', 'F', 'D', 'E', 'M', 'S', 'T', '2'};
+// The ST2 layout of SystemParams: the contact of five doubles, then the same fields as
+// now (ContactParams is the first member and 8-aligned, so the rest starts at its size)
+struct ContactParamsV2 {
+  double kn, kt, gamma_n, gamma_t, mu_g;
+};
+constexpr std::size_t kParamsTail = sizeof(SystemParams) - sizeof(ContactParams);
+static_assert(offsetof(SystemParams, Lx) == sizeof(ContactParams));
 }  // namespace
 
 void System::save(std::ostream& o) const {
@@ -1068,9 +1098,24 @@ void System::load(common::BinaryReader& r) {
   r.part("the engine state");
   std::array<char, 8> magic{};
   r.get(magic);
-  if (std::memcmp(magic.data(), kMagic, sizeof kMagic) != 0)
+  if (std::memcmp(magic.data(), kMagicV2, sizeof kMagicV2) == 0) {
+    // before the contact options: the LIGGGHTS law (absolute damping, Coulomb on the spring)
+    ContactParamsV2 c{};
+    std::array<char, kParamsTail> tail{};
+    r.all(c, tail);
+    std::memcpy(reinterpret_cast<char*>(&p_) + sizeof(ContactParams), tail.data(), kParamsTail);
+    p_.contact = ContactParams{};
+    p_.contact.kn = c.kn;
+    p_.contact.kt = c.kt;
+    p_.contact.gamma_n = c.gamma_n;
+    p_.contact.gamma_t = c.gamma_t;
+    p_.contact.mu_g = c.mu_g;
+  } else if (std::memcmp(magic.data(), kMagic, sizeof kMagic) == 0) {
+    r.all(p_);
+  } else {
     r.fail("not a segflux DEM state of this version (bad magic; states before disk ids, SFDEMST1, are not read)");
-  r.all(p_, P_.x, P_.z, P_.vx, P_.vz, P_.w, P_.r, P_.m, P_.inertia, P_.fx, P_.fz, P_.tq, P_.kind, P_.id);
+  }
+  r.all(P_.x, P_.z, P_.vx, P_.vz, P_.w, P_.r, P_.m, P_.inertia, P_.fx, P_.fz, P_.tq, P_.kind, P_.id);
   r.all(S_.step, S_.time, S_.strain, top_idx_, top_zref_);
   r.all(S_.plate_z, S_.plate_vz, plate_mass_, bottom_surface_, top_ref_surface_, intruder_);
   r.all(first_, nbr_, shift_, spring_, xb_, zb_, rebuilds_, r_small_max_);

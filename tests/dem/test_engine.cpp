@@ -149,6 +149,102 @@ TEST(Contact, TangentialSpringHistoryAndCoulombCap) {
   EXPECT_NEAR(h.ft, -d.kt * vt * dt - d.gamma_t * vt, 1e-9);
 }
 
+// damping = per_mass (LAMMPS): the dashpot is m_eff γ' v. A binary collision then has
+// β = γ'√(m_eff/k_n)/2, which grows with the masses (absolute damping: it falls), so
+// the restitution is not mass-independent for a Hooke spring; what is, is the decay
+// rate of the oscillation: ln e / t_c = −γ'/2 for every pair.
+TEST(Contact, PerMassDampingScalesWithTheEffectiveMass) {
+  ContactParams c;
+  c.damping = Damping::per_mass;
+  c.gamma_n_per_mass = 5000;  // 1/s: ≈ 12 kg/s for a pair of mean disks
+  c.gamma_t_per_mass = 3000;
+  const double delta = 1e-5, vn = -0.2, vt = 0.01, dt = 1e-6;
+  for (double meff : {1e-3, 4e-3}) {
+    double s = 0;
+    const ContactForce f = hooke_history(c, delta, vn, vt, dt, s, meff);
+    EXPECT_NEAR(f.fn, c.kn * delta - c.gamma_n_per_mass * meff * vn, 1e-12 * std::fabs(f.fn)) << meff;
+    EXPECT_NEAR(f.ft, -c.kt * vt * dt - c.gamma_t_per_mass * meff * vt, 1e-12 * std::fabs(f.ft)) << meff;
+  }
+  std::vector<double> es;
+  for (double ratio : {1.0, 1.4}) {
+    const double r1 = 0.5 * kD * 0.8, r2 = r1 * ratio;
+    const double m1 = kRho * std::numbers::pi * r1 * r1, m2 = kRho * std::numbers::pi * r2 * r2;
+    const double meff = m1 * m2 / (m1 + m2);
+    const auto [e, tc] = collide(r1, r2, 0.5, 1.0 / 200, c);  // through the engine (its body masses)
+    EXPECT_NEAR(e, restitution(c, meff), 0.01 * restitution(c, meff)) << "size ratio " << ratio;
+    EXPECT_NEAR(tc, collision_time(c, meff), 0.01 * collision_time(c, meff)) << "size ratio " << ratio;
+    EXPECT_NEAR(std::log(e) / tc, -0.5 * c.gamma_n_per_mass, 0.02 * 0.5 * c.gamma_n_per_mass) << "size ratio " << ratio;
+    const double beta = 0.5 * c.gamma_n_per_mass * std::sqrt(meff / c.kn);
+    EXPECT_NEAR(restitution(c, meff), std::exp(-std::numbers::pi * beta / std::sqrt(1 - beta * beta)), 1e-12);
+    es.push_back(e);
+  }
+  // heavier pair, lower restitution (the opposite of absolute damping)
+  EXPECT_LT(es[1], es[0] - 0.02);
+  ContactParams a;  // absolute: the same γ in kg/s for both pairs, lighter pair more damped
+  EXPECT_GT(restitution(a, 4e-3), restitution(a, 1e-3) + 0.05);
+  // an overdamped per-mass pair has no collision time, and the message names the key
+  try {
+    collision_time(c, 1.0);
+    ADD_FAILURE() << "no throw";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("gamma_n_per_mass"), std::string::npos) << e.what();
+  }
+}
+
+// coulomb = total (LAMMPS): the cap bounds spring + dashpot; the spring is rescaled so
+// that −k_t s − g_t v_t equals the capped force. coulomb = spring (LIGGGHTS): the cap
+// bounds the spring alone, and a sticking contact's dashpot may exceed it.
+TEST(Contact, TotalCoulombNeverExceedsTheCapAndSpringCapDoesWhileSticking) {
+  ContactParams tot, spr;
+  tot.coulomb = Coulomb::total;
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(-1, 1);
+  const double dt = 2.6e-6;
+  double s_tot = 0, s_spr = 0, worst_tot = 0, worst_spr = 0;
+  for (int k = 0; k < 20000; ++k) {
+    const double delta = 1e-5 * (1.5 + u(rng)), vn = 0.05 * u(rng), vt = 0.3 * u(rng);
+    const ContactForce ft = hooke_history(tot, delta, vn, vt, dt, s_tot);
+    const ContactForce fs = hooke_history(spr, delta, vn, vt, dt, s_spr);
+    worst_tot = std::max(worst_tot, std::fabs(ft.ft) / (tot.mu_g * std::fabs(ft.fn)));
+    worst_spr = std::max(worst_spr, std::fabs(fs.ft) / (spr.mu_g * std::fabs(fs.fn)));
+    // the spring stays consistent with the force it carries: k_t|s| ≤ cap + g_t|v_t|
+    EXPECT_LE(tot.kt * std::fabs(s_tot), tot.mu_g * std::fabs(ft.fn) + tot.gamma_t * std::fabs(vt) + 1e-12);
+  }
+  EXPECT_LE(worst_tot, 1 + 1e-12);
+  EXPECT_GT(worst_spr, 1.05);  // the dashpot on top of a spring below its cap
+}
+
+// Steady sliding at constant v_t: both laws carry μ F_n, but "total" keeps the dashpot
+// inside the cap (the spring holds only μF_n − g_t v_t), so a reversal of v_t unloads
+// it at once by 2 g_t v_t; "spring" keeps the spring at the cap and adds the dashpot
+// back on the reversal's first sticking step.
+TEST(Contact, SlidingAndReversalUnderBothCoulombRules) {
+  ContactParams tot, spr;
+  tot.coulomb = Coulomb::total;
+  const double dt = 1e-6, vt = 0.02, delta = 1e-5;
+  const double fn = tot.kn * delta;  // vn = 0
+  double s_tot = 0, s_spr = 0;
+  ContactForce ft{}, fs{};
+  for (int k = 0; k < 5000; ++k) {
+    ft = hooke_history(tot, delta, 0.0, vt, dt, s_tot);
+    fs = hooke_history(spr, delta, 0.0, vt, dt, s_spr);
+  }
+  EXPECT_NEAR(ft.ft, -tot.mu_g * fn, 1e-12 * fn);
+  EXPECT_NEAR(fs.ft, -spr.mu_g * fn, 1e-12 * fn);
+  EXPECT_NEAR(tot.kt * s_tot, tot.mu_g * fn - tot.gamma_t * vt, 1e-9 * fn);  // spring + dashpot = cap
+  EXPECT_NEAR(spr.kt * s_spr, spr.mu_g * fn, 1e-9 * fn);                     // spring = cap
+  // reverse: one step at −v_t
+  const ContactForce gt = hooke_history(tot, delta, 0.0, -vt, dt, s_tot);
+  const ContactForce gs = hooke_history(spr, delta, 0.0, -vt, dt, s_spr);
+  EXPECT_NEAR(gt.ft, -(tot.mu_g * fn - tot.gamma_t * vt - tot.kt * vt * dt) + tot.gamma_t * vt, 1e-9 * fn);
+  EXPECT_NEAR(gs.ft, -(spr.mu_g * fn - spr.kt * vt * dt) + spr.gamma_t * vt, 1e-9 * fn);
+  EXPECT_LT(std::fabs(gt.ft), tot.mu_g * fn);
+  // the default law is the LIGGGHTS one, unchanged: absolute damping, cap on the spring
+  const ContactParams def;
+  EXPECT_EQ(def.damping, Damping::absolute);
+  EXPECT_EQ(def.coulomb, Coulomb::spring);
+}
+
 TEST(Engine, TangentialHistorySurvivesNeighbourRebuilds) {
   // A disk pressed on a fixed wall disk and dragged slowly: the stuck contact
   // keeps its spring while the list is rebuilt many times (small skin).
@@ -325,4 +421,51 @@ TEST(Engine, SortingByCellKeepsTheTrajectoryWithinRoundoffAndResumesBitForBit) {
   EXPECT_EQ(B.id[b.intruder()], A.id[a.intruder()]);
   EXPECT_NEAR(a.top_fz(), b.top_fz(), 1e-9 * std::fabs(a.top_fz()));
   expect_resumes_bit_for_bit(b, 300);  // a saved sorted state too
+}
+
+// The LAMMPS-like options through the engine: a sheared cell with a trapped intruder
+// (walls, plate) runs with each variant, the variants differ, and each resumes bit for bit
+// with its options (the state records them, SFDEMST3). A state of the former layout
+// (SFDEMST2: the contact of five doubles) still loads, as the default law, and continues
+// exactly as the state it was made from.
+TEST(Engine, ContactVariantsRunResumeAndTheFormerStateLayoutLoads) {
+  const auto [P, p, spec] = sheared_trap_cell();
+  std::vector<double> x_end;
+  for (int v = 0; v < 4; ++v) {
+    SystemParams q = p;
+    if (v & 1) {
+      q.contact.damping = Damping::per_mass;
+      q.contact.gamma_n_per_mass = q.contact.gamma_t_per_mass = 5000;
+    }
+    if (v & 2) q.contact.coulomb = Coulomb::total;
+    System s(q, P, 1);
+    s.run(8000);  // the loose grid falls into contact
+    expect_resumes_bit_for_bit(s, 200);
+    EXPECT_EQ(s.params().contact.damping, q.contact.damping);
+    EXPECT_EQ(s.params().contact.coulomb, q.contact.coulomb);
+    double sum = 0;
+    for (double xi : s.particles().x) sum += xi;
+    x_end.push_back(sum);
+  }
+  for (int a = 0; a < 4; ++a)
+    for (int b = a + 1; b < 4; ++b) EXPECT_NE(x_end[a], x_end[b]) << "variants " << a << " and " << b;
+  // the former layout: magic ST2, then kn, kt, gamma_n, gamma_t, mu_g and the rest as now
+  System s(p, P, 1);
+  s.run(300);
+  std::stringstream now(std::ios::in | std::ios::out | std::ios::binary);
+  s.save(now);
+  std::string bytes = now.str();
+  ASSERT_EQ(bytes.substr(0, 8), "SFDEMST3");
+  const std::size_t five = 5 * sizeof(double);
+  std::string old = "SFDEMST2" + bytes.substr(8, five) + bytes.substr(8 + sizeof(ContactParams));
+  std::stringstream in(old, std::ios::in | std::ios::binary);
+  System t;
+  t.load(in);
+  EXPECT_EQ(t.params().contact.kn, p.contact.kn);
+  EXPECT_EQ(t.params().contact.damping, Damping::absolute);
+  EXPECT_EQ(t.params().trap_k, p.trap_k);
+  EXPECT_EQ(t.params().sort_every, p.sort_every);
+  s.run(200);
+  t.run(200);
+  for (std::size_t i = 0; i < s.particles().size(); ++i) ASSERT_EQ(s.particles().x[i], t.particles().x[i]) << i;
 }

@@ -261,6 +261,7 @@ class System {
   std::vector<int> part_, bnd_hi_;
   std::vector<int> bottom_idx_;
   std::vector<double> im_;  // 1/m
+  std::vector<double> imd_;  // per-mass damping only: 1/m of each disk's body (bottom wall 0, top 1/plate mass)
   struct alignas(64) PerThread {  // one cache line each: no false sharing
     double maxd2 = 0, worst = 0;
     double top_fx = 0, top_fz = 0, bottom_fx = 0, bottom_fz = 0;  // this thread's share of the wall forces
