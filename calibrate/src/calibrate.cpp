@@ -462,8 +462,8 @@ CalibrationResult calibrate_runs(const std::vector<RunRecord>& runs, const FitOp
     res.table_points[name] = b.used;
     return b.table;
   };
-  L.drag = build("drag", "I", Cp, fit.I_edges, BinCentre::geometric, false);
-  L.diffusivity = build("diffusivity", "I", Ap, fit.I_edges, BinCentre::geometric, true);
+  L.drag = build("drag", "I", Cp, fit.I_edges, BinCentre::data, false);
+  L.diffusivity = build("diffusivity", "I", Ap, fit.I_edges, BinCentre::data, true);
   auto none_of_kind = [&](GravityKind k) {
     return std::none_of(P.begin(), P.end(), [&](const SegPoint& p) { return p.kind == k && p.status == "used"; });
   };

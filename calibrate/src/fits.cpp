@@ -237,6 +237,7 @@ BinnedTable bin_table(const std::string& name, const std::string& x_name, const 
   if (nr == 0) throw std::invalid_argument(who + "no runs");
   // accumulate Σw, Σw v, Σw v², n per (row, bin)
   std::vector<double> sw(nr * nb, 0), swv(nr * nb, 0), swvv(nr * nb, 0);
+  std::vector<double> bin_sw(nb, 0), bin_swx(nb, 0);  // over all rows, for BinCentre::data
   std::vector<int> cnt(nr * nb, 0);
   int used = 0;
   for (const auto& p : pts) {
@@ -245,6 +246,7 @@ BinnedTable bin_table(const std::string& name, const std::string& x_name, const 
     const std::size_t j = static_cast<std::size_t>(row_of(ratio_independent ? 1.0 : p.ratio)) * nb + b;
     const double w = 1.0 / (p.err * p.err);
     sw[j] += w, swv[j] += w * p.value, swvv[j] += w * p.value * p.value, ++cnt[j];
+    bin_sw[b] += w, bin_swx[b] += w * p.x;
     ++used;
   }
   std::vector<std::size_t> bins;  // bins with data in at least one row
@@ -265,7 +267,9 @@ BinnedTable bin_table(const std::string& name, const std::string& x_name, const 
   std::vector<int> count(nr * nx, 0);
   for (std::size_t i = 0; i < nx; ++i) {
     const double lo = edges[bins[i]], hi = edges[bins[i] + 1];
-    x[i] = centre == BinCentre::geometric ? std::sqrt(lo * hi) : 0.5 * (lo + hi);
+    x[i] = centre == BinCentre::data        ? bin_swx[bins[i]] / bin_sw[bins[i]]
+           : centre == BinCentre::geometric ? std::sqrt(lo * hi)
+                                            : 0.5 * (lo + hi);
     for (std::size_t k = 0; k < nr; ++k) {
       const std::size_t j = k * nb + bins[i], o = k * nx + i;
       if (cnt[j] == 0) continue;

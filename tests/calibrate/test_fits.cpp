@@ -129,6 +129,18 @@ TEST(BinTable, GeometricCentresAndRatioIndependent) {
   EXPECT_NEAR(b.table(0.08, 123.0), 0.08, 1e-12);
 }
 
+// BinCentre::data: a node sits at the weighted mean x of its points (weights 1/err²),
+// so the table spans what was measured, not the bins' centres.
+TEST(BinTable, DataCentresAreTheWeightedMeanOfThePoints) {
+  const BinnedTable b = bin_table("drag", "I",
+                                  {{0.015, 4, 2.0, 0.1, "a"}, {0.035, 4, 2.2, 0.2, "b"}, {0.15, 4, 3.0, 0.1, "c"}},
+                                  {0.01, 0.04, 0.16}, BinCentre::data, laws::RatioInterpolation::none);
+  const double w1 = 1 / (0.1 * 0.1), w2 = 1 / (0.2 * 0.2);
+  EXPECT_NEAR(b.table.x()[0], (w1 * 0.015 + w2 * 0.035) / (w1 + w2), 1e-15);
+  EXPECT_NEAR(b.table.x()[1], 0.15, 1e-15);  // one point: the node is that point's I, not 0.08
+  EXPECT_NEAR(b.table.x_max(), 0.15, 1e-15);
+}
+
 TEST(BinTable, Errors) {
   // one bin only
   EXPECT_THROW(bin_table("F", "mu", {{0.31, 4, 2, 0.1, "a"}}, {0.3, 0.32, 0.34}, BinCentre::arithmetic,

@@ -37,7 +37,7 @@ struct FitOptions {
   laws::RheologyForm rheology_form = laws::RheologyForm::linear;
   /// rheology runs used for μ(I), φ(I): the paper's dense regime 4e-3 < I < 0.25 (§2)
   double I_min = 4e-3, I_max = 0.25;
-  /// bin edges: μ for F and G, I for C_d and a (geometric bin centres)
+  /// bin edges: μ for F and G (binned nodes), I for C_d and a (node at the weighted mean I of its runs)
   std::vector<double> mu_edges{0.28, 0.30, 0.32, 0.34, 0.36, 0.38, 0.40, 0.42, 0.44, 0.46, 0.48, 0.50, 0.55, 0.60};
   std::vector<double> I_edges{0.001, 0.002, 0.005, 0.01, 0.02, 0.05, 0.1, 0.2, 0.5};
   /// discard F/G runs whose intruder sits where μ < μ_c (as GFP 2016 do); μ_c

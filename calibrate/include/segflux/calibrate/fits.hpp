@@ -72,7 +72,10 @@ struct TablePoint {
   std::string run;
 };
 
-enum class BinCentre { arithmetic, geometric };
+/// Where a bin's node sits in x: the middle of its edges, their geometric mean, or
+/// `data`: the mean x of the points in it, weighted like the values (so the table spans
+/// what was measured, not the bins' centres).
+enum class BinCentre { arithmetic, geometric, data };
 
 struct BinnedTable {
   laws::Table table;  ///< default-constructed until bin_table fills it
