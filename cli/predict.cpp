@@ -381,6 +381,20 @@ toml::table summary_table(const SceneFile& s, const laws::LawSet& laws, const Ru
                               common::sig6(r.distance_max) + " of max c_steady");
     t.insert("transient", std::move(tt));
   }
+  if (!r.scene.clamped.empty()) {
+    toml::table cl;
+    for (const auto& c : r.scene.clamped) {
+      toml::table e;
+      e.insert("x", c.x_name);
+      e.insert("calibrated", toml::array{c.x_min, c.x_max});
+      e.insert("below", static_cast<int64_t>(c.below));
+      e.insert("above", static_cast<int64_t>(c.above));
+      e.insert("lowest", c.lowest);
+      e.insert("highest", c.highest);
+      cl.insert(c.table, std::move(e));
+    }
+    t.insert("clamped", std::move(cl));
+  }
   toml::table diag;
   for (const auto& [k, v] : r.scene.diagnostics) std::visit([&, &k = k](auto value) { diag.insert(k, value); }, v);
   t.insert("diagnostics", std::move(diag));
@@ -431,6 +445,13 @@ void predict(const PredictOptions& o) {
   } catch (const std::runtime_error& e) {
     throw std::runtime_error(s.file + ": " + e.what());
   }
+  for (const auto& c : r.scene.clamped)
+    std::fprintf(stderr,
+                 "segflux predict: warning: table %s evaluated at the edge of its calibrated range %s in [%s, %s]: "
+                 "%ld points below (down to %s), %ld above (up to %s): [laws] out_of_range = \"clamp\" "
+                 "(summary.toml [clamped])\n",
+                 c.table.c_str(), c.x_name.c_str(), common::sig6(c.x_min).c_str(), common::sig6(c.x_max).c_str(),
+                 c.below, common::sig6(c.lowest).c_str(), c.above, common::sig6(c.highest).c_str());
   const solvers::Problem& p = r.scene.problem;
   const auto zc = p.centres();
   r.c0 = initial_profile(s, zc);

@@ -133,6 +133,29 @@ void check_finite_fields(const std::string& kind, const SceneSpec& spec, const d
     throw std::invalid_argument(kind + ": gravity along z = " + detail::num(m.gz) + " is not finite");
 }
 
+// Under the clamp policy: which tables were evaluated outside their range, where the
+// evaluators looked them up (flux::evaluate_local: F where dP/dz != 0, G where
+// d|tau|/dz != 0, every table only where the grains flow).
+std::vector<ClampedTable> clamped_tables(const SceneResult& r, const laws::LawSet& laws, double ratio) {
+  std::vector<ClampedTable> out;
+  for (const std::string& name : r.tables_used) {
+    const laws::TableRow row = laws.require(name).at_ratio(ratio, laws::OutOfRange::clamp);
+    const bool on_mu = name == "F" || name == "G";
+    ClampedTable c{name, on_mu ? "mu" : "I", row.x_min(), row.x_max(), 0, 0, row.x_min(), row.x_max()};
+    for (const Fields* f : {&r.cells, &r.faces})
+      for (std::size_t k = 0; k < f->size(); ++k) {
+        if (f->gammadot[k] == 0.0) continue;
+        if (name == "F" && f->dPdz[k] == 0.0) continue;
+        if (name == "G" && f->dabstau_dz[k] == 0.0) continue;
+        const double x = on_mu ? f->mu[k] : f->I[k];
+        if (x < c.x_min) ++c.below, c.lowest = std::min(c.lowest, x);
+        if (x > c.x_max) ++c.above, c.highest = std::max(c.highest, x);
+      }
+    if (c.below + c.above > 0) out.push_back(c);
+  }
+  return out;
+}
+
 }  // namespace
 
 SceneResult build_scene(const SceneSpec& spec, const laws::LawSet& laws) {
@@ -168,6 +191,7 @@ SceneResult build_scene(const SceneSpec& spec, const laws::LawSet& laws) {
   r.problem.D = r.faces.D;
   r.problem.validate();
   r.diagnostics.emplace_back("plug_cells", static_cast<long>(plug));
+  if (spec.policy == laws::OutOfRange::clamp) r.clamped = clamped_tables(r, laws, spec.grain.ratio());
   return r;
 }
 

@@ -498,3 +498,46 @@ TEST(FluxErrors, NonFiniteFieldNamesFieldPointAndInputs) {
 }
 
 }  // namespace
+
+// Under out_of_range = "clamp" the scene records which tables were evaluated outside
+// their calibrated range, on which side and how far (SceneResult::clamped; predict's
+// summary.toml [clamped]); under "error" the same scene fails; a scene inside the
+// ranges records nothing.
+TEST(Scenes, ClampRecordsTheTablesEvaluatedOutsideTheirRange) {
+  const laws::LawSet& paper = laws::paper_law_set();
+  scenes::SceneSpec s = plane_shear_spec(0.0, -7.5, 1600.0);
+  s.grain = scenes::Grain{1.5e-3, 6e-3, 2500.0};
+  const scenes::SceneResult inside = scenes::build_scene(s, paper);
+  EXPECT_TRUE(inside.clamped.empty());
+  // the same law with F measured only on mu in [0.30, 0.36] at R = 4 (and R = 1)
+  laws::LawSet narrow = paper;
+  const laws::Table& F = paper.require("F");
+  std::vector<double> x, v;
+  for (double mu = 0.30; mu <= 0.36 + 1e-12; mu += 0.01) x.push_back(mu);
+  for (double R : F.ratios())
+    for (double mu : x) v.push_back(F(mu, R));
+  narrow.F = laws::Table("F", "mu", x, F.ratios(), v, std::vector<double>(v.size(), 0.1),
+                         std::vector<int>(v.size(), 1), laws::RatioInterpolation::none);
+  EXPECT_THROW(scenes::build_scene(s, narrow), laws::OutOfRangeError);
+  s.policy = laws::OutOfRange::clamp;
+  const scenes::SceneResult r = scenes::build_scene(s, narrow);
+  ASSERT_EQ(r.clamped.size(), 1u);
+  const scenes::ClampedTable& c = r.clamped.front();
+  EXPECT_EQ(c.table, "F");
+  EXPECT_EQ(c.x_name, "mu");
+  EXPECT_DOUBLE_EQ(c.x_min, 0.30);
+  EXPECT_NEAR(c.x_max, 0.36, 1e-12);
+  long below = 0, above = 0;
+  double lo = c.x_min, hi = c.x_max;
+  for (const scenes::Fields* f : {&r.cells, &r.faces})
+    for (std::size_t k = 0; k < f->size(); ++k) {
+      if (f->gammadot[k] == 0.0) continue;
+      if (f->mu[k] < c.x_min) ++below, lo = std::min(lo, f->mu[k]);
+      if (f->mu[k] > c.x_max) ++above, hi = std::max(hi, f->mu[k]);
+    }
+  EXPECT_GT(below + above, 0);
+  EXPECT_EQ(c.below, below);
+  EXPECT_EQ(c.above, above);
+  EXPECT_DOUBLE_EQ(c.lowest, lo);
+  EXPECT_DOUBLE_EQ(c.highest, hi);
+}

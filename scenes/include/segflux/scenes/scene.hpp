@@ -106,6 +106,15 @@ struct Fields {
 /// A scene diagnostic: a count (plug cells, nodes) or a number.
 using Diagnostic = std::variant<long, double>;
 
+/// Under out_of_range = "clamp": one table that was evaluated outside its calibrated
+/// range (μ for F and G, I for drag and diffusivity) at the scene's ratio, and how far.
+struct ClampedTable {
+  std::string table, x_name;  ///< e.g. "G", "mu"
+  double x_min = 0, x_max = 0;  ///< the calibrated range at the scene's size ratio
+  long below = 0, above = 0;    ///< cell centres and interior faces with x < x_min, x > x_max
+  double lowest = 0, highest = 0;  ///< the smallest x below, the largest above (x_min, x_max when none)
+};
+
 struct SceneResult {
   std::string kind;
   Fields cells;    ///< at the N cell centres
@@ -116,6 +125,9 @@ struct SceneResult {
   /// Scene-specific numbers, e.g. ("tau_top", τ_h), ("velocity_residual", |∫γ̇ − V|/V),
   /// ("plug_cells", n), ("plug_half_width", m).
   std::vector<std::pair<std::string, Diagnostic>> diagnostics;
+  /// Tables evaluated at the edge of their range (only under the clamp policy; empty
+  /// when every point was inside): what a clamped prediction rests on that was not measured.
+  std::vector<ClampedTable> clamped;
   double diagnostic(const std::string& key) const;  ///< as a number; throws std::out_of_range naming it
 };
 
