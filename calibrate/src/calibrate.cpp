@@ -4,7 +4,9 @@
 #include <array>
 #include <cmath>
 #include <fstream>
+#include <map>
 #include <numbers>
+#include <set>
 #include <sstream>
 #include <stdexcept>
 
@@ -218,6 +220,16 @@ CalibrationResult calibrate_runs(const std::vector<RunRecord>& runs, const FitOp
         u.status = "C_d = " + num(v) + " +- " + num(e) + " not resolved (C_d <= " + num(fit.drag_significance) +
                    " x its error): discarded";
         res.notes.push_back("drag run " + r.name + ": " + u.status);
+        continue;
+      }
+      // the pull the drag is measured under, F/(P d_c): a segregating grain is pulled by
+      // about its own weight (≈ 0.05 P d_c in the paper's cell); harder pulls test
+      // whether C_d depends on the force and stay out of the table
+      const double pull = drag->force / (drag->P_wall * drag->dc);
+      if (fit.drag_max_pull > 0 && std::isfinite(pull) && pull > fit.drag_max_pull) {
+        u.status = "pull F/(P d_c) = " + num(pull) + " > drag_max_pull = " + num(fit.drag_max_pull) +
+                   ": force-dependence check, not in the table";
+        res.notes.push_back("drag run " + r.name + ": C_d = " + num(v) + " +- " + num(e) + " at " + u.status);
         continue;
       }
       u.status = "used";
@@ -462,6 +474,29 @@ CalibrationResult calibrate_runs(const std::vector<RunRecord>& runs, const FitOp
     res.table_points[name] = b.used;
     return b.table;
   };
+  // A C_d row must be measured at ≥ 2 of the I bins: a ratio with its runs in one bin
+  // would need the other nodes filled from another ratio's row (the separable
+  // assumption no run tests), so it is reported and left out of the table.
+  {
+    std::map<double, std::set<std::size_t>> bins_of_ratio;
+    for (const auto& p : Cp) {
+      const auto b = std::upper_bound(fit.I_edges.begin(), fit.I_edges.end(), p.x) - fit.I_edges.begin();
+      bins_of_ratio[p.ratio].insert(static_cast<std::size_t>(b));
+    }
+    std::vector<TablePoint> kept;
+    for (const auto& p : Cp) {
+      if (bins_of_ratio[p.ratio].size() >= 2) {
+        kept.push_back(p);
+        continue;
+      }
+      res.notes.push_back("drag run " + p.run + ": C_d = " + num(p.value) + " +- " + num(p.err) + " at R = " +
+                          num(p.ratio) + ", I = " + num(p.x) +
+                          ": the only I bin measured at this ratio, not in the table (no row of one node)");
+      for (std::size_t i = 0; i < runs.size(); ++i)
+        if (runs[i].name == p.run) res.uses[i].status = "only I bin at R = " + num(p.ratio) + ": reported, not in the table";
+    }
+    Cp = std::move(kept);
+  }
   L.drag = build("drag", "I", Cp, fit.I_edges, BinCentre::data, false);
   L.diffusivity = build("diffusivity", "I", Ap, fit.I_edges, BinCentre::data, true);
   auto none_of_kind = [&](GravityKind k) {
@@ -474,6 +509,20 @@ CalibrationResult calibrate_runs(const std::vector<RunRecord>& runs, const FitOp
   if (!L.drag && Cp.empty()) provisional.push_back("drag absent (no drag runs)");
   if (!L.diffusivity && Ap.empty()) provisional.push_back("diffusivity absent (no diffusion runs)");
   provisional.insert(provisional.end(), unbuilt.begin(), unbuilt.end());
+  // The ranges the law is meant to cover (the campaign's [fit] cover_F, cover_G,
+  // cover_drag, cover_diffusivity: what the shipped scenes evaluate): a table measured on
+  // less is named with both ranges.
+  auto check_cover = [&](const std::optional<laws::Table>& t, const char* name, const std::array<double, 2>& want) {
+    if (!t || !(want[1] > want[0])) return;
+    if (t->x_min() <= want[0] && t->x_max() >= want[1]) return;
+    provisional.push_back(std::string(name) + ": measured on " + t->x_name() + " in [" + num(t->x_min()) + ", " +
+                          num(t->x_max()) + "], the campaign asks for [" + num(want[0]) + ", " + num(want[1]) +
+                          "] (cover_" + name + ")");
+  };
+  check_cover(L.F, "F", fit.cover_F);
+  check_cover(L.G, "G", fit.cover_G);
+  check_cover(L.drag, "drag", fit.cover_drag);
+  check_cover(L.diffusivity, "diffusivity", fit.cover_diffusivity);
   L.provisional = !provisional.empty();
   for (std::size_t i = 0; i < provisional.size(); ++i) L.provisional_parts += (i ? "; " : "") + provisional[i];
   // --- additivity (fig. 5): every segregation point with gravity, against eq. (3.3)

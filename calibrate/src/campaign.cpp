@@ -129,6 +129,15 @@ Campaign from_document(const common::Document& doc) {
         f->choice("gradients", {"measured", "balance"}, "measured") == "measured" ? Gradients::measured : Gradients::balance;
     c.fit.wall_distance_d = f->non_negative("wall_distance_d", c.fit.wall_distance_d);
     c.fit.drag_significance = f->non_negative("drag_significance", c.fit.drag_significance);
+    c.fit.drag_max_pull = f->non_negative("drag_max_pull", c.fit.drag_max_pull);
+    for (const auto& [key, slot] : {std::pair{"cover_F", &c.fit.cover_F}, std::pair{"cover_G", &c.fit.cover_G},
+                                    std::pair{"cover_drag", &c.fit.cover_drag},
+                                    std::pair{"cover_diffusivity", &c.fit.cover_diffusivity}}) {
+      if (!f->has(key)) continue;
+      const auto r = f->numbers(key, 2, {0.0, 0.0});
+      if (!(r[0] >= 0 && r[1] > r[0] && std::isfinite(r[1]))) f->fail(key, "must be [lo, hi] with 0 <= lo < hi");
+      *slot = {r[0], r[1]};
+    }
     // removed: the tables are sampled from the fits over the measured range only
     for (const char* key : {"extend_mu", "extend_I"})
       if (f->has(key)) f->fail(key, "no longer supported: tables cover only what is measured (delete the key)");

@@ -153,3 +153,22 @@ TEST(Campaign, EdgeExtensionIsNoLongerSupported) {
     }
   }
 }
+
+TEST(Campaign, CoverRangesAndDragPull) {
+  const std::string sweep = "[[sweep]]\nname = \"r\"\nexperiment = \"rheology\"\n[sweep.vary]\ncell.V = [1.0]\n";
+  const Campaign c = parse_campaign("[fit]\ncover_G = [0.27, 0.49]\ncover_drag = [0.001, 0.2]\ndrag_max_pull = 0.08\n" + sweep,
+                                    "c.toml");
+  EXPECT_DOUBLE_EQ(c.fit.cover_G[0], 0.27);
+  EXPECT_DOUBLE_EQ(c.fit.cover_G[1], 0.49);
+  EXPECT_DOUBLE_EQ(c.fit.cover_drag[1], 0.2);
+  EXPECT_DOUBLE_EQ(c.fit.cover_F[1], 0.0);  // not asked: no requirement
+  EXPECT_DOUBLE_EQ(c.fit.drag_max_pull, 0.08);
+  for (const char* bad : {"cover_F = [0.4, 0.3]", "cover_diffusivity = [-0.1, 0.2]", "cover_G = [0.3]"}) {
+    try {
+      parse_campaign(std::string("[fit]\n") + bad + "\n" + sweep, "c.toml");
+      FAIL() << bad;
+    } catch (const std::exception& e) {
+      EXPECT_NE(std::string(e.what()).find(std::string(bad).substr(0, 7)), std::string::npos) << e.what();
+    }
+  }
+}

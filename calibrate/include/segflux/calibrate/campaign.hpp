@@ -52,6 +52,14 @@ struct FitOptions {
   double table_mu_step = 0.005;
   /// drag runs are used only when C_d > drag_significance × C_d_err (0: all runs)
   double drag_significance = 1.0;
+  /// drag runs pulled harder than this, F/(P_wall d_c), are reported (a check of C_d's
+  /// dependence on the force) but not fitted: a segregating grain is pulled by about its
+  /// own weight, ≈ 0.05 P d_c in the paper's cell (0: all runs)
+  double drag_max_pull = 0;
+  /// the range each table is meant to cover (μ for F and G, I for C_d and a; e.g. what
+  /// the shipped scenes evaluate there): a table measured on less makes the law
+  /// provisional, naming both ranges. [0, 0]: no requirement
+  std::array<double, 2> cover_F{0, 0}, cover_G{0, 0}, cover_drag{0, 0}, cover_diffusivity{0, 0};
   /// a gravity component below this [m/s²] counts as zero when classifying runs
   double g_zero = 1e-9;
   /// across size ratios: none (only calibrated ratios) or log (linear in ln R)
