@@ -256,6 +256,10 @@ CalibrationResult calibrate_runs(const std::vector<RunRecord>& runs, const FitOp
     std::vector<EnsembleMember> ms, mf;
     for (SegPoint& p : P) {
       if (p.kind != k || p.status.find("from a wall") != std::string::npos) continue;  // near-wall: not a repeat
+      // in a plug (μ < μ_c) the intruder is frozen into whatever packing it stopped in: its
+      // in-run error is tiny and its force depends on that packing, so it measures neither
+      // the flowing state's scatter nor anything the fits use
+      if (!(p.mu >= mu_c)) continue;
       if (std::isfinite(p.F_seg) && p.F_seg_err > 0) mf.push_back({p.group, p.F_seg, p.F_seg_err}), p.in_ensemble = true;
       if (std::isfinite(p.scaled) && p.scaled_err > 0) ms.push_back({p.group, p.scaled, p.scaled_err});
     }
