@@ -208,3 +208,20 @@ TEST(UnitRatioF, DeltaMethodByHand) {
   const double var2 = var + 2 * g[2] * g[3] * cov / std::pow(phi, 4);
   EXPECT_NEAR(unit_ratio_F(r, mu).err, std::sqrt(var2), 1e-6 * std::sqrt(var2));
 }
+
+// A point in a plug (μ < μ_c) is no repeat of a flowing state: two seeds of it that
+// disagree wildly against their tiny in-run errors must not inflate the kind's errors.
+TEST(Ensemble, PlugPointsStayOutOfTheEnsemble) {
+  std::vector<RunRecord> runs;
+  runs.push_back(seg_run("a", 1, 0, 4, {{0.35, 2.5, 0.05 / 2.5}}));
+  runs.push_back(seg_run("b", 2, 0, 4, {{0.35, 2.7, 0.05 / 2.7}}));
+  // the same pair in a plug (μ = 0.20 < μ_c = 0.28 of the fallback): 1.0 against 3.0, ±0.02
+  runs.push_back(seg_run("p", 1, 0, 4, {{0.20, 1.0, 0.02}}, 2000));
+  runs.push_back(seg_run("q", 2, 0, 4, {{0.20, 3.0, 0.02 / 3.0}}, 2000));
+  FitOptions fo;
+  const CalibrationResult res = calibrate_runs(runs, fo);
+  const EnsembleReport& v = res.ensemble.at("vertical");
+  EXPECT_EQ(v.scaled.groups, 1);
+  EXPECT_NEAR(v.scaled.chi2, 8.0, 1e-9);  // ((2.5 − 2.6)² + (2.7 − 2.6)²) / 0.05²
+  EXPECT_NEAR(v.r, std::sqrt(8.0), 1e-9);  // one group, one dof
+}
