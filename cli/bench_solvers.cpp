@@ -50,6 +50,9 @@ std::vector<bench::Scene> flux_scenes() {
       scenes::SceneSpec spec;
       spec.params = params;
       spec.cells = static_cast<int>(n);
+      // the solvers are measured, not the law: where a scene leaves the default law's
+      // measured range (the vertical chute's walls) it is evaluated at the edge
+      spec.policy = laws::OutOfRange::clamp;
       return scenes::build_scene(spec, laws::default_law_set()).problem;
     };
     const double tau = bench::relaxation_time(sc.make(200));

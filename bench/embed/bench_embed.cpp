@@ -7,7 +7,7 @@
 //   naive  the same N points through segflux_evaluate, one call per point;
 // and reports evaluations/s for both, their ratio, and whether the two paths
 // agree bit for bit. Fixed workload: N = 4096 random dense-flow states at R = 4
-// (μ ∈ [0.285, 0.545], P ∈ [500, 9500] Pa, both gradients non-zero, γ̇ from the
+// (μ ∈ [0.29, 0.44], inside the default law's measured ranges, P ∈ [500, 9500] Pa, both gradients non-zero, γ̇ from the
 // provisional rheology), repeated for at least --seconds (default 1) of wall
 // time; rates are per CPU-second of the benchmark thread (the machine may be shared).
 // Usage: bench_embed [--n N] [--seconds T] [--quick]
@@ -65,7 +65,7 @@ int main(int argc, char** argv) {
   std::mt19937_64 rng(2016);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   for (std::size_t i = 0; i < n; ++i) {
-    mu[i] = 0.285 + 0.26 * u(rng);
+    mu[i] = 0.29 + 0.15 * u(rng);  // inside the default law's measured F, G (mu) and C_d, a (I) ranges
     P[i] = 500.0 + 9000.0 * u(rng);
     dPdz[i] = -2500.0 * 0.8 * 9.81 * (0.5 + u(rng));
     dtau[i] = 2e4 * (u(rng) - 0.5);
