@@ -83,13 +83,19 @@ TEST(PaperLawSet, ProvisionalDragAndDiffusivity) {
 TEST(DefaultLawSet, IsTheCommittedCalibrationFileWithEveryTable) {
   const LawSet& d = default_law_set();
   const LawSet f = read_law_file(SEGFLUX_SOURCE_DIR "/laws/data/default_laws.h5");
-  // every table calibrated; provisional only where a table is extrapolated beyond its
-  // measured nodes (extend_mu, extend_I of the campaign): the first and last nodes
-  // hold the nearest measured value with count 0
+  // every table calibrated, nothing extrapolated: provisional only where a table does
+  // not cover the range the campaign asks for (cover_F, cover_G, ...: what the shipped
+  // scenes evaluate), each named with both ranges; R = 1 exact; F and G at R = 4 from
+  // their chosen smooth fits
   EXPECT_TRUE(d.provisional);
   EXPECT_EQ(d.provisional_parts.find("absent"), std::string::npos) << d.provisional_parts;
-  for (const char* name : {"F", "G", "drag", "diffusivity"})
-    EXPECT_NE(d.provisional_parts.find(std::string(name) + ": constant extrapolation"), std::string::npos) << name;
+  EXPECT_EQ(d.provisional_parts.find("extrapolat"), std::string::npos) << d.provisional_parts;
+  EXPECT_EQ(d.provisional_parts.find("filled"), std::string::npos) << d.provisional_parts;
+  EXPECT_NE(d.provisional_parts.find("(cover_G)"), std::string::npos) << d.provisional_parts;
+  EXPECT_TRUE(d.exact_unit_ratio);
+  int chosen = 0;
+  for (const SmoothFit& fit : d.fits) chosen += fit.chosen && fit.ratio == 4.0;
+  EXPECT_EQ(chosen, 2);  // one for F, one for G
   EXPECT_NE(d.provenance.source.find("paper.toml"), std::string::npos) << d.provenance.source;
   EXPECT_EQ(d.rheology.mu_c, f.rheology.mu_c);
   EXPECT_EQ(d.rheology.phi_c, f.rheology.phi_c);
