@@ -353,7 +353,7 @@ CalibrationResult calibrate_runs(const std::vector<RunRecord>& runs, const FitOp
         rows.push_back(c.fits[c.chosen]);
         const auto& f = c.fits[c.chosen];
         res.notes.push_back(name + " at R = " + num(R) + ": " + std::to_string(f.points) + " points, form " +
-                            smooth_form_name(f.form) + " chosen by leave-one-out (loo = " + num(f.loo) +
+                            laws::to_string(f.form) + " chosen by leave-one-out (loo = " + num(f.loo) +
                             ", chi2/dof = " + num(f.chi2) + "/" + std::to_string(f.dof) + ")");
       } else {
         res.notes.push_back(name + " at R = " + num(R) + ": " + std::to_string(sp.size()) +
@@ -420,7 +420,7 @@ CalibrationResult calibrate_runs(const std::vector<RunRecord>& runs, const FitOp
     for (const auto& f : kept) {
       if (unit_row && !unit_done && f.ratio > 1.0) push_unit();
       R.push_back(f.ratio);
-      for (double m : x) v.push_back(smooth_value(f, m)), e.push_back(smooth_stderr(f, m)), n.push_back(f.points);
+      for (double m : x) v.push_back(f.eval(m)), e.push_back(f.stderr_at(m)), n.push_back(f.points);
       pts += f.points;
     }
     if (unit_row && !unit_done) push_unit();
@@ -766,14 +766,14 @@ void write_outputs(const fs::path& laws_file, const CalibrationResult& res, cons
     toml::array fits;
     for (const auto& f : res.laws.fits) {
       toml::array names, par, err, cov;
-      const int m = smooth_param_count(f.form);
+      const int m = static_cast<int>(laws::smooth_param_names(f.form).size());
       for (int a2 = 0; a2 < m; ++a2) {
         names.push_back(std::string("p") + std::to_string(a2));
         par.push_back(f.params[a2]);
         err.push_back(std::sqrt(f.covariance[a2 * m + a2]));
       }
       for (double v : f.covariance) cov.push_back(v);
-      fits.push_back(toml::table{{"table", f.table}, {"ratio", f.ratio}, {"form", smooth_form_name(f.form)},
+      fits.push_back(toml::table{{"table", f.table}, {"ratio", f.ratio}, {"form", laws::to_string(f.form)},
                                  {"chosen", f.chosen}, {"x_ref", f.x_ref}, {"params", par}, {"params_err", err},
                                  {"covariance", cov}, {"mu_min", f.x_min}, {"mu_max", f.x_max}, {"chi2", f.chi2},
                                  {"dof", f.dof}, {"birge", f.birge}, {"loo", f.loo}, {"points", f.points}});

@@ -11,6 +11,9 @@
 namespace segflux::calibrate {
 
 using laws::SmoothForm;
+using laws::smooth_eval;
+using laws::smooth_gradient;
+using laws::smooth_slope;
 
 namespace {
 std::string num(double v) {
@@ -23,62 +26,6 @@ std::string num(double v) {
 // a step between two points, above 10 a straight line over any μ range measured
 const double kLnLmin = std::log(1e-3), kLnLmax = std::log(10.0);
 }  // namespace
-
-std::string smooth_form_name(SmoothForm f) {
-  switch (f) {
-    case SmoothForm::gfp_exp: return "gfp_exp";
-    case SmoothForm::linear: return "linear";
-    case SmoothForm::quadratic: return "quadratic";
-  }
-  return "?";
-}
-
-int smooth_param_count(SmoothForm f) { return f == SmoothForm::linear ? 2 : 3; }
-
-double smooth_value(SmoothForm f, double x_ref, const std::vector<double>& p, double x) {
-  const double u = x - x_ref;
-  switch (f) {
-    case SmoothForm::gfp_exp: return p[0] + p[1] * std::exp(-u / p[2]);
-    case SmoothForm::linear: return p[0] + p[1] * u;
-    case SmoothForm::quadratic: return p[0] + u * (p[1] + u * p[2]);
-  }
-  return NAN;
-}
-
-std::vector<double> smooth_param_gradient(SmoothForm f, double x_ref, const std::vector<double>& p, double x) {
-  const double u = x - x_ref;
-  switch (f) {
-    case SmoothForm::gfp_exp: {
-      const double e = std::exp(-u / p[2]);
-      return {1.0, e, p[1] * e * u / (p[2] * p[2])};
-    }
-    case SmoothForm::linear: return {1.0, u};
-    case SmoothForm::quadratic: return {1.0, u, u * u};
-  }
-  return {};
-}
-
-double smooth_slope(SmoothForm f, double x_ref, const std::vector<double>& p, double x) {
-  const double u = x - x_ref;
-  switch (f) {
-    case SmoothForm::gfp_exp: return -p[1] / p[2] * std::exp(-u / p[2]);
-    case SmoothForm::linear: return p[1];
-    case SmoothForm::quadratic: return p[1] + 2 * p[2] * u;
-  }
-  return NAN;
-}
-
-double smooth_value(const laws::SmoothFit& fit, double x) { return smooth_value(fit.form, fit.x_ref, fit.params, x); }
-
-double smooth_stderr(const laws::SmoothFit& fit, double x) {
-  const std::vector<double> g = smooth_param_gradient(fit.form, fit.x_ref, fit.params, x);
-  const std::size_t n = g.size();
-  if (fit.covariance.size() != n * n) return NAN;
-  double v = 0;
-  for (std::size_t a = 0; a < n; ++a)
-    for (std::size_t b = 0; b < n; ++b) v += g[a] * fit.covariance[a * n + b] * g[b];
-  return std::sqrt(std::max(0.0, v));
-}
 
 namespace {
 // Internal parameters q: p, except q2 = ln p2 for gfp_exp.
@@ -104,9 +51,9 @@ double lm(const std::vector<SmoothPoint>& pts, SmoothForm f, double x_ref, const
     r.resize(n);
     if (J) J->resize(n, m);
     for (int i = 0; i < n; ++i) {
-      r[i] = (pts[i].y - smooth_value(f, x_ref, p, pts[i].x)) / s[i];
+      r[i] = (pts[i].y - smooth_eval(f, x_ref, p, pts[i].x)) / s[i];
       if (J) {
-        std::vector<double> g = smooth_param_gradient(f, x_ref, p, pts[i].x);
+        std::vector<double> g = smooth_gradient(f, x_ref, p, pts[i].x);
         if (f == SmoothForm::gfp_exp) g[2] *= p[2];  // ∂/∂ln p2
         for (int k = 0; k < m; ++k) (*J)(i, k) = g[k] / s[i];
       }
@@ -162,7 +109,7 @@ Solve solve(const std::vector<SmoothPoint>& pts, SmoothForm f, double x_ref, Eig
   const std::vector<double> p = p_of_q(f, q);
   out.chi2 = 0;
   for (std::size_t i = 0; i < pts.size(); ++i) {
-    const double r = (pts[i].y - smooth_value(f, x_ref, p, pts[i].x)) / s[i];
+    const double r = (pts[i].y - smooth_eval(f, x_ref, p, pts[i].x)) / s[i];
     out.chi2 += r * r;
   }
   out.q = q, out.s = s;
@@ -192,7 +139,7 @@ std::vector<Eigen::VectorXd> starts(const std::vector<SmoothPoint>& pts, SmoothF
       if (q.allFinite()) out.push_back(q);
     }
   } else {
-    const int m = smooth_param_count(f);
+    const int m = static_cast<int>(laws::smooth_param_names(f).size());
     out.push_back(lsq([&](double x, int k) { return std::pow(x - x_ref, k); }, m));
   }
   return out;
@@ -201,9 +148,9 @@ std::vector<Eigen::VectorXd> starts(const std::vector<SmoothPoint>& pts, SmoothF
 
 bool fit_smooth_form(const std::vector<SmoothPoint>& pts, SmoothForm form, double x_ref, laws::SmoothFit& out,
                      std::string& why) {
-  const int n = static_cast<int>(pts.size()), m = smooth_param_count(form);
+  const int n = static_cast<int>(pts.size()), m = static_cast<int>(laws::smooth_param_names(form).size());
   if (n < m + 2) {
-    why = std::to_string(n) + " point(s), a " + smooth_form_name(form) + " fit needs > parameters + 1 = " +
+    why = std::to_string(n) + " point(s), a " + laws::to_string(form) + " fit needs > parameters + 1 = " +
           std::to_string(m + 1);
     return false;
   }
@@ -229,7 +176,7 @@ bool fit_smooth_form(const std::vector<SmoothPoint>& pts, SmoothForm form, doubl
   }
   Eigen::MatrixXd J(n, m);
   for (int i = 0; i < n; ++i) {
-    const std::vector<double> g = smooth_param_gradient(form, x_ref, p, pts[i].x);
+    const std::vector<double> g = smooth_gradient(form, x_ref, p, pts[i].x);
     for (int k = 0; k < m; ++k) J(i, k) = g[k] / best.s[i];
   }
   const Eigen::MatrixXd A = J.transpose() * J;
@@ -259,7 +206,7 @@ bool fit_smooth_form(const std::vector<SmoothPoint>& pts, SmoothForm form, doubl
     for (int j = 0; j < n; ++j)
       if (j != i) rest.push_back(pts[j]);
     const Solve s = solve(rest, form, x_ref, best.q);
-    const double r = (pts[i].y - smooth_value(form, x_ref, p_of_q(form, s.q), pts[i].x)) / best.s[i];
+    const double r = (pts[i].y - smooth_eval(form, x_ref, p_of_q(form, s.q), pts[i].x)) / best.s[i];
     loo += r * r;
   }
   out.loo = loo / n;
@@ -281,7 +228,7 @@ SmoothChoice fit_smooth(const std::vector<SmoothPoint>& pts, double x_ref, const
     laws::SmoothFit s;
     std::string why;
     if (!fit_smooth_form(pts, f, x_ref, s, why)) {
-      c.notes.push_back(table + " at R = " + num(ratio) + ": form " + smooth_form_name(f) + " not considered: " + why);
+      c.notes.push_back(table + " at R = " + num(ratio) + ": form " + laws::to_string(f) + " not considered: " + why);
       continue;
     }
     s.table = table, s.ratio = ratio;
@@ -296,7 +243,7 @@ SmoothChoice fit_smooth(const std::vector<SmoothPoint>& pts, double x_ref, const
     const auto& b = c.fits[c.chosen];
     const double tol = 1e-9 * std::max(a.loo, b.loo);
     if (a.loo < b.loo - tol ||
-        (std::fabs(a.loo - b.loo) <= tol && smooth_param_count(a.form) < smooth_param_count(b.form)))
+        (std::fabs(a.loo - b.loo) <= tol && static_cast<int>(laws::smooth_param_names(a.form).size()) < static_cast<int>(laws::smooth_param_names(b.form).size())))
       c.chosen = k;
   }
   if (c.chosen >= 0) c.fits[c.chosen].chosen = true;

@@ -71,29 +71,47 @@ void check_params(const SmoothFit& f) {
 
 }  // namespace
 
-double SmoothFit::eval(double x) const {
-  check_params(*this);
+double smooth_eval(SmoothForm f, double x_ref, const std::vector<double>& p, double x) {
   const double u = x - x_ref;
-  switch (form) {
-    case SmoothForm::gfp_exp: return params[0] + params[1] * std::exp(-u / params[2]);
-    case SmoothForm::linear: return params[0] + params[1] * u;
-    case SmoothForm::quadratic: return params[0] + u * (params[1] + u * params[2]);
+  switch (f) {
+    case SmoothForm::gfp_exp: return p[0] + p[1] * std::exp(-u / p[2]);
+    case SmoothForm::linear: return p[0] + p[1] * u;
+    case SmoothForm::quadratic: return p[0] + u * (p[1] + u * p[2]);
   }
   throw std::invalid_argument("smooth fit: unknown form");
 }
 
-std::vector<double> SmoothFit::gradient(double x) const {
-  check_params(*this);
+std::vector<double> smooth_gradient(SmoothForm f, double x_ref, const std::vector<double>& p, double x) {
   const double u = x - x_ref;
-  switch (form) {
+  switch (f) {
     case SmoothForm::gfp_exp: {
-      const double e = std::exp(-u / params[2]);
-      return {1.0, e, params[1] * e * u / (params[2] * params[2])};
+      const double e = std::exp(-u / p[2]);
+      return {1.0, e, p[1] * e * u / (p[2] * p[2])};
     }
     case SmoothForm::linear: return {1.0, u};
     case SmoothForm::quadratic: return {1.0, u, u * u};
   }
   throw std::invalid_argument("smooth fit: unknown form");
+}
+
+double smooth_slope(SmoothForm f, double x_ref, const std::vector<double>& p, double x) {
+  const double u = x - x_ref;
+  switch (f) {
+    case SmoothForm::gfp_exp: return -p[1] / p[2] * std::exp(-u / p[2]);
+    case SmoothForm::linear: return p[1];
+    case SmoothForm::quadratic: return p[1] + 2 * p[2] * u;
+  }
+  throw std::invalid_argument("smooth fit: unknown form");
+}
+
+double SmoothFit::eval(double x) const {
+  check_params(*this);
+  return smooth_eval(form, x_ref, params, x);
+}
+
+std::vector<double> SmoothFit::gradient(double x) const {
+  check_params(*this);
+  return smooth_gradient(form, x_ref, params, x);
 }
 
 double SmoothFit::stderr_at(double x) const {

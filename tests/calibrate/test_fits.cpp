@@ -231,7 +231,7 @@ TEST(SmoothFit, RecoversTheExponentialAndChoosesItByLeaveOneOut) {
   EXPECT_GT(std::sqrt(f.covariance[0]), 0.003);
   EXPECT_LT(std::sqrt(f.covariance[0]), 0.05);
   // delta method at a point: between the smallest parameter error and the point error
-  const double s = smooth_stderr(f, 0.4);
+  const double s = f.stderr_at(0.4);
   EXPECT_GT(s, 0.0);
   EXPECT_LT(s, 0.02);
 }
@@ -254,8 +254,8 @@ TEST(SmoothFit, LinearFormEqualsTheLineFit) {
   EXPECT_NEAR(f.covariance[1], l.covariance, 1e-8 * std::fabs(l.covariance));
   // delta method: var = C00 + 2 x C01 + x² C11
   const double xx = 0.42, var = f.covariance[0] + 2 * xx * f.covariance[1] + xx * xx * f.covariance[3];
-  EXPECT_NEAR(smooth_stderr(f, xx), std::sqrt(var), 1e-12);
-  EXPECT_NEAR(smooth_value(f, xx), l.intercept + l.slope * xx, 1e-9);
+  EXPECT_NEAR(f.stderr_at(xx), std::sqrt(var), 1e-12);
+  EXPECT_NEAR(f.eval(xx), l.intercept + l.slope * xx, 1e-9);
 }
 
 TEST(SmoothFit, StraightDataChooseTheLine) {

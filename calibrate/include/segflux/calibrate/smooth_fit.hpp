@@ -20,8 +20,9 @@
 //   leave-one-out fit still has a degree of freedom). The chosen form is the one
 //   with the smallest loo (ties, within 1e-9 relative: the fewer parameters).
 //
-// The evaluation helpers below are calibrate's own (the laws library's
-// SmoothFit::eval/stderr_at are the consumers' side of the same formulas).
+// The forms are evaluated by the laws library (laws::smooth_eval, smooth_gradient,
+// smooth_slope; SmoothFit::eval, stderr_at): one definition for the fitter and the
+// law file's users.
 #include <string>
 #include <vector>
 
@@ -33,19 +34,6 @@ struct SmoothPoint {
   double x, x_err, y, y_err;  ///< x_err may be 0; y_err must be finite and > 0
   std::string run;
 };
-
-std::string smooth_form_name(laws::SmoothForm f);  ///< gfp_exp | linear | quadratic
-int smooth_param_count(laws::SmoothForm f);
-/// y(x) of the form with parameters p (smooth_param_count(f) values).
-double smooth_value(laws::SmoothForm f, double x_ref, const std::vector<double>& p, double x);
-/// ∂y/∂p_k at x.
-std::vector<double> smooth_param_gradient(laws::SmoothForm f, double x_ref, const std::vector<double>& p, double x);
-/// dy/dx at x.
-double smooth_slope(laws::SmoothForm f, double x_ref, const std::vector<double>& p, double x);
-/// √(gᵀ C g) with g = ∂y/∂p at x and C = fit.covariance (the delta method).
-double smooth_stderr(const laws::SmoothFit& fit, double x);
-/// y(x) of a filled SmoothFit.
-double smooth_value(const laws::SmoothFit& fit, double x);
 
 /// One form. Returns false (and `why`) when the form is not determined by the points
 /// (too few, singular, decay length at a bound, no convergence); `out` is filled

@@ -23,6 +23,13 @@ SmoothForm smooth_form_from_string(const std::string& s);
 /// The parameter names of a form, in the order of SmoothFit::params.
 const std::vector<std::string>& smooth_param_names(SmoothForm f);
 
+/// The forms themselves, at parameters p (smooth_param_names(f).size() values, not
+/// checked: the fitter's inner loop): y(x), ∂y/∂p_k at x, and dy/dx at x.
+/// SmoothFit::eval and SmoothFit::gradient are the first two at the fit's own parameters.
+double smooth_eval(SmoothForm f, double x_ref, const std::vector<double>& p, double x);
+std::vector<double> smooth_gradient(SmoothForm f, double x_ref, const std::vector<double>& p, double x);
+double smooth_slope(SmoothForm f, double x_ref, const std::vector<double>& p, double x);
+
 struct SmoothFit {
   std::string table;                ///< "F" or "G"
   double ratio = 0;                 ///< size ratio R = d_c/d of the row it describes
