@@ -1,11 +1,14 @@
 // `segflux force --mu M --ratio R --dc D --dpdz X --dtaudz Y [--laws FILE] [--clamp]`
 //
 // Eq. (3.3) of GFP 2016 at one local state:
-//   F_seg = −(π d_c²/4) [F(μ, R) ∂P/∂z + G(μ, R) ∂|τ|/∂z]    [N, 2D unit depth; > 0 towards +z]
-// Prints F_seg, its pressure and shear terms and the F, G used. A term whose
-// gradient is exactly zero does not look up its table (so --dtaudz 0 works with
-// a law file without G). F and G come from LawSet::F_at/G_at: with a law whose
-// exact_unit_ratio is set, R = 1 gives F = 1/φ(μ), G = 0 from its rheology.
+//   F_seg = −(π d_c²/4) [F(μ, R) ∂P/∂z + G(μ, R) ∂|τ|/∂z]    [N per m of depth, 2D; > 0 towards +z]
+// Prints F_seg, its pressure and shear terms and the F, G used, each ± its standard
+// error from the law (flux::segregation_errors: the chosen smooth fit, the table's
+// node errors, or at R = 1 with exact_unit_ratio the rheology's; the inputs are
+// exact), "error unknown" where the law has none. A term whose gradient is exactly
+// zero does not look up its table (so --dtaudz 0 works with a law file without G).
+// F and G come from LawSet::F_at/G_at: with a law whose exact_unit_ratio is set,
+// R = 1 gives F = 1/φ(μ), G = 0 from its rheology.
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -13,6 +16,7 @@
 #include <stdexcept>
 
 #include "commands.hpp"
+#include "segflux/flux/local.hpp"
 #include "segflux/laws/law_set.hpp"
 #include "segflux/laws/segregation.hpp"
 
@@ -37,6 +41,45 @@ void check(const char* opt, double v, bool positive, bool non_negative) {
   if (non_negative && !(v >= 0.0)) throw std::invalid_argument(std::string(opt) + " " + show(v) + ": must be >= 0");
 }
 
+constexpr const char* kUnit = "N per m of depth (2D)";
+
+// "± σ", "± 0 (exact)" or "± error unknown" (NaN: the law has no error there).
+std::string pm(double sigma) {
+  if (std::isnan(sigma)) return "± error unknown";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "± %.4g", sigma);
+  return buf;
+}
+
+// Where the standard error of F or G comes from, for the reader.
+std::string origin(const laws::LawError& e, const char* table) {
+  switch (e.origin) {
+    case laws::ErrorOrigin::exact: return "exact";
+    case laws::ErrorOrigin::rheology: return "error: the rheology's parameter errors through 1/phi(mu), delta method";
+    case laws::ErrorOrigin::fit: {
+      std::string s = "error: smooth fit " + std::string(table) + " at R = " + show(e.fit->ratio) + " (" +
+                      laws::to_string(e.fit->form) + "), delta method on its covariance";
+      if (e.fit->points == 0) s += "; a quoted fit, its covariance an estimate";
+      return s;
+    }
+    case laws::ErrorOrigin::table: return std::string("error: table ") + table + " node errors";
+  }
+  return "?";
+}
+
+// How the terms' errors make the error of F_seg.
+std::string combination(const flux::SegregationErrors& e) {
+  if (!e.F_used && !e.G_used) return "0 (no gradient: F_seg = 0 exactly)";
+  const bool p = e.F_used && e.F.origin != laws::ErrorOrigin::exact;
+  const bool sh = e.G_used && e.G.origin != laws::ErrorOrigin::exact;
+  if (p && sh)
+    return "sqrt(pressure^2 + shear^2): the F and G errors are independent (different sources: " +
+           laws::to_string(e.F.origin) + " F, " + laws::to_string(e.G.origin) + " G)";
+  if (p) return "the pressure term's (the shear term is exact or not used)";
+  if (sh) return "the shear term's (the pressure term is exact or not used)";
+  return "0 (every term used is exact)";
+}
+
 void force(const ForceOptions& o) {
   check("--mu", o.mu, false, true);
   check("--ratio", o.ratio, true, false);
@@ -52,14 +95,25 @@ void force(const ForceOptions& o) {
               o.mu, o.ratio, o.dc, o.dpdz, o.dtaudz);
   std::printf("  laws: %s%s%s\n", laws.provenance.source.c_str(), laws.provisional ? " [PROVISIONAL]" : "",
               o.clamp ? " (out of range: clamp)" : "");
+  const flux::SegregationErrors e = flux::segregation_errors(laws, o.mu, o.ratio, o.dc, o.dpdz, o.dtaudz, policy);
+  if (laws.provisional && !laws.provisional_parts.empty())
+    std::printf("  provisional: %s\n", laws.provisional_parts.c_str());
   const bool exact = laws.exact_at(o.ratio);
-  if (o.dpdz != 0.0) std::printf("  F(mu, R) = %.10g%s\n", F, exact ? " (exact at R = 1: 1/phi(mu))" : "");
+  if (o.dpdz != 0.0)
+    std::printf("  F(mu, R) = %.10g%s %s (%s)\n", F, exact ? " (exact at R = 1: 1/phi(mu))" : "",
+                pm(e.F.sigma).c_str(), origin(e.F, "F").c_str());
   else std::printf("  F(mu, R) not used (dP/dz = 0)\n");
-  if (o.dtaudz != 0.0) std::printf("  G(mu, R) = %.10g%s\n", G, exact ? " (exact at R = 1)" : "");
+  if (o.dtaudz != 0.0)
+    std::printf("  G(mu, R) = %.10g%s %s (%s)\n", G, exact ? " (exact at R = 1)" : "", pm(e.G.sigma).c_str(),
+                origin(e.G, "G").c_str());
   else std::printf("  G(mu, R) not used (d|tau|/dz = 0)\n");
-  std::printf("  pressure term -(pi dc^2/4) F dP/dz     = %.10g N\n", f.pressure_term + 0.0);  // + 0.0: print 0, not -0
-  std::printf("  shear term    -(pi dc^2/4) G d|tau|/dz = %.10g N\n", f.shear_term + 0.0);
-  std::printf("  F_seg = %.10g N\n", f.total);
+  // + 0.0: print 0, not -0
+  std::printf("  pressure term -(pi dc^2/4) F dP/dz     = %.10g %s %s\n", f.pressure_term + 0.0,
+              pm(e.F_pressure).c_str(), kUnit);
+  std::printf("  shear term    -(pi dc^2/4) G d|tau|/dz = %.10g %s %s\n", f.shear_term + 0.0, pm(e.F_shear).c_str(),
+              kUnit);
+  std::printf("  F_seg = %.10g %s %s\n", f.total, pm(e.F_seg).c_str(), kUnit);
+  std::printf("  error of F_seg: %s\n", combination(e).c_str());
 }
 
 }  // namespace

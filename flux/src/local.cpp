@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <sstream>
 #include <stdexcept>
 
@@ -65,6 +66,43 @@ LocalFlux evaluate_local(const laws::LawSet& laws, const Grain& grain, const Loc
   out.w = drag::segregation_velocity(out.F_net, C_d, s.mu, s.P, s.gammadot);
   out.D = drag::diffusivity(a, s.gammadot, grain.d);
   return out;
+}
+
+SegregationErrors segregation_errors(const laws::LawSet& laws, double mu, double ratio, double dc, double dPdz,
+                                     double dabstau_dz, laws::OutOfRange policy) {
+  SegregationErrors e;
+  const double area = std::numbers::pi * dc * dc / 4.0;
+  e.F_used = dPdz != 0.0;
+  e.G_used = dabstau_dz != 0.0;
+  e.F = e.F_used ? laws.F_error_at(mu, ratio, policy) : laws::LawError{0.0, laws::ErrorOrigin::exact, nullptr};
+  e.G = e.G_used ? laws.G_error_at(mu, ratio, policy) : laws::LawError{0.0, laws::ErrorOrigin::exact, nullptr};
+  e.F_pressure = e.F_used ? area * std::abs(dPdz) * e.F.sigma : 0.0;
+  e.F_shear = e.G_used ? area * std::abs(dabstau_dz) * e.G.sigma : 0.0;
+  e.F_seg = std::hypot(e.F_pressure, e.F_shear);  // NaN if either is NaN
+  return e;
+}
+
+LocalFluxErrors evaluate_local_errors(const laws::LawSet& laws, const Grain& grain, const LocalState& s,
+                                      const LocalFlux& value, laws::OutOfRange policy) {
+  check(grain, s);
+  constexpr double nan = std::numeric_limits<double>::quiet_NaN();
+  LocalFluxErrors e;
+  if (s.gammadot == 0.0) {  // plug: F_seg is NaN, w = 0 exactly (ξ = ∞), no table looked up
+    e.seg.F_pressure = e.seg.F_shear = e.seg.F_seg = e.F_seg = nan;
+    e.seg.F = e.seg.G = {nan, laws::ErrorOrigin::exact, nullptr};
+    e.C_d = 0.0;
+    e.w = 0.0;
+    return e;
+  }
+  const double R = grain.ratio();
+  e.seg = segregation_errors(laws, s.mu, R, grain.dc, s.dPdz, s.dabstau_dz, policy);
+  e.F_seg = e.seg.F_seg;
+  const laws::Table& drag = laws.require("drag");
+  const double C_d = drag(value.I, R, policy);
+  e.C_d = drag.stderr_at(value.I, R, policy);
+  const double dw_dF = s.gammadot / (C_d * s.mu * s.P);
+  e.w = std::hypot(dw_dF * e.F_seg, value.w * e.C_d / C_d);
+  return e;
 }
 
 }  // namespace segflux::flux

@@ -21,11 +21,38 @@
 // law is not valid: μ < 0.28 is out of range. kMuNodes nodes make PCHIP
 // reproduce the formulas to better than 1e-6 relative everywhere (measured
 // max 7.6e-8 relative for F and G at R = 4, 1.6e-11 for F at R = 1, with 271 nodes; tested in tests/laws/test_law_set.cpp).
-// The F and G nodes are sampled formulas, not measurements: stderr NaN, count 0.
+// The F and G nodes are sampled formulas, not measurements: count 0.
+//
+// ERRORS (all ESTIMATES, not measurements; provisional_parts says so):
+//  * F, G at R = 4. The paper quotes no number for the scatter of its fig. 4 about
+//    the fits: its caption gives the fits only, the text says the data "collapse on two
+//    main curves" (§3), fig. 3's caption puts the uncertainty of each average force "of
+//    the order of the point size" (so the spread is the scatter between runs, not the
+//    error of a point), and §3 calls the scaling of the shear-gradient runs (G) "again
+//    ... not perfect". Fig. 6 (R scan, μ between 0.4 and 0.42) adds nothing at R = 4 that
+//    the text quantifies. We take a relative standard error r = 10 % for F and r = 20 %
+//    for G: G's larger because its fit is steeper in μ (|dG/dμ| = 5.5/0.076 ≈ 72 at μ_c
+//    against |dF/dμ| = 0.73/0.051 ≈ 14), so the same error in the μ of a point moves G
+//    about 2.5 times more relative to its value, and because of the remark on its
+//    scaling. They are SmoothFit entries (form gfp_exp, x_ref = μ_c, p = (y_inf,
+//    amplitude, lambda) = (2.4, 0.73, 0.051) for F and (−2, −5.5, 0.076) for G), with a
+//    diagonal covariance σ_k = r |p_k|, chosen, points = 0 (quoted, not fitted here): by
+//    the delta method the relative error of F is 8.0–10.0 % and of G 15.4–19.3 % on
+//    [0.28, 0.55]. The R = 4 nodes carry the same σ(μ) (SmoothFit::stderr_at).
+//  * F at R = 1: no node error (NaN): LawSet::F_error_at propagates the rheology's
+//    errors through F = 1/φ(μ); G at R = 1 is exact, node error 0.
+//  * Rheology (independent, no covariance): μ_c = 0.28 ± 0.01 and φ_c = 0.82 ± 0.01, one
+//    unit of the last digit the paper states (§2); b = 1.1 ± 0.1 and a_φ = 0.31 ± 0.03,
+//    about 10 %: taken from another 2D DEM (da Cruz et al. 2005), not measured on GFP's.
+//  * Drag C_d = 3π and diffusivity a = 0.04: order-of-magnitude placeholders, node error
+//    value·ln 2 (a factor 2 at one standard error in the log-normal sense of
+//    laws/perturb.hpp; a's 2D range 0.01–0.1 lies within ±2σ of 0.04).
 //
 // Drag and diffusivity are PROVISIONAL placeholders (see kProvisionalDragCd,
 // kProvisionalDiffusivityA in law_set.hpp), tabulated on I ∈ [0, 0.25] (the
-// dense regime of the paper), ratio-independent, stderr NaN, count 0.
+// dense regime of the paper), ratio-independent, count 0.
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -61,32 +88,67 @@ std::vector<double> uniform_grid(double a, double b, int n) {
   return g;
 }
 
+// Relative standard errors of the paper's F and G fits, and the placeholders' log-error
+// (comment at the top).
+constexpr double kRelErrF = 0.10;
+constexpr double kRelErrG = 0.20;
+constexpr double kPlaceholderLogErr = 0.69314718055994531;  // ln 2
+
+SmoothFit paper_fit(const char* table, std::vector<double> p, double rel) {
+  SmoothFit f;
+  f.table = table;
+  f.ratio = 4.0;
+  f.form = SmoothForm::gfp_exp;
+  f.x_ref = kMuC;
+  f.covariance.assign(9, 0.0);
+  for (int k = 0; k < 3; ++k) f.covariance[4 * k] = (rel * p[k]) * (rel * p[k]);
+  f.params = std::move(p);
+  f.x_min = kMuC;
+  f.x_max = kMuMax;
+  f.chi2 = 0, f.dof = 0, f.birge = 1, f.loo = 0, f.points = 0;  // quoted, not fitted here
+  f.chosen = true;
+  f.validate("paper_law_set(): fit " + f.table);
+  return f;
+}
+
 LawSet make_paper() {
   LawSet s;
   s.rheology = Rheology{};  // linear, μ_c = 0.28, b = 1.1, φ_c = 0.82, a_φ = 0.31 (rheology.hpp)
+  s.rheology.mu_c_err = 0.01;
+  s.rheology.b_err = 0.1;
+  s.rheology.phi_c_err = 0.01;
+  s.rheology.a_phi_err = 0.03;
   s.rheology.validate();
+
+  s.fits = {paper_fit("F", {2.4, 0.73, 0.051}, kRelErrF), paper_fit("G", {-2.0, -5.5, 0.076}, kRelErrG)};
+  const SmoothFit& fF = s.fits[0];
+  const SmoothFit& fG = s.fits[1];
 
   const std::vector<double> mu = uniform_grid(kMuC, kMuMax, kMuNodes);
   const std::size_t n = mu.size();
-  std::vector<double> F(2 * n), G(2 * n);
+  std::vector<double> F(2 * n), G(2 * n), eF(2 * n), eG(2 * n);
   for (std::size_t i = 0; i < n; ++i) {
     F[i] = 1.0 / s.rheology.phi_of_mu(mu[i]);  // R = 1
     G[i] = 0.0;
+    eF[i] = std::nan("");  // the rheology's error (F_error_at), not a node's
+    eG[i] = 0.0;           // exact
     F[n + i] = 2.4 + 0.73 * std::exp(-(mu[i] - kMuC) / 0.051);  // R = 4
     G[n + i] = -(2.0 + 5.5 * std::exp(-(mu[i] - kMuC) / 0.076));
+    eF[n + i] = fF.stderr_at(mu[i]);
+    eG[n + i] = fG.stderr_at(mu[i]);
   }
-  const std::vector<double> nan2(2 * n, std::nan(""));
   const std::vector<int> zero2(2 * n, 0);
-  s.F = Table("F", "mu", mu, {1.0, 4.0}, F, nan2, zero2, RatioInterpolation::none);
-  s.G = Table("G", "mu", mu, {1.0, 4.0}, G, nan2, zero2, RatioInterpolation::none);
+  s.F = Table("F", "mu", mu, {1.0, 4.0}, F, eF, zero2, RatioInterpolation::none);
+  s.G = Table("G", "mu", mu, {1.0, 4.0}, G, eG, zero2, RatioInterpolation::none);
 
   const std::vector<double> I = uniform_grid(0.0, kIMax, kINodes);
-  const std::vector<double> nan1(I.size(), std::nan(""));
   const std::vector<int> zero1(I.size(), 0);
-  s.drag = Table("drag", "I", I, {1.0}, std::vector<double>(I.size(), kProvisionalDragCd), nan1, zero1,
+  s.drag = Table("drag", "I", I, {1.0}, std::vector<double>(I.size(), kProvisionalDragCd),
+                 std::vector<double>(I.size(), kProvisionalDragCd * kPlaceholderLogErr), zero1,
                  RatioInterpolation::none, true);
   s.diffusivity = Table("diffusivity", "I", I, {1.0}, std::vector<double>(I.size(), kProvisionalDiffusivityA),
-                        nan1, zero1, RatioInterpolation::none, true);
+                        std::vector<double>(I.size(), kProvisionalDiffusivityA * kPlaceholderLogErr), zero1,
+                        RatioInterpolation::none, true);
 
   s.exact_unit_ratio = true;  // F(mu, 1) = 1/phi(mu), G(mu, 1) = 0 from the rheology, not the R = 1 rows
   s.provisional = true;
@@ -96,7 +158,10 @@ LawSet make_paper() {
       "drag: C_d = 3*pi constant placeholder (Stokes-like drag in dense shear after Tripathi & Khakhar 2011, 3D), "
       "not a 2D calibration; diffusivity: a = 0.04 constant placeholder (dense-shear self-diffusivity "
       "0.01-0.1 gammadot d^2, Utter & Behringer 2004, 2D), not calibrated. "
-      "F, G at R = 4 are the published fits of GFP 2016.";
+      "F, G at R = 4 are the published fits of GFP 2016. "
+      "ERRORS ARE ESTIMATES, not measurements: F, G at R = 4 +-10 %, +-20 % of each fit parameter "
+      "(read from the scatter of GFP 2016 fig. 4), mu_c +-0.01, phi_c +-0.01, b +-0.1, a_phi +-0.03; "
+      "drag and diffusivity +-ln 2 relative (a factor 2: order-of-magnitude placeholders).";
   s.provenance.source =
       "built-in: GFP 2016 fits at R = 4, exact constraints at R = 1, provisional rheology, drag, diffusivity";
   s.provenance.command = "segflux::laws::paper_law_set()";
@@ -155,6 +220,83 @@ double LawSet::G_at(double mu, double ratio, OutOfRange policy) const {
   if (!exact_at(ratio)) return t(mu, ratio, policy);
   (void)exact_mu(t, mu, ratio, policy);
   return 0.0;
+}
+
+std::string to_string(ErrorOrigin o) {
+  switch (o) {
+    case ErrorOrigin::exact: return "exact";
+    case ErrorOrigin::rheology: return "rheology";
+    case ErrorOrigin::fit: return "fit";
+    case ErrorOrigin::table: return "table";
+  }
+  return "unknown(" + std::to_string(static_cast<int>(o)) + ")";
+}
+
+const SmoothFit* LawSet::chosen_fit(const std::string& table, double ratio) const {
+  for (const SmoothFit& f : fits)
+    if (f.chosen && f.table == table && std::abs(f.ratio - ratio) <= 1e-12 * std::abs(ratio)) return &f;
+  return nullptr;
+}
+
+namespace {
+
+// ∂φ(I(μ))/∂θ for θ = (μ_c, b, μ_2, I_0, φ_c, a_φ), the order of Rheology::covariance.
+// linear: I = (μ − μ_c)/b; jop: I = I_0 (μ − μ_c)/(μ_2 − μ); φ = φ_c − a_φ I; the plug
+// μ ≤ μ_c has I = 0 whatever the parameters (only φ_c matters there).
+std::array<double, 6> phi_gradient(const Rheology& r, double mu) {
+  std::array<double, 6> g{};
+  const double I = r.I_of_mu(mu);
+  g[4] = 1.0;
+  g[5] = -I;
+  if (mu <= r.mu_c) return g;
+  if (r.form == RheologyForm::linear) {
+    g[0] = r.a_phi / r.b;      // −a_φ ∂I/∂μ_c, ∂I/∂μ_c = −1/b
+    g[1] = r.a_phi * I / r.b;  // ∂I/∂b = −I/b
+  } else {
+    const double den = r.mu_2 - mu;
+    g[0] = r.a_phi * r.I_0 / den;  // ∂I/∂μ_c = −I_0/(μ_2 − μ)
+    g[2] = r.a_phi * I / den;      // ∂I/∂μ_2 = −I/(μ_2 − μ)
+    g[3] = -r.a_phi * I / r.I_0;   // ∂I/∂I_0 = I/I_0
+  }
+  return g;
+}
+
+// Standard error of 1/φ(μ) by the delta method: ∂F/∂θ = −(∂φ/∂θ)/φ².
+double inverse_phi_stderr(const Rheology& r, double mu) {
+  const std::array<double, 6> g = phi_gradient(r, mu);
+  const double phi = r.phi_of_mu(mu);
+  const double err[6] = {r.mu_c_err, r.b_err, r.mu_2_err, r.I_0_err, r.phi_c_err, r.a_phi_err};
+  double v = 0.0;
+  for (int i = 0; i < 6; ++i)
+    for (int j = 0; j < 6; ++j) {
+      const double c = r.covariance.size() == 36 ? r.covariance[6 * i + j] : (i == j ? err[i] * err[i] : 0.0);
+      v += g[i] * c * g[j];
+    }
+  return std::sqrt(v > 0.0 ? v : 0.0) / (phi * phi);
+}
+
+LawError row_error(const LawSet& L, const Table& t, double mu, double ratio, OutOfRange policy) {
+  const double node = t.stderr_at(mu, ratio, policy);  // throws exactly as the value does
+  if (const SmoothFit* f = L.chosen_fit(t.name(), ratio)) {
+    const double m = std::clamp(mu, t.x_min(), t.x_max());  // a no-op under `error` (checked above)
+    if (m >= f->x_min && m <= f->x_max) return {f->stderr_at(m), ErrorOrigin::fit, f};
+  }
+  return {node, ErrorOrigin::table, nullptr};
+}
+
+}  // namespace
+
+LawError LawSet::F_error_at(double mu, double ratio, OutOfRange policy) const {
+  const Table& t = require("F");
+  if (!exact_at(ratio)) return row_error(*this, t, mu, ratio, policy);
+  return {inverse_phi_stderr(rheology, exact_mu(t, mu, ratio, policy)), ErrorOrigin::rheology, nullptr};
+}
+
+LawError LawSet::G_error_at(double mu, double ratio, OutOfRange policy) const {
+  const Table& t = require("G");
+  if (!exact_at(ratio)) return row_error(*this, t, mu, ratio, policy);
+  (void)exact_mu(t, mu, ratio, policy);
+  return {0.0, ErrorOrigin::exact, nullptr};
 }
 
 const LawSet& paper_law_set() {

@@ -173,9 +173,12 @@ void SmoothFit::validate(const std::string& where) const {
   if (x_min > x_max) fail("x_min", num(x_min), "exceeds x_max = " + num(x_max));
   finite("chi2", chi2);
   if (chi2 < 0.0) fail("chi2", num(chi2), "must be >= 0");
-  if (points < static_cast<int>(np))
-    fail("points", std::to_string(points), "fewer than the form's " + std::to_string(np) + " parameters");
-  if (dof != points - static_cast<int>(np))
+  // points = 0: a fit quoted from a publication (builtin:paper), not fitted here; dof 0
+  if (points != 0 && points < static_cast<int>(np))
+    fail("points", std::to_string(points),
+         "fewer than the form's " + std::to_string(np) + " parameters (0 for a quoted fit)");
+  if (points == 0 && dof != 0) fail("dof", std::to_string(dof), "must be 0 for a quoted fit (points = 0)");
+  if (points != 0 && dof != points - static_cast<int>(np))
     fail("dof", std::to_string(dof), "must be points - parameters = " + std::to_string(points) + " - " +
                                          std::to_string(np) + " = " + std::to_string(points - static_cast<int>(np)));
   finite("birge", birge);

@@ -100,6 +100,18 @@ module segflux
        integer(c_size_t), intent(out) :: bad_index
        integer(c_int) :: st
      end function c_evaluate_batch
+     function c_evaluate_batch_err(laws, grain, n, mu, P, dPdz, dabstau_dz, gammadot, gz, policy, &
+          F_seg, w, D, I, F_net, F_seg_err, w_err, bad_index) bind(c, name="segflux_evaluate_batch_err") result(st)
+       import :: c_ptr, c_int, c_size_t, segflux_grain
+       type(c_ptr), value :: laws
+       type(segflux_grain), intent(in) :: grain
+       integer(c_size_t), value :: n
+       type(c_ptr), value :: mu, P, dPdz, dabstau_dz, gammadot, gz
+       integer(c_int), value :: policy
+       type(c_ptr), value :: F_seg, w, D, I, F_net, F_seg_err, w_err
+       integer(c_size_t), intent(out) :: bad_index
+       integer(c_int) :: st
+     end function c_evaluate_batch_err
      function c_strlen(s) bind(c, name="strlen") result(n)
        import :: c_ptr, c_size_t
        type(c_ptr), value :: s
@@ -189,8 +201,11 @@ contains
   !> A batch of size(mu) points. dPdz, dabstau_dz, gz absent mean 0 everywhere
   !> (then the F or G table is not needed); I and F_net are optional outputs.
   !> On failure, bad (if present) is the 1-based index of the first failing point.
+  !> F_seg_err, w_err (optional): standard errors from the law's errors
+  !> (segflux_evaluate_batch_err in segflux.h: inputs exact, F, G and C_d errors
+  !> independent; NaN where the law has no error).
   integer(c_int) function segflux_eval_batch(laws, grain, mu, P, gammadot, F_seg, w, D, &
-       dPdz, dabstau_dz, gz, I, F_net, policy, bad) result(st)
+       dPdz, dabstau_dz, gz, I, F_net, policy, bad, F_seg_err, w_err) result(st)
     type(c_ptr), intent(in) :: laws
     type(segflux_grain), intent(in) :: grain
     real(c_double), intent(in), target, contiguous :: mu(:), P(:), gammadot(:)
@@ -199,9 +214,10 @@ contains
     real(c_double), intent(out), target, contiguous, optional :: I(:), F_net(:)
     integer(c_int), intent(in), optional :: policy
     integer, intent(out), optional :: bad
+    real(c_double), intent(out), target, contiguous, optional :: F_seg_err(:), w_err(:)
     integer(c_size_t) :: n, bad0
     integer(c_int) :: pol
-    type(c_ptr) :: pdp, pdt, pgz, pI, pFn
+    type(c_ptr) :: pdp, pdt, pgz, pI, pFn, pFe, pwe
     n = size(mu, kind=c_size_t)
     if (size(P) /= n .or. size(gammadot) /= n .or. size(F_seg) /= n .or. size(w) /= n &
          .or. size(D) /= n) then
@@ -217,8 +233,30 @@ contains
     if (present(F_net)) pFn = c_loc(F_net)
     pol = SEGFLUX_POLICY_ERROR
     if (present(policy)) pol = policy
-    st = c_evaluate_batch(laws, grain, n, c_loc(mu), c_loc(P), pdp, pdt, c_loc(gammadot), pgz, pol, &
-         c_loc(F_seg), c_loc(w), c_loc(D), pI, pFn, bad0)
+    if (present(F_seg_err) .or. present(w_err)) then
+       pFe = c_null_ptr; pwe = c_null_ptr
+       if (present(F_seg_err)) then
+          if (size(F_seg_err) /= n) then
+             st = SEGFLUX_ERR_INVALID_ARGUMENT
+             if (present(bad)) bad = 0
+             return
+          end if
+          pFe = c_loc(F_seg_err)
+       end if
+       if (present(w_err)) then
+          if (size(w_err) /= n) then
+             st = SEGFLUX_ERR_INVALID_ARGUMENT
+             if (present(bad)) bad = 0
+             return
+          end if
+          pwe = c_loc(w_err)
+       end if
+       st = c_evaluate_batch_err(laws, grain, n, c_loc(mu), c_loc(P), pdp, pdt, c_loc(gammadot), pgz, pol, &
+            c_loc(F_seg), c_loc(w), c_loc(D), pI, pFn, pFe, pwe, bad0)
+    else
+       st = c_evaluate_batch(laws, grain, n, c_loc(mu), c_loc(P), pdp, pdt, c_loc(gammadot), pgz, pol, &
+            c_loc(F_seg), c_loc(w), c_loc(D), pI, pFn, bad0)
+    end if
     if (present(bad)) then
        bad = 0
        if (st /= SEGFLUX_OK) bad = int(bad0) + 1

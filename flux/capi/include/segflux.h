@@ -124,6 +124,25 @@ SEGFLUX_API segflux_status segflux_evaluate_batch(const segflux_laws* laws, cons
                                                   const double* gz, int policy, double* F_seg, double* w,
                                                   double* D, double* I, double* F_net, size_t* bad_index);
 
+/* segflux_evaluate_batch plus the standard errors of F_seg and w from the law's errors
+ * (each of F_seg_err, w_err may be NULL; other arguments as segflux_evaluate_batch):
+ *   σ_Fseg² = ((π d_c²/4) ∂P/∂z σ_F)² + ((π d_c²/4) ∂|τ|/∂z σ_G)²
+ *   σ_w²    = (γ̇/(C_d μ P))² σ_Fseg² + (w σ_Cd/C_d)²
+ * μ, P, the gradients, γ̇, g_z and the grain are taken as exact inputs; the errors of
+ * F, G and C_d as independent. σ_F, σ_G: the law's chosen smooth fit (delta method on
+ * its covariance), else its table node errors; at R = 1 with exact_unit_ratio, the
+ * rheology's errors through F = 1/φ(μ), and G = 0 exactly. σ_Cd: the drag table's node
+ * errors. 0 where a value is exact (a zero gradient; w = 0 in the plug), NaN where the
+ * law has no error (and in the plug for F_seg). Values are those of
+ * segflux_evaluate_batch; the errors cost about one segflux_evaluate per point, and
+ * segflux_evaluate_batch itself is unchanged. */
+SEGFLUX_API segflux_status segflux_evaluate_batch_err(const segflux_laws* laws, const segflux_grain* grain, size_t n,
+                                                      const double* mu, const double* P, const double* dPdz,
+                                                      const double* dabstau_dz, const double* gammadot,
+                                                      const double* gz, int policy, double* F_seg, double* w,
+                                                      double* D, double* I, double* F_net, double* F_seg_err,
+                                                      double* w_err, size_t* bad_index);
+
 #ifdef __cplusplus
 }
 #endif

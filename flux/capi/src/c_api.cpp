@@ -341,12 +341,16 @@ segflux_status segflux_evaluate(const segflux_laws* laws, const segflux_grain* g
   });
 }
 
-segflux_status segflux_evaluate_batch(const segflux_laws* laws, const segflux_grain* grain, size_t n,
-                                      const double* mu, const double* P, const double* dPdz,
-                                      const double* dabstau_dz, const double* gammadot, const double* gz,
-                                      int policy, double* F_seg, double* w, double* D, double* I, double* F_net,
-                                      size_t* bad_index) {
-  return guarded("segflux_evaluate_batch", SEGFLUX_ERR_INTERNAL, [&] {
+}  // extern "C"
+
+namespace {
+
+// The body of segflux_evaluate_batch (runs inside guarded()).
+segflux_status evaluate_batch(const segflux_laws* laws, const segflux_grain* grain, size_t n, const double* mu,
+                              const double* P, const double* dPdz, const double* dabstau_dz,
+                              const double* gammadot, const double* gz, int policy, double* F_seg, double* w,
+                              double* D, double* I, double* F_net, size_t* bad_index) {
+  {
     if (bad_index) *bad_index = 0;
     if (!laws) null_argument("laws");
     if (!grain) null_argument("grain");
@@ -396,6 +400,58 @@ segflux_status segflux_evaluate_batch(const segflux_laws* laws, const segflux_gr
       throw std::invalid_argument(where + e.what());
     }
     throw CapiError(SEGFLUX_ERR_INTERNAL, where + "rejected by the batch check but accepted by segflux_evaluate");
+  }
+}
+
+}  // namespace
+
+extern "C" {
+
+segflux_status segflux_evaluate_batch(const segflux_laws* laws, const segflux_grain* grain, size_t n,
+                                      const double* mu, const double* P, const double* dPdz,
+                                      const double* dabstau_dz, const double* gammadot, const double* gz,
+                                      int policy, double* F_seg, double* w, double* D, double* I, double* F_net,
+                                      size_t* bad_index) {
+  return guarded("segflux_evaluate_batch", SEGFLUX_ERR_INTERNAL, [&] {
+    return evaluate_batch(laws, grain, n, mu, P, dPdz, dabstau_dz, gammadot, gz, policy, F_seg, w, D, I, F_net,
+                          bad_index);
+  });
+}
+
+segflux_status segflux_evaluate_batch_err(const segflux_laws* laws, const segflux_grain* grain, size_t n,
+                                          const double* mu, const double* P, const double* dPdz,
+                                          const double* dabstau_dz, const double* gammadot, const double* gz,
+                                          int policy, double* F_seg, double* w, double* D, double* I,
+                                          double* F_net, double* F_seg_err, double* w_err, size_t* bad_index) {
+  return guarded("segflux_evaluate_batch_err", SEGFLUX_ERR_INTERNAL, [&] {
+    // The values by the batch kernel (it also validates every point), then the
+    // errors point by point through the one C++ formula (flux::evaluate_local_errors).
+    const segflux_status st =
+        evaluate_batch(laws, grain, n, mu, P, dPdz, dabstau_dz, gammadot, gz, policy, F_seg, w, D, I, F_net, bad_index);
+    if (st != SEGFLUX_OK || (!F_seg_err && !w_err)) return st;
+    const OutOfRange p = to_policy(policy);
+    const segflux::flux::Grain g = to_grain(*grain);
+    const segflux::laws::LawSet& L = laws->laws;
+    for (std::size_t i = 0; i < n; ++i) {
+      const segflux::flux::LocalState s{mu[i], P[i], dPdz ? dPdz[i] : 0.0, dabstau_dz ? dabstau_dz[i] : 0.0,
+                                        gammadot[i], gz ? gz[i] : 0.0};
+      try {
+        const segflux::flux::LocalFlux v = segflux::flux::evaluate_local(L, g, s, p);
+        const segflux::flux::LocalFluxErrors e = segflux::flux::evaluate_local_errors(L, g, s, v, p);
+        if (F_seg_err) F_seg_err[i] = e.F_seg;
+        if (w_err) w_err[i] = e.w;
+      } catch (...) {  // the values passed, so this is not expected; name the point
+        if (bad_index) *bad_index = i;
+        try {
+          throw;
+        } catch (const segflux::laws::OutOfRangeError& x) {
+          throw segflux::laws::OutOfRangeError("point " + std::to_string(i) + ": " + x.what());
+        } catch (const std::invalid_argument& x) {
+          throw std::invalid_argument("point " + std::to_string(i) + ": " + x.what());
+        }
+      }
+    }
+    return SEGFLUX_OK;
   });
 }
 

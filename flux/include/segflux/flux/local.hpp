@@ -43,4 +43,44 @@ struct LocalFlux {
 LocalFlux evaluate_local(const laws::LawSet& laws, const Grain& grain, const LocalState& s,
                          laws::OutOfRange policy = laws::OutOfRange::error);
 
+// Standard errors (the one place their formulas live; `segflux force`, the C ABI and
+// the Fortran module call these). Only the law's errors count: μ, P, the gradients,
+// γ̇, g_z and the grain are exact inputs. A standard error is 0 where the value is
+// exact (a term whose gradient is 0, G(μ, 1) = 0 under exact_unit_ratio, the plug's
+// w = 0) and NaN where the law has no error ("error unknown"); a NaN propagates.
+//
+//   σ_pressure = (π d_c²/4) |∂P/∂z| σ_F,   σ_shear = (π d_c²/4) |∂|τ|/∂z| σ_G
+//   σ_Fseg² = σ_pressure² + σ_shear²                  (F and G errors independent)
+//   σ_w² = (γ̇/(C_d μ P))² σ_Fseg² + (w σ_Cd/C_d)²     (F_seg and C_d errors independent)
+// σ_F, σ_G from LawSet::F_error_at/G_error_at (the chosen smooth fit's delta method, the
+// table's node errors, or at R = 1 with exact_unit_ratio the rheology's covariance
+// through F = 1/φ(μ)); σ_Cd from the drag table's node errors. The law file keeps these
+// sources independent (README "Law file"): two fits share no covariance, the nodes of
+// different tables are independent, the rheology is independent of the tables; the
+// only source that could feed both F and G is the rheology, and it feeds G nothing
+// (G(μ, 1) = 0 is exact), so the quadrature sums are exact to first order.
+
+struct SegregationErrors {
+  laws::LawError F, G;    ///< σ of F and G with their origin (σ 0 for an unused term)
+  bool F_used = false, G_used = false;  ///< the term's gradient is non-zero
+  double F_pressure = 0, F_shear = 0, F_seg = 0;  ///< [N]
+};
+
+/// The errors of eq. (3.3) at (μ, R) and the gradients, with the range checks and
+/// policy of LawSet::F_at/G_at (a term whose gradient is 0 looks nothing up).
+SegregationErrors segregation_errors(const laws::LawSet& laws, double mu, double ratio, double dc, double dPdz,
+                                     double dabstau_dz, laws::OutOfRange policy = laws::OutOfRange::error);
+
+struct LocalFluxErrors {
+  SegregationErrors seg;  ///< NaN F_seg for the plug (its F_seg is NaN)
+  double C_d = 0;         ///< σ of C_d(I, R) (NaN unknown; 0 in the plug, not looked up)
+  double F_seg = 0;       ///< [N]
+  double w = 0;           ///< [m/s]
+};
+
+/// The errors of evaluate_local(laws, grain, s, policy) = `value` (pass that result: its
+/// w is used, nothing is evaluated twice but C_d). Throws as evaluate_local does.
+LocalFluxErrors evaluate_local_errors(const laws::LawSet& laws, const Grain& grain, const LocalState& s,
+                                      const LocalFlux& value, laws::OutOfRange policy = laws::OutOfRange::error);
+
 }  // namespace segflux::flux

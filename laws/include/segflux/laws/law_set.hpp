@@ -38,6 +38,23 @@ struct Provenance {
   std::string date;         ///< ISO 8601 UTC
 };
 
+/// Where the standard error of F or G at one (μ, R) comes from (LawSet::F_error_at).
+enum class ErrorOrigin {
+  exact,     ///< an exact value, error 0: G(μ, 1) = 0 under exact_unit_ratio
+  rheology,  ///< F(μ, 1) = 1/φ(μ) under exact_unit_ratio: the rheology's parameter
+             ///< covariance (Rheology::covariance, else its *_err as independent), delta method
+  fit,       ///< the row's chosen SmoothFit, inside its μ range: SmoothFit::stderr_at
+  table,     ///< Table::stderr_at (NaN where the nodes have no error)
+};
+std::string to_string(ErrorOrigin o);  ///< "exact", "rheology", "fit", "table"
+
+/// A standard error and its origin. sigma is NaN where the law has no error.
+struct LawError {
+  double sigma = 0;
+  ErrorOrigin origin = ErrorOrigin::table;
+  const SmoothFit* fit = nullptr;  ///< origin fit: the fit (points into LawSet::fits)
+};
+
 struct LawSet {
   Rheology rheology;
   std::optional<Table> F;       ///< F(μ, R), x = μ
@@ -73,6 +90,16 @@ struct LawSet {
   double G_at(double mu, double ratio, OutOfRange policy = OutOfRange::error) const;
   /// True when F_at/G_at take the exact path at this ratio.
   bool exact_at(double ratio) const;
+  /// Standard errors of F_at/G_at at (μ, R), with the same range checks and policy:
+  ///  * exact path (exact_at(R)): F from the rheology (ErrorOrigin::rheology), G exact (0);
+  ///  * else the chosen fit of the row (chosen_fit) when μ (clamped under `clamp`) lies in
+  ///    the fit's [x_min, x_max];
+  ///  * else the table's node errors (Table::stderr_at: NaN where unknown).
+  /// Errors of different origins are independent (README "Law file").
+  LawError F_error_at(double mu, double ratio, OutOfRange policy = OutOfRange::error) const;
+  LawError G_error_at(double mu, double ratio, OutOfRange policy = OutOfRange::error) const;
+  /// The chosen fit of table "F" or "G" at R (|fit.ratio − R| ≤ 1e-12 R), or nullptr.
+  const SmoothFit* chosen_fit(const std::string& table, double ratio) const;
 };
 
 /// |R − 1| ≤ 1e-12: the ratio of the exact constraints (d_c = d up to round-off).

@@ -42,7 +42,7 @@ struct SmoothFit {
   int dof = 0;                      ///< points − parameters
   double birge = 1;                 ///< max(1, √(χ²/dof)), already applied to covariance
   double loo = 0;                   ///< leave-one-out: mean of ((y_i − ŷ_{−i})/σ_i)² over the points
-  int points = 0;
+  int points = 0;                   ///< points fitted; 0 for a fit quoted from a publication (dof 0)
   bool chosen = false;              ///< the form the tables were sampled from
 
   /// y(x); throws std::invalid_argument when params has the wrong size.
