@@ -242,13 +242,14 @@ namespace {
 
 // ∂φ(I(μ))/∂θ for θ = (μ_c, b, μ_2, I_0, φ_c, a_φ), the order of Rheology::covariance.
 // linear: I = (μ − μ_c)/b; jop: I = I_0 (μ − μ_c)/(μ_2 − μ); φ = φ_c − a_φ I; the plug
-// μ ≤ μ_c has I = 0 whatever the parameters (only φ_c matters there).
+// μ < μ_c has I = 0 whatever the parameters (only φ_c matters there); at μ = μ_c, the
+// kink, the flowing side's derivative (the larger error: a lower μ_c makes the grain flow).
 std::array<double, 6> phi_gradient(const Rheology& r, double mu) {
   std::array<double, 6> g{};
   const double I = r.I_of_mu(mu);
   g[4] = 1.0;
   g[5] = -I;
-  if (mu <= r.mu_c) return g;
+  if (mu < r.mu_c) return g;
   if (r.form == RheologyForm::linear) {
     g[0] = r.a_phi / r.b;      // −a_φ ∂I/∂μ_c, ∂I/∂μ_c = −1/b
     g[1] = r.a_phi * I / r.b;  // ∂I/∂b = −I/b

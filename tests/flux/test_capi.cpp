@@ -6,6 +6,7 @@
 #include <cmath>
 #include <filesystem>
 #include <numbers>
+#include <optional>
 #include <random>
 #include <string>
 #include <thread>
@@ -338,4 +339,106 @@ TEST(CApi, DefaultLawIsTheEmbeddedCalibration) {
   ASSERT_EQ(segflux_laws_provisional(h, &prov), SEGFLUX_OK);
   EXPECT_EQ(prov, d.provisional ? 1 : 0);
   segflux_laws_free(h);
+}
+
+// segflux_evaluate_batch_err: the values of segflux_evaluate_batch bit for bit, the errors
+// of flux::evaluate_local_errors (the one formula) at every point, NULL outputs allowed.
+TEST(CApi, BatchErrMatchesBatchAndEvaluateLocalErrors) {
+  Handle L;
+  const Points pts(500);
+  const std::size_t n = pts.mu.size();
+  std::vector<double> Fs(n), w(n), D(n), I(n), Fn(n), Fs2(n), w2(n), D2(n), Fe(n), we(n), we2(n);
+  size_t bad = 99;
+  ASSERT_EQ(segflux_evaluate_batch(L.h, &kGrain, n, pts.mu.data(), pts.P.data(), pts.dPdz.data(), pts.dtau.data(),
+                                   pts.gd.data(), pts.gz.data(), SEGFLUX_POLICY_ERROR, Fs.data(), w.data(), D.data(),
+                                   I.data(), Fn.data(), &bad),
+            SEGFLUX_OK);
+  ASSERT_EQ(segflux_evaluate_batch_err(L.h, &kGrain, n, pts.mu.data(), pts.P.data(), pts.dPdz.data(),
+                                       pts.dtau.data(), pts.gd.data(), pts.gz.data(), SEGFLUX_POLICY_ERROR, Fs2.data(),
+                                       w2.data(), D2.data(), nullptr, nullptr, Fe.data(), we.data(), &bad),
+            SEGFLUX_OK)
+      << segflux_last_error();
+  const segflux::laws::LawSet& P = segflux::laws::paper_law_set();
+  const segflux::flux::Grain g{kGrain.d, kGrain.dc, kGrain.rho};
+  int known = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    EXPECT_TRUE(same(Fs2[i], Fs[i])) << i;
+    EXPECT_TRUE(same(w2[i], w[i])) << i;
+    EXPECT_TRUE(same(D2[i], D[i])) << i;
+    const segflux::flux::LocalState s{pts.mu[i], pts.P[i], pts.dPdz[i], pts.dtau[i], pts.gd[i], pts.gz[i]};
+    const segflux::flux::LocalFluxErrors e =
+        segflux::flux::evaluate_local_errors(P, g, s, segflux::flux::evaluate_local(P, g, s));
+    EXPECT_TRUE(same(Fe[i], e.F_seg)) << i;
+    EXPECT_TRUE(same(we[i], e.w)) << i;
+    known += std::isfinite(Fe[i]) && Fe[i] > 0.0;
+  }
+  EXPECT_GT(known, 300);  // the paper law has errors wherever the grain flows with a gradient
+  // only w_err, no value output at all
+  ASSERT_EQ(segflux_evaluate_batch_err(L.h, &kGrain, n, pts.mu.data(), pts.P.data(), pts.dPdz.data(),
+                                       pts.dtau.data(), pts.gd.data(), pts.gz.data(), SEGFLUX_POLICY_ERROR, nullptr,
+                                       nullptr, nullptr, nullptr, nullptr, nullptr, we2.data(), nullptr),
+            SEGFLUX_OK);
+  for (std::size_t i = 0; i < n; ++i) EXPECT_TRUE(same(we2[i], we[i])) << i;
+}
+
+// One point by hand: μ = 0.4, P = 2000 Pa, ∂P/∂z = −9000 Pa/m, ∂|τ|/∂z = 3000 Pa/m, γ̇ = 40/s,
+// g_z = 0, d = 1.5 mm, d_c = 6 mm (R = 4), builtin:paper. A = π d_c²/4 = 2.8274334e-5 m².
+// σ_F = 0.1 √(2.4² + (0.73 e)² (1 + (0.12/0.051)²)), e = exp(−0.12/0.051) = 0.0950891:
+//   (0.73 e)² = 4.81844e-3, ×(1 + 5.536332) = 0.0314949; σ_F = 0.1 √5.7914949 = 0.240655.
+// σ_G = 0.2 √(2² + (5.5 e')² (1 + (0.12/0.076)²)), e' = exp(−0.12/0.076) = 0.206192:
+//   (5.5 e')² = 1.286083, ×(1 + 2.493075) = 4.492384; σ_G = 0.2 √8.492384 = 0.582834.
+// σ_p = A·9000·σ_F = 0.0612393 N, σ_s = A·3000·σ_G = 0.0494377 N, σ_Fseg = 0.0787041 N.
+// F_seg = −A(F ∂P/∂z + G ∂|τ|/∂z) = A(2.469415·9000 + 3.134056·3000) = 0.894230 N;
+// w = F_seg γ̇/(3π μ P) = 0.894230·40/(3π·800) = 4.74404e-3 m/s;
+// σ_w = √((40/(3π·800))² σ_Fseg² + (w ln 2)²) = √((4.17538e-4)² + (3.28831e-3)²) = 3.31472e-3 m/s.
+TEST(CApi, BatchErrByHand) {
+  Handle L;
+  const double mu = 0.4, P = 2000, dp = -9000, dt = 3000, gd = 40;
+  double Fs, w, Fe, we;
+  ASSERT_EQ(segflux_evaluate_batch_err(L.h, &kGrain, 1, &mu, &P, &dp, &dt, &gd, nullptr, SEGFLUX_POLICY_ERROR, &Fs, &w,
+                                       nullptr, nullptr, nullptr, &Fe, &we, nullptr),
+            SEGFLUX_OK)
+      << segflux_last_error();
+  // tolerances: the hand values above carry 6 significant digits
+  EXPECT_NEAR(Fs, 0.894230, 1e-6);
+  EXPECT_NEAR(w, 4.74404e-3, 1e-8);
+  EXPECT_NEAR(Fe, 0.0787041, 1e-6);
+  EXPECT_NEAR(we, 3.31472e-3, 1e-8);
+}
+
+TEST(CApi, BatchErrReportsFirstBadPointAndUnknownErrors) {
+  Handle L;
+  Points pts(50);
+  pts.mu[17] = 0.1;
+  pts.gd[17] = 10.0;
+  std::vector<double> Fe(50), we(50);
+  size_t bad = 0;
+  EXPECT_EQ(segflux_evaluate_batch_err(L.h, &kGrain, 50, pts.mu.data(), pts.P.data(), pts.dPdz.data(),
+                                       pts.dtau.data(), pts.gd.data(), pts.gz.data(), SEGFLUX_POLICY_ERROR, nullptr,
+                                       nullptr, nullptr, nullptr, nullptr, Fe.data(), we.data(), &bad),
+            SEGFLUX_ERR_OUT_OF_RANGE);
+  EXPECT_EQ(bad, 17u);
+  EXPECT_NE(std::string(segflux_last_error()).find("segflux_evaluate_batch_err: point 17"), std::string::npos)
+      << segflux_last_error();
+  // a law without errors (a law file with NaN node errors and no fits): NaN, not 0
+  segflux::laws::LawSet n = segflux::laws::paper_law_set();
+  n.fits.clear();
+  for (std::optional<segflux::laws::Table>* t : {&n.F, &n.G, &n.drag}) {
+    const segflux::laws::Table& a = **t;
+    *t = segflux::laws::Table(a.name(), a.x_name(), a.x(), a.ratios(), a.values(),
+                              std::vector<double>(a.values().size(), std::nan("")), a.counts(),
+                              a.ratio_interpolation(), a.ratio_independent());
+  }
+  const fs::path p = fs::path(SEGFLUX_BINARY_DIR) / "tests" / "flux" / "no_errors.h5";
+  fs::create_directories(p.parent_path());
+  segflux::laws::write_law_file(p.string(), n);
+  Handle N(p.string());
+  ASSERT_EQ(N.st, SEGFLUX_OK) << segflux_last_error();
+  const double mu = 0.4, P = 2000, dp = -9000, gd = 40;
+  double Fe1 = 0, we1 = 0;
+  ASSERT_EQ(segflux_evaluate_batch_err(N.h, &kGrain, 1, &mu, &P, &dp, nullptr, &gd, nullptr, SEGFLUX_POLICY_ERROR,
+                                       nullptr, nullptr, nullptr, nullptr, nullptr, &Fe1, &we1, nullptr),
+            SEGFLUX_OK);
+  EXPECT_TRUE(std::isnan(Fe1));
+  EXPECT_TRUE(std::isnan(we1));
 }

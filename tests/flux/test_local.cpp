@@ -144,3 +144,87 @@ TEST(EvaluateLocal, InvalidInputNamesField) {
   s.gammadot = std::nan("");
   EXPECT_THROW(flux::evaluate_local(laws::paper_law_set(), flux::Grain{}, s), std::invalid_argument);
 }
+
+// ---- standard errors (evaluate_local_errors, segregation_errors) -------------
+// builtin:paper's estimates (laws/src/law_set.cpp): at R = 4, σ_pk = r |p_k| on the gfp_exp
+// parameters (r = 0.1 for F, 0.2 for G), σ² = r² [p0² + (p1 e)² + (p1 e u/p2)²],
+// e = exp(−u/p2), u = μ − 0.28; σ_Cd = C_d ln 2. The formulas of local.hpp written out.
+namespace {
+double sigma_exp(double r, double p0, double p1, double p2, double mu) {
+  const double u = mu - 0.28, e = std::exp(-u / p2);
+  return r * std::sqrt(p0 * p0 + (p1 * e) * (p1 * e) + (p1 * e * u / p2) * (p1 * e * u / p2));
+}
+}  // namespace
+
+TEST(EvaluateLocalErrors, HandComputedReferenceState) {
+  const flux::Grain g;
+  const flux::LocalState s = reference_state();
+  const laws::LawSet& L = laws::paper_law_set();
+  const flux::LocalFlux v = flux::evaluate_local(L, g, s);
+  const flux::LocalFluxErrors e = flux::evaluate_local_errors(L, g, s, v);
+  const double area = pi * 6e-3 * 6e-3 / 4.0;
+  // σ_F(0.39) = 0.24084, σ_G(0.39) = 0.60592 (by hand from the line above)
+  const double sF = sigma_exp(0.1, 2.4, 0.73, 0.051, 0.39), sG = sigma_exp(0.2, -2.0, -5.5, 0.076, 0.39);
+  EXPECT_NEAR(sF, 0.24084, 1e-5);
+  EXPECT_NEAR(sG, 0.60592, 1e-5);
+  const double sp = area * 2500.0 * 0.8 * 9.81 * sF, ss = area * 3000.0 * sG;
+  // tolerances: the same arithmetic in another order, round-off only
+  EXPECT_NEAR(e.seg.F.sigma, sF, 1e-12);
+  EXPECT_NEAR(e.seg.G.sigma, sG, 1e-12);
+  EXPECT_NEAR(e.seg.F_pressure, sp, 1e-12 * sp);
+  EXPECT_NEAR(e.seg.F_shear, ss, 1e-12 * ss);
+  const double sFseg = std::sqrt(sp * sp + ss * ss);
+  EXPECT_NEAR(e.F_seg, sFseg, 1e-12 * sFseg);
+  // σ_w² = (γ̇/(C_d μ P))² σ_Fseg² + (w σ_Cd/C_d)², C_d = 3π, σ_Cd/C_d = ln 2
+  const double k = 50.0 / (3.0 * pi * 0.39 * 1000.0);
+  const double sw = std::sqrt(k * k * sFseg * sFseg + v.w * v.w * std::log(2.0) * std::log(2.0));
+  EXPECT_NEAR(e.C_d, 3.0 * pi * std::log(2.0), 1e-12);
+  EXPECT_NEAR(e.w, sw, 1e-12 * sw);
+}
+
+TEST(EvaluateLocalErrors, ExactZeroAndUnknown) {
+  const flux::Grain g;
+  const laws::LawSet& L = laws::paper_law_set();
+  // no gradient: F_seg = 0 exactly, only C_d's error remains on w
+  flux::LocalState s = reference_state();
+  s.dPdz = s.dabstau_dz = 0.0;
+  flux::LocalFlux v = flux::evaluate_local(L, g, s);
+  flux::LocalFluxErrors e = flux::evaluate_local_errors(L, g, s, v);
+  EXPECT_EQ(e.F_seg, 0.0);
+  EXPECT_NEAR(e.w, std::abs(v.w) * std::log(2.0), 1e-12 * std::abs(v.w));
+  // plug: w = 0 exactly, F_seg (NaN) has no error
+  s = reference_state();
+  s.gammadot = 0.0;
+  v = flux::evaluate_local(L, g, s);
+  e = flux::evaluate_local_errors(L, g, s, v);
+  EXPECT_EQ(e.w, 0.0);
+  EXPECT_TRUE(std::isnan(e.F_seg));
+  // R = 1 with exact_unit_ratio: G exact, σ_F from the rheology (by hand at μ = 0.39:
+  // 0.017952, tests/laws/test_law_set.cpp)
+  flux::Grain g1;
+  g1.dc = g1.d;
+  s = reference_state();
+  v = flux::evaluate_local(L, g1, s);
+  e = flux::evaluate_local_errors(L, g1, s, v);
+  EXPECT_EQ(e.seg.G.origin, laws::ErrorOrigin::exact);
+  EXPECT_EQ(e.seg.F_shear, 0.0);
+  const double area1 = pi * 1.5e-3 * 1.5e-3 / 4.0;
+  EXPECT_NEAR(e.F_seg, area1 * 2500.0 * 0.8 * 9.81 * 0.017952, 3e-5 * e.F_seg);  // 0.017952 ± 5e-7: 5 digits
+  // a law whose nodes carry no error and no fit: "error unknown" (NaN), not 0
+  laws::LawSet n = L;
+  n.fits.clear();
+  const laws::Table& F = *n.F;
+  n.F = laws::Table("F", "mu", F.x(), F.ratios(), F.values(), std::vector<double>(F.values().size(), std::nan("")),
+                    F.counts(), F.ratio_interpolation());
+  s = reference_state();
+  v = flux::evaluate_local(n, g, s);
+  e = flux::evaluate_local_errors(n, g, s, v);
+  EXPECT_EQ(e.seg.F.origin, laws::ErrorOrigin::table);
+  EXPECT_TRUE(std::isnan(e.seg.F.sigma));
+  EXPECT_TRUE(std::isnan(e.F_seg));
+  EXPECT_TRUE(std::isnan(e.w));
+  EXPECT_FALSE(std::isnan(e.seg.F_shear));  // G's own error is still known (its table nodes)
+  // out of range: the same error as the value
+  s.mu = 0.25;
+  EXPECT_THROW(flux::evaluate_local_errors(L, g, s, v), laws::OutOfRangeError);
+}

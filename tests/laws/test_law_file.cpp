@@ -331,6 +331,31 @@ TEST(LawFile, Version2RoundTripsExactFlagCovarianceAndFitsInOrder) {
 
 // A format 1 file (no exact_unit_ratio, covariance or fits) reads with
 // exact_unit_ratio = false: its R = 1 rows keep their meaning.
+// builtin:paper with its quoted fits (points = 0) and estimated errors: written and read
+// back, every error path gives the same numbers.
+TEST(LawFile, PaperLawRoundTripsWithItsFitsAndErrors) {
+  const std::string p = temp_path("roundtrip_paper_errors");
+  const LawSet& a = paper_law_set();
+  write_law_file(p, a);
+  const LawSet b = read_law_file(p);
+  ASSERT_EQ(b.fits.size(), 2u);
+  for (std::size_t i = 0; i < a.fits.size(); ++i) expect_same_fit(a.fits[i], b.fits[i]);
+  EXPECT_EQ(b.fits[0].points, 0);
+  EXPECT_TRUE(b.exact_unit_ratio);
+  EXPECT_EQ(b.rheology.mu_c_err, a.rheology.mu_c_err);
+  EXPECT_EQ(b.rheology.b_err, a.rheology.b_err);
+  EXPECT_EQ(b.rheology.phi_c_err, a.rheology.phi_c_err);
+  EXPECT_EQ(b.rheology.a_phi_err, a.rheology.a_phi_err);
+  for (const char* name : {"F", "G", "drag", "diffusivity"}) expect_same(a.require(name), b.require(name));
+  for (double mu : {0.28, 0.33, 0.39, 0.55})
+    for (double R : {1.0, 4.0}) {
+      const LawError fa = a.F_error_at(mu, R), fb = b.F_error_at(mu, R);
+      EXPECT_EQ(fb.sigma, fa.sigma) << mu << " " << R;
+      EXPECT_EQ(fb.origin, fa.origin) << mu << " " << R;
+      EXPECT_EQ(b.G_error_at(mu, R).sigma, a.G_error_at(mu, R).sigma) << mu << " " << R;
+    }
+}
+
 TEST(LawFile, Version1ReadsAsNotExact) {
   const std::string p = temp_path("v1");
   LawSet a = paper_law_set();

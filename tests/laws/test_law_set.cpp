@@ -58,13 +58,79 @@ TEST(PaperLawSet, R2IsNotInventedAndRangeIsEnforced) {
   EXPECT_DOUBLE_EQ(s.F->x_max(), 0.55);
 }
 
-TEST(PaperLawSet, SampledNodesHaveNoStatistics) {
+// The estimated errors of builtin:paper (law_set.cpp says how they were chosen), against
+// the delta method written out here from the stated numbers:
+//   F = p0 + p1 e, e = exp(−u/p2), u = μ − 0.28, σ_pk = r |p_k| (r = 0.1 for F, 0.2 for G):
+//   σ² = r² [p0² + (p1 e)² + (p1 e u/p2)²];
+//   F(μ, 1) = 1/φ, φ = φ_c − a_φ (μ − μ_c)/b, σ_φ² = (a_φ/b σ_μc)² + (a_φ I/b σ_b)² + σ_φc² + (I σ_aφ)²,
+//   σ_F = σ_φ/φ²; G(μ, 1) = 0 exactly; C_d and a: σ = value·ln 2.
+namespace {
+double sigma_exp(double r, double p0, double p1, double p2, double mu) {
+  const double u = mu - 0.28, e = std::exp(-u / p2);
+  return r * std::sqrt(p0 * p0 + (p1 * e) * (p1 * e) + (p1 * e * u / p2) * (p1 * e * u / p2));
+}
+}  // namespace
+
+TEST(PaperLawSet, ErrorsAreTheStatedEstimates) {
   const LawSet& s = paper_law_set();
-  for (const char* name : {"F", "G", "drag", "diffusivity"}) {
-    const Table& t = s.require(name);
-    for (double e : t.stderrs()) ASSERT_TRUE(std::isnan(e)) << name;
-    for (int c : t.counts()) ASSERT_EQ(c, 0) << name;
+  ASSERT_EQ(s.fits.size(), 2u);
+  for (const SmoothFit& f : s.fits) {
+    EXPECT_TRUE(f.chosen) << f.table;
+    EXPECT_EQ(f.points, 0) << f.table;  // quoted, not fitted
+    EXPECT_EQ(f.ratio, 4.0);
+    EXPECT_EQ(f.form, SmoothForm::gfp_exp);
   }
+  for (double mu : {0.28, 0.31, 0.39, 0.4, 0.5, 0.55}) {
+    // the fits reproduce the tables' values (sampled from the same formulas, PCHIP ≤ 1e-6)
+    EXPECT_NEAR(s.chosen_fit("F", 4.0)->eval(mu), F4(mu), 1e-12);
+    EXPECT_NEAR(s.chosen_fit("G", 4.0)->eval(mu), G4(mu), 1e-12);
+    const double sF = sigma_exp(0.1, 2.4, 0.73, 0.051, mu), sG = sigma_exp(0.2, -2.0, -5.5, 0.076, mu);
+    const LawError eF = s.F_error_at(mu, 4.0), eG = s.G_error_at(mu, 4.0);
+    EXPECT_EQ(eF.origin, ErrorOrigin::fit);
+    EXPECT_EQ(eG.origin, ErrorOrigin::fit);
+    EXPECT_NEAR(eF.sigma, sF, 1e-12) << mu;  // same formula, round-off only
+    EXPECT_NEAR(eG.sigma, sG, 1e-12) << mu;
+    // relative errors within the ranges law_set.cpp states (8.0–10.0 %, 15.4–19.3 %)
+    EXPECT_GE(sF / F4(mu), 0.0800);
+    EXPECT_LE(sF / F4(mu), 0.1000);
+    EXPECT_GE(sG / std::abs(G4(mu)), 0.154);
+    EXPECT_LE(sG / std::abs(G4(mu)), 0.1931);
+    // the R = 4 nodes carry the fit's error: Table::stderr_at interpolates it linearly
+    // between nodes 1e-3 apart, |σ''| h²/8 ≤ 1e-5 relative here
+    EXPECT_NEAR(s.require("F").stderr_at(mu, 4.0), sF, 1e-5 * sF) << mu;
+    EXPECT_NEAR(s.require("G").stderr_at(mu, 4.0), sG, 1e-5 * sG) << mu;
+    // R = 1: G exact, F from the rheology
+    const LawError g1 = s.G_error_at(mu, 1.0);
+    EXPECT_EQ(g1.origin, ErrorOrigin::exact);
+    EXPECT_EQ(g1.sigma, 0.0);
+    const double I = (mu - 0.28) / 1.1, phi = 0.82 - 0.31 * I;
+    const double sphi = std::sqrt(std::pow(0.31 / 1.1 * 0.01, 2) + std::pow(0.31 * I / 1.1 * 0.1, 2) +
+                                  0.01 * 0.01 + std::pow(I * 0.03, 2));
+    const LawError f1 = s.F_error_at(mu, 1.0);
+    EXPECT_EQ(f1.origin, ErrorOrigin::rheology);
+    EXPECT_NEAR(f1.sigma, sphi / (phi * phi), 1e-12) << mu;
+    EXPECT_TRUE(std::isnan(s.require("F").stderr_at(mu, 1.0)));  // no node error at R = 1
+    EXPECT_EQ(s.require("G").stderr_at(mu, 1.0), 0.0);
+  }
+  // μ = 0.39, by hand: I = 0.1, φ = 0.789, σ_φ² = 2·(0.0028182)² + 1e-4 + 9e-6 = 1.24884e-4,
+  // σ_F = 0.0111752/0.622521 = 0.017952
+  EXPECT_NEAR(s.F_error_at(0.39, 1.0).sigma, 0.017952, 1e-6);
+  // out of range and clamp as for the values
+  EXPECT_THROW((void)s.F_error_at(0.27, 4.0), OutOfRangeError);
+  EXPECT_THROW((void)s.F_error_at(0.39, 2.0), OutOfRangeError);
+  EXPECT_EQ(s.F_error_at(0.6, 4.0, OutOfRange::clamp).sigma, s.F_error_at(0.55, 4.0).sigma);
+  EXPECT_EQ(s.F_error_at(0.2, 1.0, OutOfRange::clamp).sigma, s.F_error_at(0.28, 1.0).sigma);
+  // rheology and placeholders
+  EXPECT_EQ(s.rheology.mu_c_err, 0.01);
+  EXPECT_EQ(s.rheology.b_err, 0.1);
+  EXPECT_EQ(s.rheology.phi_c_err, 0.01);
+  EXPECT_EQ(s.rheology.a_phi_err, 0.03);
+  EXPECT_NEAR(s.require("drag").stderr_at(0.1, 4.0), 3.0 * std::numbers::pi * std::log(2.0), 1e-12);
+  EXPECT_NEAR(s.require("diffusivity").stderr_at(0.1, 4.0), 0.04 * std::log(2.0), 1e-15);
+  for (const char* name : {"F", "G", "drag", "diffusivity"})
+    for (int c : s.require(name).counts()) ASSERT_EQ(c, 0) << name;  // no DEM run behind any node
+  // said where a user sees the law
+  EXPECT_NE(s.provisional_parts.find("ERRORS ARE ESTIMATES"), std::string::npos);
 }
 
 TEST(PaperLawSet, ProvisionalDragAndDiffusivity) {

@@ -134,6 +134,7 @@ TEST(SmoothFit, ValidateNamesWhereFieldAndValue) {
       {[](SmoothFit& f) { f.chi2 = -1; }, "chi2 = -1: must be >= 0"},
       {[](SmoothFit& f) { f.dof = 3; }, "dof = 3: must be points - parameters = 10 - 3 = 7"},
       {[](SmoothFit& f) { f.points = 2; }, "points = 2: fewer than the form's 3 parameters"},
+      {[](SmoothFit& f) { f.points = 0; }, "dof = 7: must be 0 for a quoted fit (points = 0)"},
       {[](SmoothFit& f) { f.birge = 0.9; }, "birge = 0.9: the Birge factor"},
       {[](SmoothFit& f) { f.loo = NAN; }, "loo = nan: must be finite"},
   };
@@ -149,4 +150,9 @@ TEST(SmoothFit, ValidateNamesWhereFieldAndValue) {
   r.covariance[1] = 1e-20;
   r.covariance[3] = 1e-20 * (1 + 1e-12);
   EXPECT_NO_THROW(r.validate("fit"));
+  // a fit quoted from a publication (builtin:paper): points = 0, dof = 0
+  SmoothFit q = good;
+  q.points = 0;
+  q.dof = 0;
+  EXPECT_NO_THROW(q.validate("fit"));
 }
