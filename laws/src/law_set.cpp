@@ -54,6 +54,8 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <iterator>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 
@@ -262,11 +264,15 @@ std::array<double, 6> phi_gradient(const Rheology& r, double mu) {
   return g;
 }
 
-// Standard error of 1/φ(μ) by the delta method: ∂F/∂θ = −(∂φ/∂θ)/φ².
+// Standard error of 1/φ(μ) by the delta method: ∂F/∂θ = −(∂φ/∂θ)/φ². A rheology without
+// covariance whose parameters all have error 0 ("unknown", rheology.hpp) gives NaN;
+// with some errors given, a 0 counts as exact.
 double inverse_phi_stderr(const Rheology& r, double mu) {
   const std::array<double, 6> g = phi_gradient(r, mu);
   const double phi = r.phi_of_mu(mu);
   const double err[6] = {r.mu_c_err, r.b_err, r.mu_2_err, r.I_0_err, r.phi_c_err, r.a_phi_err};
+  if (r.covariance.size() != 36 && std::all_of(std::begin(err), std::end(err), [](double e) { return e == 0.0; }))
+    return std::numeric_limits<double>::quiet_NaN();
   double v = 0.0;
   for (int i = 0; i < 6; ++i)
     for (int j = 0; j < 6; ++j) {

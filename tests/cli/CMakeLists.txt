@@ -67,6 +67,10 @@ add_test(NAME cli.make_law_file_G4_exact COMMAND make_law_file ${G4_EXACT} G@4 e
 add_test(NAME cli.make_law_file_G4_not_exact COMMAND make_law_file ${G4_NOT_EXACT} G@4 exact=0)
 set_tests_properties(cli.make_law_file_G4_exact cli.make_law_file_G4_not_exact PROPERTIES
   LABELS unit FIXTURES_SETUP laws_G4)
+# The paper law with no error anywhere (no fits, NaN node errors, rheology errors 0).
+set(NO_ERR ${CMAKE_CURRENT_BINARY_DIR}/laws_no_errors.h5)
+add_test(NAME cli.make_law_file_no_errors COMMAND make_law_file ${NO_ERR} noerrors)
+set_tests_properties(cli.make_law_file_no_errors PROPERTIES LABELS unit FIXTURES_SETUP laws_no_err)
 
 # --- predict: the built-in default scene and the outputs ---------------------
 segflux_cli_case(cli.predict_default unit RC 0 ARGS predict
@@ -145,11 +149,33 @@ segflux_cli_case(cli.force_unit_ratio_not_exact unit RC nonzero
   FIXTURE laws_G4)
 segflux_cli_case(cli.force_unit_ratio_exact unit RC 0
   ARGS force|--mu|0.39|--ratio|1|--dc|0.006|--dpdz|-15000|--dtaudz|-3000|--clamp|--laws|${G4_EXACT}
-  REGEX "F\\(mu, R\\) = 1\\.2674271[0-9]* \\(exact at R = 1.*G\\(mu, R\\) = 0 \\(exact at R = 1\\).*shear term .* = 0 N"
+  REGEX "F\\(mu, R\\) = 1\\.2674271[0-9]* \\(exact at R = 1.*G\\(mu, R\\) = 0 \\(exact at R = 1\\).*shear term .* = 0 ± 0 N"
   FIXTURE laws_G4)
+# Its error (builtin:paper's estimates, laws/src/law_set.cpp): σ_F = σ_φ/φ², φ = 0.789, I = 0.1,
+# σ_φ² = (0.31/1.1·0.01)² + (0.31·0.1/1.1·0.1)² + 0.01² + (0.1·0.03)² = 1.24884e-4, σ_φ = 0.0111752,
+# σ_F = 0.0111752/0.622521 = 0.017952; pressure term σ = (π 0.006²/4)·15000·0.017952 = 0.0076137 N;
+# G = 0 exactly, so σ_Fseg is the pressure term's (by hand).
 segflux_cli_case(cli.force_unit_ratio_paper unit RC 0
   ARGS force|--mu|0.39|--ratio|1|--dc|0.006|--dpdz|-15000|--dtaudz|-3000|--laws|builtin:paper
-  REGEX "F\\(mu, R\\) = 1\\.2674271[0-9]* \\(exact at R = 1.*G\\(mu, R\\) = 0 \\(exact at R = 1\\)")
+  REGEX "F\\(mu, R\\) = 1\\.2674271[0-9]* \\(exact at R = 1: 1/phi\\(mu\\)\\) ± 0\\.01795 \\(error: the rheology's.*G\\(mu, R\\) = 0 \\(exact at R = 1\\) ± 0 \\(exact\\).*F_seg = 0\\.53753[0-9]* ± 0\\.00761[34] N per m of depth \\(2D\\).*error of F_seg: the pressure term's")
+# Errors at R = 4 with builtin:paper, μ = 0.39 (by hand): u = 0.11, e = exp(−0.11/0.051) = 0.115687,
+# σ_F = 0.1 √(2.4² + (0.73 e)² (1 + (0.11/0.051)²)) = 0.1 √(5.76 + 7.13212e-3·5.652057) = 0.240838;
+# e' = exp(−0.11/0.076) = 0.235188, σ_G = 0.2 √(2² + (5.5 e')² (1 + (0.11/0.076)²)) =
+# 0.2 √(4 + 1.673236·3.094875) = 0.605919. A = π 0.006²/4 = 2.8274334e-5 m²:
+# σ_p = A·15000·0.240838 = 0.102143 N, σ_s = A·3000·0.605919 = 0.0513959 N,
+# σ_Fseg = √(σ_p² + σ_s²) = 0.114345 N (the two fits are independent).
+segflux_cli_case(cli.force_errors_paper unit RC 0
+  ARGS force|--mu|0.39|--ratio|4|--dc|0.006|--dpdz|-15000|--dtaudz|-3000|--laws|builtin:paper
+  REGEX "ERRORS ARE ESTIMATES.*F\\(mu, R\\) = 2\\.48445[0-9]* ± 0\\.2408 \\(error: smooth fit F at R = 4 \\(gfp_exp\\).*a quoted fit.*G\\(mu, R\\) = -3\\.29353[0-9]* ± 0\\.6059 .*pressure term .* = 1\\.05369[0-9]* ± 0\\.1021 N per m of depth \\(2D\\).*shear term .* = -0\\.27936[0-9]* ± 0\\.0514 N per m.*F_seg = 0\\.77432[0-9]* ± 0\\.1143 N per m of depth \\(2D\\).*independent")
+# A law with no error at all: "error unknown", never 0; an unused or exact term is still 0.
+segflux_cli_case(cli.force_error_unknown unit RC 0
+  ARGS force|--mu|0.39|--ratio|4|--dc|0.006|--dpdz|-15000|--dtaudz|0|--laws|${NO_ERR}
+  REGEX "F\\(mu, R\\) = 2\\.48445[0-9]* ± error unknown \\(error: table F node errors\\).*shear term .* = 0 ± 0 N.*F_seg = 1\\.0536[0-9]* ± error unknown N per m of depth"
+  FIXTURE laws_no_err)
+segflux_cli_case(cli.force_error_unknown_unit_ratio unit RC 0
+  ARGS force|--mu|0.39|--ratio|1|--dc|0.006|--dpdz|-15000|--dtaudz|-3000|--laws|${NO_ERR}
+  REGEX "F\\(mu, R\\) = 1\\.2674271[0-9]* \\(exact at R = 1: 1/phi\\(mu\\)\\) ± error unknown.*G\\(mu, R\\) = 0 \\(exact at R = 1\\) ± 0 \\(exact\\).*F_seg = 0\\.53753[0-9]* ± error unknown"
+  FIXTURE laws_no_err)
 segflux_cli_case(cli.force_nan unit RC nonzero
   ARGS force|--mu|nan|--ratio|4|--dc|0.006|--dpdz|-15000|--dtaudz|0
   REGEX "--mu nan: must be finite")

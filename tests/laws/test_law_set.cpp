@@ -259,3 +259,16 @@ TEST(LawSet, UnitRatioWithoutARowOnlyWhenExact) {
   s.G.reset();
   EXPECT_THROW((void)s.G_at(0.4, 1.0), std::runtime_error);  // "has no G table"
 }
+
+// A rheology with no error at all (every *_err 0, "unknown", and no covariance) gives an
+// unknown error of F(μ, 1) = 1/φ(μ), not 0; a full covariance is used as given.
+TEST(LawSet, ExactPathErrorUnknownWithoutRheologyErrors) {
+  LawSet s = paper_law_set();
+  s.rheology.mu_c_err = s.rheology.b_err = s.rheology.phi_c_err = s.rheology.a_phi_err = 0.0;
+  EXPECT_TRUE(std::isnan(s.F_error_at(0.39, 1.0).sigma));
+  EXPECT_EQ(s.G_error_at(0.39, 1.0).sigma, 0.0);  // still exact
+  // only φ_c uncertain, as a covariance: σ_F = σ_φc/φ² (∂φ/∂φ_c = 1), φ(0.39) = 0.789
+  s.rheology.covariance.assign(36, 0.0);
+  s.rheology.covariance[4 * 6 + 4] = 0.02 * 0.02;
+  EXPECT_NEAR(s.F_error_at(0.39, 1.0).sigma, 0.02 / (0.789 * 0.789), 1e-12);
+}

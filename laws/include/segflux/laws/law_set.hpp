@@ -42,7 +42,8 @@ struct Provenance {
 enum class ErrorOrigin {
   exact,     ///< an exact value, error 0: G(μ, 1) = 0 under exact_unit_ratio
   rheology,  ///< F(μ, 1) = 1/φ(μ) under exact_unit_ratio: the rheology's parameter
-             ///< covariance (Rheology::covariance, else its *_err as independent), delta method
+             ///< covariance (Rheology::covariance, else its *_err as independent), delta
+             ///< method; NaN when the rheology has no error at all (every *_err 0, no covariance)
   fit,       ///< the row's chosen SmoothFit, inside its μ range: SmoothFit::stderr_at
   table,     ///< Table::stderr_at (NaN where the nodes have no error)
 };
