@@ -5,8 +5,9 @@
 //          eq. (3.3) with PCHIP lookups of F(μ, 4) and G(μ, 4), the drag C_d(I)
 //          and a(I), and the outputs F_seg, w, D;
 //   naive  the same N points through segflux_evaluate, one call per point;
-// and reports evaluations/s for both, their ratio, and whether the two paths
-// agree bit for bit. Fixed workload: N = 4096 random dense-flow states at R = 4
+//   err    segflux_evaluate_batch_err with both error outputs (F_seg_err, w_err);
+// and reports evaluations/s for each, the ratios batch/naive and batch/err, and
+// whether the paths agree bit for bit. Fixed workload: N = 4096 random dense-flow states at R = 4
 // (μ ∈ [0.29, 0.44], inside the default law's measured ranges, P ∈ [500, 9500] Pa, both gradients non-zero, γ̇ from the
 // provisional rheology), repeated for at least --seconds (default 1) of wall
 // time; rates are per CPU-second of the benchmark thread (the machine may be shared).
@@ -108,7 +109,24 @@ int main(int argc, char** argv) {
   const double cn = thread_cpu_seconds() - c0;
   const double naive_rate = static_cast<double>(reps1 * n) / cn;
 
+  // err: the batch plus the standard errors of F_seg and w
+  std::vector<double> Fs2(n), w2(n), D2(n), Fe(n), we(n);
+  std::size_t reps2 = 0;
+  t0 = Clock::now();
+  c0 = thread_cpu_seconds();
+  double te = 0.0;
+  do {
+    if (segflux_evaluate_batch_err(laws, &grain, n, mu.data(), P.data(), dPdz.data(), dtau.data(), gd.data(),
+                                   gz.data(), SEGFLUX_POLICY_ERROR, Fs2.data(), w2.data(), D2.data(), nullptr,
+                                   nullptr, Fe.data(), we.data(), nullptr) != SEGFLUX_OK)
+      die("batch_err");
+    ++reps2;
+  } while ((te = seconds_since(t0)) < min_seconds / 2);
+  const double ce = thread_cpu_seconds() - c0;
+  const double err_rate = static_cast<double>(reps2 * n) / ce;
+
   bool agree = true;
+  for (std::size_t i = 0; i < n; ++i) agree &= Fs2[i] == Fs[i] && w2[i] == w[i] && D2[i] == D[i];
   for (std::size_t i = 0; i < n; ++i) agree &= Fs[i] == Fs1[i] && w[i] == w1[i] && D[i] == D1[i];
   double checksum = 0.0;
   for (std::size_t i = 0; i < n; ++i) checksum += w[i];
@@ -118,9 +136,13 @@ int main(int argc, char** argv) {
               batch_rate, reps, cb, tb);
   std::printf("naive  (segflux_evaluate loop) : %.3e evaluations/s/core (%zu sweeps, %.2f s CPU, %.2f s wall)\n",
               naive_rate, reps1, cn, tn);
+  std::printf("err    (segflux_evaluate_batch_err): %.3e evaluations/s/core (%zu sweeps, %.2f s CPU, %.2f s wall)\n",
+              err_rate, reps2, ce, te);
+  std::printf("ratio batch/err = %.1f (the errors cost one evaluate_local + evaluate_local_errors per point)\n",
+              batch_rate / err_rate);
   std::printf("ratio batch/naive = %.1f; target 5e7/s/core: %s\n", batch_rate / naive_rate,
               batch_rate >= 5e7 ? "met" : "NOT met");
-  std::printf("agree = %s (batch and one-point results bitwise equal); checksum sum(w) = %.6e\n",
+  std::printf("agree = %s (batch, one-point and batch_err values bitwise equal); checksum sum(w) = %.6e\n",
               agree ? "yes" : "NO", checksum);
   segflux_laws_free(laws);
   return agree ? 0 : 1;

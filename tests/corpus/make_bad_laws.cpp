@@ -437,6 +437,13 @@ int main(int argc, char** argv) {
                    set_int_attr(g, "points", 2);
                    set_int_attr(g, "dof", -1);
                  }});
+    // points = 0: a fit quoted from a publication (builtin:paper's); its dof must be 0
+    m.push_back({"fit_quoted_dof_nonzero", [kFit](H5::H5File& f) { auto g = grp(f, kFit); set_int_attr(g, "points", 0); }});
+    m.push_back({"fit_quoted", [kFit](H5::H5File& f) {
+                   auto g = grp(f, kFit);
+                   set_int_attr(g, "points", 0);
+                   set_int_attr(g, "dof", 0);
+                 }});
     m.push_back({"fit_birge_below_1", [kFit](H5::H5File& f) { auto g = grp(f, kFit); set_double_attr(g, "birge", 0.5); }});
     m.push_back({"fit_loo_inf", [kFit](H5::H5File& f) { auto g = grp(f, kFit); set_double_attr(g, "loo", kInf); }});
     m.push_back({"fit_chosen_2", [kFit](H5::H5File& f) { auto g = grp(f, kFit); set_int_attr(g, "chosen", 2); }});
