@@ -134,8 +134,8 @@ SEGFLUX_API segflux_status segflux_evaluate_batch(const segflux_laws* laws, cons
  * rheology's errors through F = 1/φ(μ), and G = 0 exactly. σ_Cd: the drag table's node
  * errors. 0 where a value is exact (a zero gradient; w = 0 in the plug), NaN where the
  * law has no error (and in the plug for F_seg). Values are those of
- * segflux_evaluate_batch; the errors cost about one segflux_evaluate per point, and
- * segflux_evaluate_batch itself is unchanged. */
+ * segflux_evaluate_batch; the errors cost about as much as 2–3 segflux_evaluate calls
+ * per point (bench/embed), and segflux_evaluate_batch itself is unchanged. */
 SEGFLUX_API segflux_status segflux_evaluate_batch_err(const segflux_laws* laws, const segflux_grain* grain, size_t n,
                                                       const double* mu, const double* P, const double* dPdz,
                                                       const double* dabstau_dz, const double* gammadot,
