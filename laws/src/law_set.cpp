@@ -33,8 +33,8 @@
 //    the text quantifies. We take a relative standard error r = 10 % for F and r = 20 %
 //    for G: G's larger because its fit is steeper in μ (|dG/dμ| = 5.5/0.076 ≈ 72 at μ_c
 //    against |dF/dμ| = 0.73/0.051 ≈ 14), so the same error in the μ of a point moves G
-//    about 2.5 times more relative to its value, and because of the remark on its
-//    scaling. They are SmoothFit entries (form gfp_exp, x_ref = μ_c, p = (y_inf,
+//    relative to its value 2.1 times more than F at μ_c (9.6 against 4.6 per unit μ) and
+//    more still at larger μ, and because of the remark on its scaling. They are SmoothFit entries (form gfp_exp, x_ref = μ_c, p = (y_inf,
 //    amplitude, lambda) = (2.4, 0.73, 0.051) for F and (−2, −5.5, 0.076) for G), with a
 //    diagonal covariance σ_k = r |p_k|, chosen, points = 0 (quoted, not fitted here): by
 //    the delta method the relative error of F is 8.0–10.0 % and of G 15.4–19.3 % on

@@ -14,6 +14,7 @@
 !   type(segflux_grain) :: grain = segflux_grain(1.5d-3, 6.0d-3, 2500d0)
 !   if (segflux_load_default(laws) /= SEGFLUX_OK) stop segflux_error_message()
 !   st = segflux_eval_batch(laws, grain, mu, P, gammadot, F_seg, w, D, dPdz=dPdz, gz=gz)
+!   ! the same with standard errors: ..., F_seg_err=F_seg_err, w_err=w_err)
 !   call segflux_free(laws)
 module segflux
   use, intrinsic :: iso_c_binding

@@ -345,7 +345,8 @@ segflux_status segflux_evaluate(const segflux_laws* laws, const segflux_grain* g
 
 namespace {
 
-// The body of segflux_evaluate_batch (runs inside guarded()).
+// The body of segflux_evaluate_batch (runs inside guarded(); the inner block is the
+// former lambda body, kept as it was).
 segflux_status evaluate_batch(const segflux_laws* laws, const segflux_grain* grain, size_t n, const double* mu,
                               const double* P, const double* dPdz, const double* dabstau_dz,
                               const double* gammadot, const double* gz, int policy, double* F_seg, double* w,
