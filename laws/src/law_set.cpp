@@ -81,7 +81,11 @@ std::string num(double v) {
 constexpr double kMuMax = 0.55;
 constexpr int kMuNodes = 271;  // step 1e-3
 constexpr double kIMax = 0.25;
-constexpr int kINodes = 26;    // step 0.01; the placeholders are constant, any grid is exact
+// The placeholders are constant, so two nodes (I = 0 and kIMax) hold them exactly; two and
+// not 26 because the error model perturbs nodes independently (laws/perturb.hpp): a constant
+// placeholder's error is one common factor, and two nodes keep it close to that (the sampled
+// C_d(I) stays linear in I) instead of averaging 26 independent factors away.
+constexpr int kINodes = 2;
 
 std::vector<double> uniform_grid(double a, double b, int n) {
   std::vector<double> g(n);
