@@ -20,7 +20,7 @@ segflux_cli_case(example.plane_shear_vertical regression RC 0
   ANSWER ${dir}/plane_shear_vertical.answer.toml|out/summary.toml|profile=out/profile.csv)
 segflux_cli_case(example.plane_shear_horizontal regression RC 0
   ARGS predict|${dir}/plane_shear_horizontal.toml|-o|out
-  REGEX "\\(plane_shear\\), 80 cells.*steady: c_bottom = ${num}, c_top = 1,.*plug cell"
+  REGEX "\\(plane_shear\\), 80 cells.*steady: c_bottom = ${num}, c_top = 1,.*isolated cell"
   THEN ${check}|out/profile.csv|bottom
   ANSWER ${dir}/plane_shear_horizontal.answer.toml|out/summary.toml|profile=out/profile.csv)
 segflux_cli_case(example.chute regression RC 0

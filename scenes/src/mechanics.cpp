@@ -5,15 +5,25 @@
 // Why RK4 on a fine sub-grid rather than the closed forms: φ depends on I and
 // hence on the local stress ratio, so P and τ are linear only when a_φ = 0; the
 // ODE covers both, and for a_φ = 0 RK4 reproduces the linear P, τ exactly. The
-// velocity u is integrated as a third component (u' = γ̇), so ∫γ̇ dz is
-// 4th-order accurate where γ̇ is smooth and 2nd-order across the kink at a plug
-// edge; kMinSteps sub-steps make that error ~1e-9 relative for the paper's cell.
+// velocity u is integrated as a third component (u' = γ̇). At a plug edge
+// (|τ| = μ_c P) γ̇ and φ have a kink, across which an RK4 step is only 2nd-order
+// accurate (~1e-10 relative in ∫γ̇ dz with kMinSteps sub-steps): a sub-step that
+// crosses one is split at the edge (found by root finding on the RK4 step length),
+// so that the integration is 4th-order everywhere.
+//
+// Plane shear's `velocity_residual` is |∫₀ʰ γ̇ dz − V|/V for the final τ_h, by an
+// independent quadrature rather than the RK4 that found τ_h (which reaches V by
+// construction): in the weight coordinate m(z) = ∫_z^h ρφ dz', P = P₀ − g_z m and
+// τ = τ_h + g_x m are linear, the plug edges are the roots of linear equations, and
+//   h = ∫₀^M dm/(ρφ),   ∫₀ʰ γ̇ dz = ∫₀^M γ̇/(ρφ) dm
+// are adaptive Gauss–Kronrod integrals split at those edges (M = m(0) by Newton).
 #include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <optional>
 #include <stdexcept>
 
+#include <boost/math/quadrature/gauss_kronrod.hpp>
 #include <boost/math/tools/toms748_solve.hpp>
 
 #include "mechanics.hpp"
@@ -57,8 +67,9 @@ std::optional<Local> local_rheology(const laws::Rheology& rh, const Grain& g, do
   l.I = rh.I_of_mu(mu);
   l.phi = rh.phi(l.I);
   if (!(l.phi > 0.0)) return std::nullopt;
-  const double s = tau > 0.0 ? 1.0 : (tau < 0.0 ? -1.0 : 0.0);
-  l.gammadot = s * l.I * std::sqrt(P / g.rho) / g.d;
+  // In a plug (I = 0) γ̇ is +0 whatever the sign of τ: no −0 in any output.
+  const double s = tau > 0.0 ? 1.0 : -1.0;
+  l.gammadot = l.I > 0.0 ? s * l.I * std::sqrt(P / g.rho) / g.d : 0.0;
   return l;
 }
 
@@ -88,6 +99,38 @@ struct Ode {
     y.u += dz / 6.0 * (k1.u + 2.0 * k2.u + 2.0 * k3.u + k4.u);
     return true;
   }
+  // > 0 where the layer flows, < 0 in a plug, 0 at its edge (the kink of γ̇ and φ).
+  double edge(const Y& y) const { return std::abs(y.tau) - rh.mu_c * y.P; }
+  // One sub-step of length dz; one that crosses a plug edge is split there: the
+  // fraction θ of dz with edge(rk4(y, θ dz)) = 0 (TOMS 748, to full precision),
+  // then the rest. The RK4 steps on either side see no kink.
+  bool step(Y& y, double dz) const {
+    Y y1 = y;
+    if (!rk4(y1, dz)) return false;
+    const double e0 = edge(y), e1 = edge(y1);
+    if (!(e0 * e1 < 0.0)) {
+      y = y1;
+      return true;
+    }
+    bool ok = true;
+    auto f = [&](double theta) {
+      Y t = y;
+      ok = ok && rk4(t, theta * dz);
+      return ok ? edge(t) : e1;
+    };
+    std::uintmax_t iters = 100;
+    const auto r = boost::math::tools::toms748_solve(f, 0.0, 1.0, e0, e1,
+                                                     boost::math::tools::eps_tolerance<double>(52), iters);
+    if (!ok) {  // cannot happen where the whole step stayed in the domain; keep the plain step
+      y = y1;
+      return true;
+    }
+    const double theta = 0.5 * (r.first + r.second);
+    Y ym = y;
+    if (!rk4(ym, theta * dz) || !rk4(ym, (1.0 - theta) * dz)) return false;
+    y = ym;
+    return true;
+  }
 };
 
 // Integrate from half-grid point k0 (state y0) to k1, writing the state at every
@@ -101,7 +144,7 @@ bool integrate(const Ode& ode, const std::vector<double>& zh, int k0, int k1, Y 
   for (int k = k0; k != k1; k += dir) {
     const double dz = (zh[k + dir] - zh[k]) / sub;
     for (int s = 0; s < sub; ++s)
-      if (!ode.rk4(y, dz)) return false;
+      if (!ode.step(y, dz)) return false;
     out[k + dir] = y;
   }
   return true;
@@ -126,6 +169,49 @@ Mechanics fill(const Ode& ode, const std::vector<double>& zh, const std::vector<
     m.dtaudz[k] = -ode.g.rho * l->phi * ode.gx;
   }
   return m;
+}
+
+// ∫₀ʰ γ̇ dz of plane shear for the top stress tau_h, by quadrature in the weight
+// coordinate m (see the header comment), independent of the RK4 integration.
+// M_guess: m(0) from the RK4 profile, refined here by Newton on h(M) = h.
+double plane_shear_flow_quadrature(const Ode& ode, const PlaneShear& s, double tau_h, double M_guess,
+                                   const std::string& scene) {
+  using GK = boost::math::quadrature::gauss_kronrod<double, 31>;
+  const Grain& g = ode.g;
+  auto at = [&](double m) {
+    const double P = s.P0 - s.gz * m, tau = tau_h + s.gx * m;
+    const auto l = local_rheology(ode.rh, g, P, tau);
+    if (!l)
+      throw std::invalid_argument(scene + ": velocity residual: the stress state P = " + num(P) +
+                                  " Pa, tau = " + num(tau) + " Pa (weight above m = " + num(m) +
+                                  " kg/m^2) is outside the rheology's domain");
+    return *l;
+  };
+  auto dz = [&](double m) { return 1.0 / (g.rho * at(m).phi); };
+  auto du = [&](double m) {
+    const Local l = at(m);
+    return l.gammadot / (g.rho * l.phi);
+  };
+  // Plug edges: τ_h + g_x m = ±μ_c (P₀ − g_z m), linear in m; and τ = 0 (the kink of |τ|).
+  std::vector<double> knots;
+  for (double sg : {1.0, -1.0}) {
+    const double den = s.gx + sg * ode.rh.mu_c * s.gz;
+    if (den != 0.0) knots.push_back((sg * ode.rh.mu_c * s.P0 - tau_h) / den);
+  }
+  if (s.gx != 0.0) knots.push_back(-tau_h / s.gx);
+  std::sort(knots.begin(), knots.end());
+  auto integral = [&](auto f, double M) {
+    double sum = 0.0, a = 0.0;
+    for (double k : knots)
+      if (k > a && k < M) {
+        sum += GK::integrate(f, a, k, 15, 1e-15);
+        a = k;
+      }
+    return sum + GK::integrate(f, a, M, 15, 1e-15);
+  };
+  double M = M_guess;
+  for (int it = 0; it < 4; ++it) M -= (integral(dz, M) - s.h) / dz(M);  // dh/dM = 1/(ρφ(M))
+  return integral(du, M);
 }
 
 void check_grain(const std::string& scene, const Grain& g) {
@@ -221,7 +307,12 @@ Mechanics mechanics(const PlaneShear& s, const Grain& g, const laws::Rheology& r
   Mechanics m = fill(ode, zh, ys, scene);
   for (double& u : m.u) u += *U;  // u(0) = 0: the bottom plate is fixed
   m.gz = s.gz;
-  m.diagnostics = {{"tau_top", tau_h}, {"velocity_residual", std::abs(*U - s.V) / s.V}};
+  // The weight of the layer per unit area from the RK4 profile, the quadrature's start.
+  const double M_guess = std::abs(s.gz) >= std::abs(s.gx) && s.gz != 0.0 ? (s.P0 - ys[0].P) / s.gz
+                         : s.gx != 0.0                                    ? (ys[0].tau - tau_h) / s.gx
+                                                                          : g.rho * m.phi[0] * s.h;
+  const double U_quad = plane_shear_flow_quadrature(ode, s, tau_h, M_guess, scene);
+  m.diagnostics = {{"tau_top", tau_h}, {"velocity_residual", std::abs(U_quad - s.V) / s.V}};
   return m;
 }
 

@@ -190,7 +190,10 @@ SceneResult build_scene(const SceneSpec& spec, const laws::LawSet& laws) {
   r.problem.w = r.faces.w;
   r.problem.D = r.faces.D;
   r.problem.validate();
-  r.diagnostics.emplace_back("plug_cells", static_cast<long>(plug));
+  // Cells whose centre is in a plug (γ̇ = 0 there). Not the solver's isolated cells
+  // (SteadyResult::isolated_cells): a plug centre next to a flowing face belongs to
+  // that flowing region and takes its concentration.
+  r.diagnostics.emplace_back("plug_centres", static_cast<long>(plug));
   if (spec.policy == laws::OutOfRange::clamp) r.clamped = clamped_tables(r, laws, spec.grain.ratio());
   return r;
 }

@@ -131,22 +131,23 @@ SteadyResult solve_steady(const Problem& p, const std::vector<double>& c0) {
   std::size_t s = 0;
   for (std::size_t i = 0; i < n; ++i) {
     if (i + 1 < n && !plug_face(p, i)) continue;
-    // Region [s, i]: a single cell between plug faces is a plug cell and keeps c0.
+    // Region [s, i]: a single cell between plug faces is isolated and keeps c0.
     if (i == s && n > 1) {
       r.c[i] = c0[i];
       r.log_c[i] = (c0[i] > 0) ? std::log(c0[i]) : -kInf;
-      ++r.plug_cells;
+      ++r.isolated_cells;
     } else {
       solve_region(p, h, c0, s, i, r, split_source);
       ++r.regions;
     }
     s = i + 1;
   }
-  if (r.regions > 1 || r.plug_cells > 0) {
+  if (r.regions > 1 || r.isolated_cells > 0) {
     std::ostringstream os;
     os << "plug faces (D = w = 0) cut the domain into " << r.regions << " flowing region(s) and "
-       << r.plug_cells << " plug cell(s); the steady state is not unique: each region keeps the mass "
-       << "of the initial profile and plug cells keep their initial concentration";
+       << r.isolated_cells << " isolated cell(s) (plug faces on both sides); the steady state is not "
+       << "unique: each region keeps the mass of the initial profile and isolated cells keep their "
+       << "initial concentration";
     r.note = os.str();
   }
   if (split_source) {

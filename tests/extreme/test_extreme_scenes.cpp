@@ -233,7 +233,7 @@ scenes::SceneSpec plane_shear_spec(double V, int cells) {
 TEST(ExtremeScene, PlaneShearBottomApproachingPlug) {
   double lo = 0.5, hi = 2.5;  // plug at lo, none at hi (checked)
   auto plugged = [](double V) {
-    return scenes::build_scene(plane_shear_spec(V, 200), laws::paper_law_set()).diagnostic("plug_cells") > 0;
+    return scenes::build_scene(plane_shear_spec(V, 200), laws::paper_law_set()).diagnostic("plug_centres") > 0;
   };
   ASSERT_TRUE(plugged(lo));
   ASSERT_FALSE(plugged(hi));
@@ -247,12 +247,12 @@ TEST(ExtremeScene, PlaneShearBottomApproachingPlug) {
     const double mu_min = *std::min_element(r.cells.mu.begin(), r.cells.mu.end());
     const solvers::Problem& p = r.problem;
     if (eta > 0) {
-      EXPECT_EQ(r.diagnostic("plug_cells"), 0) << what;
+      EXPECT_EQ(r.diagnostic("plug_centres"), 0) << what;
       EXPECT_GT(mu_min, kMuC) << what;
       EXPECT_LT(mu_min - kMuC, prev_gap) << what;  // approaches μ_c as V decreases
       prev_gap = mu_min - kMuC;
     } else {
-      EXPECT_GT(r.diagnostic("plug_cells"), 10) << what;
+      EXPECT_GT(r.diagnostic("plug_centres"), 10) << what;
     }
     const std::vector<double> pe = plane_shear_pe(spec, r, F4_of), got = face_pe(p);
     for (std::size_t j = 0; j < pe.size(); ++j) {
@@ -512,7 +512,7 @@ TEST(ExtremeScene, VerticalChutePlug) {
   const auto& vc = std::get<scenes::VerticalChute>(spec.params);
   const solvers::Problem& p = r.problem;
   const std::size_t nf = p.w.size();
-  EXPECT_GT(r.diagnostic("plug_cells"), 10);
+  EXPECT_GT(r.diagnostic("plug_centres"), 10);
   const std::vector<double> dz = centre_gaps(p), got = face_pe(p);
   std::vector<std::size_t> plug;
   for (std::size_t j = 0; j < nf; ++j) {

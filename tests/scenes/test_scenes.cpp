@@ -199,8 +199,60 @@ TEST(FluxPlaneShear, HorizontalGravityLinearShearStressAndTopPlug) {
     }
   }
   EXPECT_GT(plug, 0) << "tau_h = " << tau_h << " should leave a plug at the top";
-  EXPECT_EQ(r.diagnostic("plug_cells"), plug);
+  EXPECT_EQ(r.diagnostic("plug_centres"), plug);
   EXPECT_EQ(r.tables_used, (std::vector<std::string>{"G", "drag", "diffusivity"}));
+}
+
+// ∫₀ʰ γ̇ dz of plane shear with horizontal gravity (g_z = 0, g_x > 0) for the top
+// stress tau_h, computed here independently of the scene's RK4: P = P₀ is uniform
+// and dτ/dz = −ρφ(I(τ/P₀)) g_x, so z is a function of τ and
+//   h = ∫_{τ_h}^{τ_0} dτ/(ρφ g_x),   ∫₀ʰ γ̇ dz = ∫_{τ_h}^{τ_0} γ̇(τ)/(ρφ g_x) dτ,
+// both by adaptive Gauss–Kronrod split exactly at the plug edge τ = μ_c P₀ (where
+// γ̇ and φ have a kink), τ_0 = τ(0) by bisection on the first integral.
+double flow_horizontal(double tau_h, double P0, double gx, double h, const laws::Rheology& rh,
+                       const scenes::Grain& g) {
+  using GK = boost::math::quadrature::gauss_kronrod<double, 61>;
+  auto phi = [&](double tau) { return rh.phi(rh.I_of_mu(tau / P0)); };
+  auto dz = [&](double tau) { return 1.0 / (g.rho * phi(tau) * gx); };
+  auto gd = [&](double tau) { return rh.I_of_mu(tau / P0) * std::sqrt(P0 / g.rho) / g.d * dz(tau); };
+  const double edge = rh.mu_c * P0;
+  auto split = [&](auto f, double a, double b) {  // ∫_a^b f, a ≤ b, split at the edge
+    if (a < edge && edge < b) return GK::integrate(f, a, edge, 15, 1e-15) + GK::integrate(f, edge, b, 15, 1e-15);
+    return GK::integrate(f, a, b, 15, 1e-15);
+  };
+  // τ_0 ∈ [τ_h, τ_h + ρφ_max g_x h]: φ ≤ φ_c bounds the weight of the layer.
+  double lo = tau_h, hi = tau_h + g.rho * rh.phi_c * gx * h * 1.5;
+  for (int it = 0; it < 200 && hi - lo > 1e-15 * hi; ++it) {
+    const double mid = 0.5 * (lo + hi);
+    (split(dz, tau_h, mid) < h ? lo : hi) = mid;
+  }
+  return split(gd, tau_h, 0.5 * (lo + hi));
+}
+
+TEST(FluxPlaneShear, HorizontalGravityTopPlugReachesVToRoundOff) {
+  // A plug at the top (μ < μ_c there) puts a kink in γ̇ and φ inside the layer:
+  // the velocity the scene reaches, measured by the quadrature above (split at the
+  // kink, independent of the scene's integration), is V to 1e-10 — the round-off
+  // of a 16-digit root and quadrature is ~1e-13, the bound leaves room for the
+  // 4th-order RK4 error ~(Δz)⁴ away from the kink. Variable φ (a_phi > 0) and the
+  // shipped example's parameters (examples/scenes/plane_shear_horizontal.toml).
+  for (const laws::LawSet* L : {&laws::paper_law_set(), &laws::default_law_set()}) {
+    for (int cells : {80, 200}) {
+      auto spec = plane_shear_spec(7.5, 0.0, 4500.0, cells);
+      spec.policy = laws::OutOfRange::clamp;
+      const auto r = scenes::build_scene(spec, *L);
+      const double tau_h = r.diagnostic("tau_top");
+      ASSERT_GT(tau_h, 0.0);
+      ASSERT_LT(tau_h, L->rheology.mu_c * 4500.0) << "the scene must have a plug at the top";
+      ASSERT_GT(r.diagnostic("plug_centres"), 0);
+      const double U = flow_horizontal(tau_h, 4500.0, 7.5, 0.06, L->rheology, spec.grain);
+      const std::string what = L->provenance.source.substr(0, 20) + ", " + std::to_string(cells) + " cells";
+      EXPECT_LE(std::abs(U - 2.5) / 2.5, 1e-10) << what << ": int gammadot dz = " << U;
+      // The reported residual is a true one: it agrees with this quadrature's.
+      EXPECT_LE(r.diagnostic("velocity_residual"), 1e-10) << what;
+      EXPECT_NEAR(r.diagnostic("velocity_residual"), std::abs(U - 2.5) / 2.5, 1e-12) << what;
+    }
+  }
 }
 
 TEST(FluxSignConventions, MomentumBalanceAndForceDirections) {

@@ -115,7 +115,7 @@ TEST(Extreme, SiloPlugWithShearRateGoingToZero) {
   for (double z : p.centres()) c0.push_back(1.0 + 0.5 * std::sin(7 * z));
   const SteadyResult st = solve_steady(p, c0);
   ASSERT_EQ(st.regions, 2);
-  ASSERT_GT(st.plug_cells, 0);
+  ASSERT_GT(st.isolated_cells, 0);
   for (const auto& m : transient_methods()) {
     const Outcome o = run(p, c0, m, 30.0);
     if (o.refused) {

@@ -176,7 +176,7 @@ TEST(Steady, PlugKeepsRegionMassesAndPlugConcentration) {
   for (double& x : c0) x = u(rng);
   const SteadyResult r = solve_steady(p, c0);
   EXPECT_EQ(r.regions, 2);
-  EXPECT_EQ(r.plug_cells, 4);
+  EXPECT_EQ(r.isolated_cells, 4);
   EXPECT_FALSE(r.note.empty());
   const double h = 1.0 / n;
   auto region_mass = [&](const std::vector<double>& c, std::size_t a, std::size_t b) {

@@ -97,7 +97,7 @@ std::string scene_kind(const SceneParams& p);
 struct Fields {
   std::vector<double> z, P, tau, mu, I, gammadot, phi;  ///< gammadot signed (= du/dz)
   std::vector<double> dPdz, dabstau_dz;                 ///< [Pa/m]
-  std::vector<double> F_pressure, F_shear, F_seg;       ///< [N]; NaN in a plug (law not valid)
+  std::vector<double> F_pressure, F_shear, F_seg;       ///< [N/m] per metre of depth (2D disk); NaN in a plug
   std::vector<double> w, D;                             ///< [m/s], [m²/s]; 0 in a plug
   std::vector<double> u;                                ///< velocity along x [m/s]
   std::size_t size() const { return z.size(); }
@@ -123,7 +123,7 @@ struct SceneResult {
   double gz = 0.0;                       ///< gravity along z used for the intruder's weight
   std::vector<std::string> tables_used;  ///< e.g. {"F", "drag", "diffusivity"}
   /// Scene-specific numbers, e.g. ("tau_top", τ_h), ("velocity_residual", |∫γ̇ − V|/V),
-  /// ("plug_cells", n), ("plug_half_width", m).
+  /// ("plug_centres", cells whose centre has γ̇ = 0), ("plug_half_width", m).
   std::vector<std::pair<std::string, Diagnostic>> diagnostics;
   /// Tables evaluated at the edge of their range (only under the clamp policy; empty
   /// when every point was inside): what a clamped prediction rests on that was not measured.
