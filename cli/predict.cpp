@@ -6,7 +6,12 @@
 // or [solve] t_end, the transient from the initial profile, and writes
 // DIR/profile.csv, DIR/profile.h5, DIR/summary.toml (and DIR/profile.png with
 // --plot) through one common::OutputSet: either the whole set appears or none
-// of it. Every key of the scene is read through common::Section (the scene
+// of it. What each column, dataset and key means is in README.md (segflux
+// predict); in short: c is the transient's c at t_end with a transient, else the
+// steady c (summary.toml c_meaning, profile.h5 attribute c.meaning; c_steady is
+// always written too); c_bottom/c_top are the first/last cell (summary.toml
+// bottom/top say which wall each is next to); forces are per metre of depth of a
+// 2D disk (kForceUnit); no output holds a negative zero (a plug's γ̇ is +0). Every key of the scene is read through common::Section (the scene
 // type's own table by its scenes::SceneTraits), so an unknown key, a key of
 // another scene type or a missing key is an error naming file:line.
 #include <sys/wait.h>
@@ -21,6 +26,8 @@
 #include <memory>
 #include <sstream>
 #include <stdexcept>
+#include <type_traits>
+#include <utility>
 
 #include <H5Cpp.h>
 #include <toml++/toml.h>
@@ -213,9 +220,30 @@ double steady_flux_residual(const solvers::Problem& p, const std::vector<double>
 }
 
 
+/// The unit of F_pressure, F_shear, F_seg: the intruder is a 2D disk of area
+/// π d_c²/4 per metre of depth, so its force is a force per metre of depth.
+constexpr const char* kForceUnit = "N/m (per metre of depth, 2D)";
+
+/// −0 as +0: what a plug's signed zero (γ̇, τ at a symmetry plane) must look like in an output.
+double no_negative_zero(double v) { return v == 0.0 ? 0.0 : v; }
+std::vector<double> no_negative_zero(std::vector<double> v) {
+  for (double& x : v) x = no_negative_zero(x);
+  return v;
+}
+// Every float of a TOML tree, in place (summary.toml, the echoed scene).
+void no_negative_zero(toml::node& n) {
+  if (auto* t = n.as_table())
+    for (auto&& [k, v] : *t) no_negative_zero(v);
+  else if (auto* a = n.as_array())
+    for (auto& v : *a) no_negative_zero(v);
+  else if (auto* f = n.as_floating_point())
+    *f = no_negative_zero(f->get());
+}
+std::string show(double v) { return common::sig6(no_negative_zero(v)); }  // stdout
+
 std::string csv_num(double v) {
   char buf[64];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
+  std::snprintf(buf, sizeof buf, "%.17g", no_negative_zero(v));
   return buf;
 }
 
@@ -270,16 +298,44 @@ struct Run {
   double wall_s = 0;
 };
 
-void write_csv(const fs::path& path, const scenes::Fields& f, const std::vector<double>& c) {
+// c: the transient's at t_end with a transient, else the steady c; c_steady always
+// (last, so that the columns before it keep their places).
+void write_csv(const fs::path& path, const scenes::Fields& f, const std::vector<double>& c,
+               const std::vector<double>& c_steady) {
   std::ofstream out(path, std::ios::binary | std::ios::trunc);
   if (!out) throw std::runtime_error("cannot write '" + path.string() + "'");
-  out << "z,c,P,tau,mu,I,gammadot,phi,F_seg,w,D\n";
+  out << "z,c,P,tau,mu,I,gammadot,phi,F_seg,w,D,c_steady\n";
   for (std::size_t i = 0; i < f.size(); ++i)
     out << csv_num(f.z[i]) << ',' << csv_num(c[i]) << ',' << csv_num(f.P[i]) << ',' << csv_num(f.tau[i]) << ','
         << csv_num(f.mu[i]) << ',' << csv_num(f.I[i]) << ',' << csv_num(f.gammadot[i]) << ',' << csv_num(f.phi[i])
-        << ',' << csv_num(f.F_seg[i]) << ',' << csv_num(f.w[i]) << ',' << csv_num(f.D[i]) << '\n';
+        << ',' << csv_num(f.F_seg[i]) << ',' << csv_num(f.w[i]) << ',' << csv_num(f.D[i]) << ','
+        << csv_num(c_steady[i]) << '\n';
   out.flush();
   if (!out) throw std::runtime_error("error writing '" + path.string() + "'");
+}
+
+// What c (the CSV's c, profile.h5's c, c_bottom, c_top) is.
+std::string c_meaning(const SceneFile& s, const Run& r) {
+  return r.transient ? "transient at t_end = " + common::num(s.t_end) + " s (" + r.transient->method +
+                           ", from the initial profile)"
+                     : "steady state";
+}
+
+// The first and the last cell, which c_bottom and c_top are, and the boundary
+// each is next to (by scene type: README "Scenes").
+std::pair<std::string, std::string> ends_meaning(const Run& r) {
+  const auto& f = r.scene.problem.faces;
+  const auto& z = r.scene.cells.z;
+  std::string lo, hi;
+  if (r.scene.kind == "plane_shear") lo = "the fixed bottom plate", hi = "the moving top plate";
+  else if (r.scene.kind == "chute") lo = "the base", hi = "the free surface";
+  else if (r.scene.kind == "vertical_chute") lo = "a wall", hi = "the other wall";
+  else if (r.scene.kind == "profile") lo = "the profile's first node", hi = "its last node";
+  auto say = [](const char* which, double zc, double zw, const std::string& what) {
+    return std::string(which) + " cell (centre z = " + show(zc) + " m), next to z = " + show(zw) + " m" +
+           (what.empty() ? "" : ": " + what);
+  };
+  return {say("first", z.front(), f.front(), lo), say("last", z.back(), f.back(), hi)};
 }
 
 void write_h5(const fs::path& path, const SceneFile& s, const laws::LawSet& laws, const Run& r,
@@ -289,29 +345,34 @@ void write_h5(const fs::path& path, const SceneFile& s, const laws::LawSet& laws
     H5::H5File f(path.string(), H5F_ACC_TRUNC);
     namespace h5 = common::h5;
     const scenes::Fields& x = r.scene.cells;
-    h5::dataset(f, "z", x.z, "m");
-    h5::dataset(f, "c", c, "1 (relative)");
-    h5::dataset(f, "c_steady", r.c_steady, "1 (relative)");
-    if (r.transient) h5::dataset(f, "c_transient", r.transient->c, "1 (relative)");
-    h5::dataset(f, "c_initial", r.c0, "1 (relative)");
-    h5::dataset(f, "P", x.P, "Pa");
-    h5::dataset(f, "tau", x.tau, "Pa");
-    h5::dataset(f, "mu", x.mu, "1");
-    h5::dataset(f, "I", x.I, "1");
-    h5::dataset(f, "gammadot", x.gammadot, "1/s");
-    h5::dataset(f, "phi", x.phi, "1");
-    h5::dataset(f, "dPdz", x.dPdz, "Pa/m");
-    h5::dataset(f, "dabstau_dz", x.dabstau_dz, "Pa/m");
-    h5::dataset(f, "F_pressure", x.F_pressure, "N");
-    h5::dataset(f, "F_shear", x.F_shear, "N");
-    h5::dataset(f, "F_seg", x.F_seg, "N");
-    h5::dataset(f, "w", x.w, "m/s");
-    h5::dataset(f, "D", x.D, "m^2/s");
-    h5::dataset(f, "u", x.u, "m/s");
-    h5::dataset(f, "faces", r.scene.problem.faces, "m");
-    h5::dataset(f, "w_faces", r.scene.problem.w, "m/s");
-    h5::dataset(f, "D_faces", r.scene.problem.D, "m^2/s");
-    h5::toml_attributes(f, s.used, "scene");
+    auto data = [&](const std::string& name, const std::vector<double>& v, const std::string& unit) {
+      h5::dataset(f, name, no_negative_zero(v), unit);
+    };
+    data("z", x.z, "m");
+    data("c", c, "1 (relative)");
+    data("c_steady", r.c_steady, "1 (relative)");
+    if (r.transient) data("c_transient", r.transient->c, "1 (relative)");
+    data("c_initial", r.c0, "1 (relative)");
+    data("P", x.P, "Pa");
+    data("tau", x.tau, "Pa");
+    data("mu", x.mu, "1");
+    data("I", x.I, "1");
+    data("gammadot", x.gammadot, "1/s");
+    data("phi", x.phi, "1");
+    data("dPdz", x.dPdz, "Pa/m");
+    data("dabstau_dz", x.dabstau_dz, "Pa/m");
+    data("F_pressure", x.F_pressure, kForceUnit);
+    data("F_shear", x.F_shear, kForceUnit);
+    data("F_seg", x.F_seg, kForceUnit);
+    data("w", x.w, "m/s");
+    data("D", x.D, "m^2/s");
+    data("u", x.u, "m/s");
+    data("faces", r.scene.problem.faces, "m");
+    data("w_faces", r.scene.problem.w, "m/s");
+    data("D_faces", r.scene.problem.D, "m^2/s");
+    toml::table scene_used = s.used;
+    no_negative_zero(scene_used);
+    h5::toml_attributes(f, scene_used, "scene");
     h5::attr(f, "laws.source", laws.provenance.source);
     h5::attr(f, "laws.command", laws.provenance.command);
     h5::attr(f, "laws.version", laws.provenance.version);
@@ -325,9 +386,17 @@ void write_h5(const fs::path& path, const SceneFile& s, const laws::LawSet& laws
     h5::attr(f, "segflux.version", std::string(SEGFLUX_VERSION));
     h5::attr(f, "created", common::utc_now_iso8601());
     h5::attr(f, "run_id", run_id);
-    h5::attr(f, "c.meaning", std::string(r.transient ? "transient at t_end" : "steady state"));
+    h5::attr(f, "c.meaning", c_meaning(s, r));
+    const auto [bottom, top] = ends_meaning(r);
+    h5::attr(f, "bottom", bottom);
+    h5::attr(f, "top", top);
     for (const auto& [k, v] : r.scene.diagnostics)
-      std::visit([&, &k = k](auto value) { h5::attr(f, "diagnostics." + k, value); }, v);
+      std::visit(
+          [&, &k = k](auto value) {
+            if constexpr (std::is_floating_point_v<decltype(value)>) value = no_negative_zero(value);
+            h5::attr(f, "diagnostics." + k, value);
+          },
+          v);
     f.close();
   } catch (const H5::Exception& e) {
     throw std::runtime_error(path.string() + ": HDF5 error in " + e.getFuncName() + ": " + e.getDetailMsg());
@@ -341,8 +410,12 @@ toml::table summary_table(const SceneFile& s, const laws::LawSet& laws, const Ru
   t.insert("method", r.transient ? r.transient->method : std::string("steady"));
   t.insert("wall_time_s", r.wall_s);
   t.insert("mass_drift", r.transient ? r.transient->mass_drift : r.steady_mass_drift);
+  t.insert("c_meaning", c_meaning(s, r));
   t.insert("c_bottom", c.front());
   t.insert("c_top", c.back());
+  const auto [bottom, top] = ends_meaning(r);
+  t.insert("bottom", bottom);
+  t.insert("top", top);
   t.insert("cells", static_cast<int64_t>(c.size()));
   t.insert("provisional", laws.provisional);
   if (laws.provisional) t.insert("provisional_parts", laws.provisional_parts);
@@ -356,6 +429,7 @@ toml::table summary_table(const SceneFile& s, const laws::LawSet& laws, const Ru
   st.insert("c_bottom", r.c_steady.front());
   st.insert("c_top", r.c_steady.back());
   st.insert("regions", r.steady.regions);
+  st.insert("isolated_cells", r.steady.isolated_cells);
   st.insert("flux_residual", r.steady_residual);
   st.insert("accuracy", "largest face flux of the steady profile relative to the largest advective flux |w| c: " +
                             common::sig6(r.steady_residual));
@@ -367,8 +441,16 @@ toml::table summary_table(const SceneFile& s, const laws::LawSet& laws, const Ru
     tt.insert("method", tr.method);
     tt.insert("t_end", s.t_end);
     tt.insert("wall_time_s", tr.wall_s);
+    // The returned c is projected (clipped negatives, each region rescaled to its
+    // initial mass: solvers/transient.hpp); raw_* are the values as integrated.
     tt.insert("mass_drift", tr.mass_drift);
+    tt.insert("raw_mass_drift", tr.raw_mass_drift);
     tt.insert("min_c", tr.min_c);
+    tt.insert("raw_min_c", tr.raw_min_c);
+    tt.insert("clipped_mass", tr.clipped_mass);
+    tt.insert("projection", "the c written is the integrated c with negatives set to 0 and each flowing region "
+                            "rescaled to its initial mass: mass_drift and min_c are after that, raw_mass_drift "
+                            "and raw_min_c before, clipped_mass = mass of the negatives removed / initial mass");
     tt.insert("steps", static_cast<int64_t>(tr.counters.steps));
     tt.insert("rhs_evals", static_cast<int64_t>(tr.counters.rhs_evals));
     tt.insert("jac_evals", static_cast<int64_t>(tr.counters.jac_evals));
@@ -383,21 +465,22 @@ toml::table summary_table(const SceneFile& s, const laws::LawSet& laws, const Ru
   }
   if (!r.scene.clamped.empty()) {
     toml::table cl;
-    for (const auto& c : r.scene.clamped) {
+    for (const auto& ct : r.scene.clamped) {
       toml::table e;
-      e.insert("x", c.x_name);
-      e.insert("calibrated", toml::array{c.x_min, c.x_max});
-      e.insert("below", static_cast<int64_t>(c.below));
-      e.insert("above", static_cast<int64_t>(c.above));
-      e.insert("lowest", c.lowest);
-      e.insert("highest", c.highest);
-      cl.insert(c.table, std::move(e));
+      e.insert("x", ct.x_name);
+      e.insert("calibrated", toml::array{ct.x_min, ct.x_max});
+      e.insert("below", static_cast<int64_t>(ct.below));
+      e.insert("above", static_cast<int64_t>(ct.above));
+      e.insert("lowest", ct.lowest);
+      e.insert("highest", ct.highest);
+      cl.insert(ct.table, std::move(e));
     }
     t.insert("clamped", std::move(cl));
   }
   toml::table diag;
   for (const auto& [k, v] : r.scene.diagnostics) std::visit([&, &k = k](auto value) { diag.insert(k, value); }, v);
   t.insert("diagnostics", std::move(diag));
+  no_negative_zero(t);
   return t;
 }
 
@@ -499,7 +582,7 @@ void predict(const PredictOptions& o) {
   r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
   common::OutputSet out(o.out);
-  write_csv(out.temp_path("profile.csv"), r.scene.cells, c);
+  write_csv(out.temp_path("profile.csv"), r.scene.cells, c, r.c_steady);
   const fs::path h5 = out.temp_path("profile.h5");
   write_h5(h5, s, laws, r, c, out.run_id());
   {
@@ -518,15 +601,16 @@ void predict(const PredictOptions& o) {
   std::printf("segflux predict: scene '%s' (%s), %zu cells, laws: %s%s\n", s.spec.name.c_str(), r.scene.kind.c_str(),
               c.size(), laws.provenance.source.c_str(), laws.provisional ? " [PROVISIONAL]" : "");
   std::printf("  steady: c_bottom = %s, c_top = %s, regions = %d, mass drift = %s, flux residual = %s\n",
-              common::sig6(r.c_steady.front()).c_str(), common::sig6(r.c_steady.back()).c_str(), r.steady.regions,
-              common::sig6(r.steady_mass_drift).c_str(), common::sig6(r.steady_residual).c_str());
+              show(r.c_steady.front()).c_str(), show(r.c_steady.back()).c_str(), r.steady.regions,
+              show(r.steady_mass_drift).c_str(), show(r.steady_residual).c_str());
   if (!r.steady.note.empty()) std::printf("  steady note: %s\n", r.steady.note.c_str());
   if (r.transient) {
     const auto& tr = *r.transient;
-    std::printf("  transient (%s, t = %s s): c_bottom = %s, c_top = %s, steps = %ld, mass drift = %s, "
-                "distance to steady (L1) = %s, wall %s s\n",
-                tr.method.c_str(), common::sig6(s.t_end).c_str(), common::sig6(tr.c.front()).c_str(), common::sig6(tr.c.back()).c_str(),
-                tr.counters.steps, common::sig6(tr.mass_drift).c_str(), common::sig6(r.distance_l1).c_str(), common::sig6(tr.wall_s).c_str());
+    std::printf("  transient (%s, t = %s s): c_bottom = %s, c_top = %s, steps = %ld, mass drift = %s "
+                "(as integrated %s), distance to steady (L1) = %s, wall %s s\n",
+                tr.method.c_str(), show(s.t_end).c_str(), show(tr.c.front()).c_str(), show(tr.c.back()).c_str(),
+                tr.counters.steps, show(tr.mass_drift).c_str(), show(tr.raw_mass_drift).c_str(),
+                show(r.distance_l1).c_str(), show(tr.wall_s).c_str());
   }
   std::printf("  wrote %s/{profile.csv, profile.h5, summary.toml%s} in %.3f s\n", out.dir().string().c_str(),
               o.plot ? ", profile.png" : "", r.wall_s);

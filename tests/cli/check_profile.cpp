@@ -1,5 +1,5 @@
 // check_profile DIR/profile.csv MODE — the physics check of an example's output.
-// Reads the c column of profile.csv (header z,c,P,tau,mu,I,gammadot,phi,F_seg,w,D)
+// Reads the c column of profile.csv (header z,c,P,tau,mu,I,gammadot,phi,F_seg,w,D,c_steady)
 // and checks, with explicit tolerances:
 //   top     the top cell holds the largest c and c_top > 10 c_bottom: large
 //           grains enriched at the top;
@@ -28,7 +28,7 @@ int main(int argc, char** argv) {
   }
   std::string line;
   std::getline(in, line);
-  if (line != "z,c,P,tau,mu,I,gammadot,phi,F_seg,w,D") {
+  if (line != "z,c,P,tau,mu,I,gammadot,phi,F_seg,w,D,c_steady") {
     std::fprintf(stderr, "check_profile: %s:1: unexpected header '%s'\n", path.c_str(), line.c_str());
     return 1;
   }
