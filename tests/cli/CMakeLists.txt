@@ -157,12 +157,26 @@ segflux_cli_case(cli.force_negative_dc unit RC nonzero
   ARGS force|--mu|0.39|--ratio|4|--dc|-0.006|--dpdz|-15000|--dtaudz|0
   REGEX "--dc -0\\.006: must be > 0")
 
-# --- --plot (only where /usr/bin/python3 has matplotlib and h5py) -------------
-execute_process(COMMAND /usr/bin/python3 -c "import h5py, matplotlib" RESULT_VARIABLE py_rc OUTPUT_QUIET ERROR_QUIET)
-if(py_rc EQUAL 0)
-  segflux_cli_case(cli.predict_plot unit RC 0 ARGS predict|-o|out|--plot
-    REGEX "profile\\.png" HAS_FILES out/profile.png|out/profile.csv)
-endif()
+# --- --plot: /usr/bin/python3 with matplotlib and h5py (setup.sh installs them) --
+segflux_cli_case(cli.predict_plot unit RC 0 ARGS predict|-o|out|--plot
+  REGEX "profile\\.png" HAS_FILES out/profile.png|out/profile.csv)
+# What cli/plot_profile.py draws, for every shipped scene and the built-in default,
+# and for the law-uncertainty bands and emptied cells on synthetic profiles
+# (test_plot_profile.py says what is checked).
+file(GLOB plot_scenes ${PROJECT_SOURCE_DIR}/examples/scenes/*.toml)
+list(FILTER plot_scenes EXCLUDE REGEX "\\.answer\\.toml$")
+set(plot_cmd /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_plot_profile.py --segflux $<TARGET_FILE:segflux>
+             --script ${PROJECT_SOURCE_DIR}/cli/plot_profile.py)
+foreach(scene default ${plot_scenes})
+  get_filename_component(name ${scene} NAME_WE)
+  add_test(NAME plot.${name} COMMAND ${plot_cmd} --work ${CMAKE_CURRENT_BINARY_DIR}/work/plot.${name} --scene ${scene})
+  set_tests_properties(plot.${name} PROPERTIES LABELS regression)
+endforeach()
+foreach(kind bands zeros)
+  add_test(NAME plot.synthetic_${kind} COMMAND ${plot_cmd} --work ${CMAKE_CURRENT_BINARY_DIR}/work/plot.synthetic_${kind}
+           --synthetic ${kind})
+  set_tests_properties(plot.synthetic_${kind} PROPERTIES LABELS regression)
+endforeach()
 
 # --- the files predict writes, read back (gtest running the binary) -----------
 segflux_add_gtest(test_predict_outputs unit SOURCES test_predict_outputs.cpp
