@@ -1,4 +1,5 @@
-// `segflux predict [SCENE.toml] [-o DIR] [--transient T] [--method NAME] [--laws FILE] [--plot]`
+// `segflux predict [SCENE.toml] [-o DIR] [--transient T] [--method NAME] [--laws FILE] [--plot]
+//                  [--uncertainty [N]] [--seed S]`
 //
 // Reads a scene (TOML, schema in README.md; without SCENE the built-in
 // default below: the paper's shear cell), builds its fields with
@@ -9,16 +10,21 @@
 // of it. Every key of the scene is read through common::Section (the scene
 // type's own table by its scenes::SceneTraits), so an unknown key, a key of
 // another scene type or a missing key is an error naming file:line.
+// --uncertainty [N] adds the band of the law's errors (scenes/uncertainty.hpp,
+// docs/uncertainty.md) to the same three files.
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <charconv>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 
@@ -34,6 +40,7 @@
 #include "segflux/scenes/bounds.hpp"
 #include "segflux/scenes/scene.hpp"
 #include "segflux/scenes/traits.hpp"
+#include "segflux/scenes/uncertainty.hpp"
 #include "segflux/solvers/steady.hpp"
 #include "segflux/solvers/transient.hpp"
 
@@ -401,6 +408,187 @@ toml::table summary_table(const SceneFile& s, const laws::LawSet& laws, const Ru
   return t;
 }
 
+// --- --uncertainty: the law's errors propagated (scenes/uncertainty.hpp, docs/uncertainty.md)
+
+/// The sample count of `--uncertainty [N]`: a whole number in [2, 1000000].
+int parse_uncertainty_samples(const std::string& v) {
+  long n = 0;
+  const char* b = v.data();
+  const char* e = b + v.size();
+  const auto r = std::from_chars(b, e, n);
+  if (v.empty() || r.ec != std::errc() || r.ptr != e || n < 2 || n > 1'000'000) {
+    std::string hint;
+    if (std::error_code ec; !v.empty() && fs::exists(v, ec))
+      hint = " ('" + v + "' is a file: give the scene before --uncertainty, or write --uncertainty=N)";
+    throw std::invalid_argument("--uncertainty " + v +
+                                ": the number of Monte Carlo samples must be a whole number in [2, 1000000]" + hint);
+  }
+  return static_cast<int>(n);
+}
+
+/// `--seed S`: a whole number in [0, 2^63 − 1] (summary.toml stores it as a TOML integer).
+std::uint64_t parse_seed(const std::string& v) {
+  std::int64_t n = 0;
+  const char* b = v.data();
+  const char* e = b + v.size();
+  const auto r = std::from_chars(b, e, n);
+  if (v.empty() || r.ec != std::errc() || r.ptr != e || n < 0)
+    throw std::invalid_argument("--seed " + v + ": must be a whole number in [0, 9223372036854775807]");
+  return static_cast<std::uint64_t>(n);
+}
+
+constexpr const char* kUncertaintyMethod = "monte carlo over the law's errors";
+constexpr const char* kNoErrors = "the law has no errors: no band";
+
+/// The five percentile columns, appended to profile.csv after the existing ones.
+void append_uncertainty_csv(const fs::path& path, const scenes::UncertaintyResult& u) {
+  std::ifstream in(path, std::ios::binary);
+  std::vector<std::string> lines;
+  for (std::string line; std::getline(in, line);) lines.push_back(line);
+  if (!in.eof() || lines.size() != u.c_p05.size() + 1)
+    throw std::runtime_error("cannot append the uncertainty columns to '" + path.string() + "'");
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  out << lines[0] << ",c_p05,c_p16,c_p50,c_p84,c_p95\n";
+  for (std::size_t i = 0; i < u.c_p05.size(); ++i)
+    out << lines[i + 1] << ',' << csv_num(u.c_p05[i]) << ',' << csv_num(u.c_p16[i]) << ',' << csv_num(u.c_p50[i])
+        << ',' << csv_num(u.c_p84[i]) << ',' << csv_num(u.c_p95[i]) << '\n';
+  out.flush();
+  if (!out) throw std::runtime_error("error writing '" + path.string() + "'");
+}
+
+/// The band's datasets and attributes, added to profile.h5 after write_h5.
+void append_uncertainty_h5(const fs::path& path, const scenes::UncertaintyResult& u) {
+  try {
+    H5::Exception::dontPrint();
+    H5::H5File f(path.string(), H5F_ACC_RDWR);
+    namespace h5 = common::h5;
+    h5::attr(f, "uncertainty.method", std::string(kUncertaintyMethod));
+    h5::attr(f, "uncertainty.seed", static_cast<long>(u.seed));
+    h5::attr(f, "uncertainty.sources", static_cast<long>(u.sources.size()));
+    if (u.sources.empty()) {
+      h5::attr(f, "uncertainty.samples", 0L);
+      h5::attr(f, "uncertainty.note", std::string(kNoErrors));
+    } else {
+      h5::attr(f, "uncertainty.samples", static_cast<long>(u.samples));
+      h5::attr(f, "uncertainty.failed", static_cast<long>(u.failed));
+      h5::attr(f, "uncertainty.first_failure", u.first_failure);
+      h5::attr(f, "uncertainty.quantity", u.quantity);
+      if (u.failed < u.samples) {
+        h5::dataset(f, "c_p05", u.c_p05, "1 (relative)");
+        h5::dataset(f, "c_p16", u.c_p16, "1 (relative)");
+        h5::dataset(f, "c_p50", u.c_p50, "1 (relative)");
+        h5::dataset(f, "c_p84", u.c_p84, "1 (relative)");
+        h5::dataset(f, "c_p95", u.c_p95, "1 (relative)");
+      }
+      if (u.delta_ok) h5::dataset(f, "sd_log_c_delta", u.delta_sd_log_c, "1");
+    }
+    f.close();
+  } catch (const H5::Exception& e) {
+    throw std::runtime_error(path.string() + ": HDF5 error in " + e.getFuncName() + ": " + e.getDetailMsg());
+  }
+}
+
+toml::table band_table(const scenes::Band& b, double base) {
+  return toml::table{{"p05", b.p05}, {"p16", b.p16}, {"p50", b.p50}, {"p84", b.p84}, {"p95", b.p95},
+                     {"mean", b.mean}, {"sd", b.sd}, {"base", base}};
+}
+
+toml::table delta_table(const scenes::DeltaOutput& d) {
+  toml::table t{{"base", d.base}, {"sd", d.sd}, {"agree", d.agree}, {"reason", d.reason}};
+  toml::array dom;
+  for (const auto& w : d.dominant)
+    dom.push_back(toml::table{{"source", w.source.name}, {"part", w.source.part}, {"derivative", w.derivative},
+                              {"share", w.share}});
+  t.insert("dominant", std::move(dom));
+  return t;
+}
+
+/// summary.toml [uncertainty] (and [uncertainty.delta]).
+toml::table uncertainty_table(const scenes::UncertaintyResult& u) {
+  toml::table t;
+  t.insert("method", kUncertaintyMethod);
+  t.insert("seed", static_cast<int64_t>(u.seed));
+  t.insert("sources", static_cast<int64_t>(u.sources.size()));
+  if (u.sources.empty()) {
+    t.insert("samples", int64_t{0});
+    t.insert("note", kNoErrors);
+    return t;
+  }
+  t.insert("samples", static_cast<int64_t>(u.samples));
+  t.insert("failed", static_cast<int64_t>(u.failed));
+  t.insert("first_failure", u.first_failure);
+  if (u.failed > 0) t.insert("first_failure_sample", static_cast<int64_t>(u.first_failure_sample));
+  t.insert("quantity", u.quantity);
+  t.insert("threads", static_cast<int64_t>(u.threads));
+  t.insert("wall_time_s", u.wall_s);
+  t.insert("wall_time_per_sample_s", u.sample_wall_s);
+  t.insert(u.ratio_name, band_table(u.ratio, u.base_ratio));
+  t.insert("z_cm", band_table(u.z_cm, u.base_z_cm));
+  t.insert(u.enriched_name, u.p_enriched);
+  t.insert(u.enriched_name + "_stderr", u.p_enriched_stderr);
+  toml::table d;
+  d.insert("step", u.delta_step);
+  d.insert("wall_time_s", u.delta_wall_s);
+  d.insert("sd_log_ratio", u.delta_log_ratio.sd);
+  d.insert("sd_z_cm", u.delta_z_cm.sd);
+  d.insert("agree", u.delta_log_ratio.agree && u.delta_z_cm.agree);
+  d.insert("reason", "log ratio: " + u.delta_log_ratio.reason + "; z_cm: " + u.delta_z_cm.reason);
+  if (!u.delta_ok) d.insert("failure", u.delta_failure);
+  d.insert("log_ratio", delta_table(u.delta_log_ratio));
+  d.insert("z_cm", delta_table(u.delta_z_cm));
+  t.insert("delta", std::move(d));
+  return t;
+}
+
+void print_uncertainty(const scenes::UncertaintyResult& u, const laws::LawSet& laws) {
+  using common::sig6;
+  if (u.sources.empty()) {
+    std::printf("  uncertainty: %s (laws: %s: no standard error or covariance in the rheology or the tables the "
+                "scene uses)\n",
+                kNoErrors, laws.provenance.source.c_str());
+    return;
+  }
+  const bool walls = u.ratio_name == "c_wall_over_c_centre";
+  const int ok = u.samples - u.failed;
+  std::printf("  uncertainty (%s: %d samples, seed %llu, %zu error sources; %s):\n", kUncertaintyMethod, u.samples,
+              static_cast<unsigned long long>(u.seed), u.sources.size(), u.quantity.c_str());
+  if (ok == 0) {
+    std::printf("    every sample failed (first, sample %ld: %s): no band\n", u.first_failure_sample,
+                u.first_failure.c_str());
+    return;
+  }
+  std::string p = sig6(u.p_enriched) + " +- " + sig6(u.p_enriched_stderr) + " (binomial stderr)";
+  if (u.p_enriched == 0.0 || u.p_enriched == 1.0)
+    p = sig6(u.p_enriched) + " (all " + std::to_string(ok) + " samples; the opposite has probability < " +
+        sig6(3.0 / ok) + " at 95% confidence)";
+  std::printf("    P(large grains %s) = %s\n",
+              walls ? "enriched at the walls, c_wall > c_centre" : "rise: enriched at the top, c_top > c_bottom",
+              p.c_str());
+  std::printf("    %s: median %s, 68%% [%s, %s], 90%% [%s, %s] (base %s)\n",
+              walls ? "c_wall/c_centre" : "c_top/c_bottom", sig6(u.ratio.p50).c_str(), sig6(u.ratio.p16).c_str(),
+              sig6(u.ratio.p84).c_str(), sig6(u.ratio.p05).c_str(), sig6(u.ratio.p95).c_str(),
+              sig6(u.base_ratio).c_str());
+  std::printf("    z_cm: median %s m, 68%% [%s, %s] m (base %s m)\n", sig6(u.z_cm.p50).c_str(),
+              sig6(u.z_cm.p16).c_str(), sig6(u.z_cm.p84).c_str(), sig6(u.base_z_cm).c_str());
+  if (u.failed > 0)
+    std::printf("    failed: %d of %d samples (band over the others; first, sample %ld: %s)\n", u.failed, u.samples,
+                u.first_failure_sample, u.first_failure.c_str());
+  if (u.delta_ok) {
+    std::printf("    delta method: sd of ln(ratio) %s (MC %s), %s; dominant:", sig6(u.delta_log_ratio.sd).c_str(),
+                sig6(u.log_ratio.sd).c_str(), u.delta_log_ratio.agree ? "agrees" : "DISAGREES");
+    for (std::size_t i = 0; i < u.delta_log_ratio.dominant.size() && i < 3; ++i)
+      std::printf("%s %s (%.0f%%)", i ? "," : "", u.delta_log_ratio.dominant[i].source.name.c_str(),
+                  100.0 * u.delta_log_ratio.dominant[i].share);
+    std::printf("\n");
+    if (!u.delta_log_ratio.agree) std::printf("      (%s)\n", u.delta_log_ratio.reason.c_str());
+  } else {
+    std::printf("    delta method: %s\n", u.delta_log_ratio.reason.c_str());
+  }
+  std::printf("    cost: %s s per sample (one thread), %s s for the %d samples on %d threads, delta method %s s\n",
+              sig6(u.sample_wall_s).c_str(), sig6(u.wall_s).c_str(), u.samples, u.threads,
+              sig6(u.delta_wall_s).c_str());
+}
+
 struct PredictOptions {
   std::string scene;
   std::string out = "segflux-out";
@@ -409,7 +597,27 @@ struct PredictOptions {
   std::string method;
   std::string laws;
   bool plot = false;
+  bool has_uncertainty = false;
+  std::string uncertainty = "200";  // --uncertainty [N]
+  std::string seed = "1";           // --seed S
 };
+
+/// The Monte Carlo and the delta method for the scene as run (its transient when it has one).
+scenes::UncertaintyResult run_uncertainty(const PredictOptions& o, const SceneFile& s, const laws::LawSet& laws,
+                                          const std::vector<double>& c0) {
+  scenes::UncertaintyOptions u;
+  u.samples = parse_uncertainty_samples(o.uncertainty);
+  u.seed = parse_seed(o.seed);
+  if (s.t_end > 0.0) {
+    scenes::UncertaintyTransient t;
+    t.method = s.method;
+    t.options.t_end = s.t_end;
+    t.options.rtol = s.rtol;
+    t.options.atol = s.atol;
+    u.transient = t;
+  }
+  return scenes::propagate_uncertainty(s.spec, laws, c0, u);
+}
 
 void predict(const PredictOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -496,17 +704,24 @@ void predict(const PredictOptions& o) {
     r.distance_max = cmax > 0 ? dmax / cmax : 0.0;
   }
   const std::vector<double>& c = r.transient ? r.transient->c : r.c_steady;
+  std::optional<scenes::UncertaintyResult> unc;
+  if (o.has_uncertainty) unc = run_uncertainty(o, s, laws, r.c0);
   r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
   common::OutputSet out(o.out);
-  write_csv(out.temp_path("profile.csv"), r.scene.cells, c);
+  const fs::path csv = out.temp_path("profile.csv");
+  write_csv(csv, r.scene.cells, c);
+  if (unc && !unc->sources.empty() && unc->failed < unc->samples) append_uncertainty_csv(csv, *unc);
   const fs::path h5 = out.temp_path("profile.h5");
   write_h5(h5, s, laws, r, c, out.run_id());
+  if (unc) append_uncertainty_h5(h5, *unc);
   {
     std::ostringstream os;
     // the run id, also profile.h5's attribute run_id, says which run this summary belongs to
+    toml::table summary = summary_table(s, laws, r, c);
+    if (unc) summary.insert("uncertainty", uncertainty_table(*unc));
     os << "# segflux predict summary (" << common::utc_now_iso8601() << ", run " << out.run_id() << ")\n"
-       << summary_table(s, laws, r, c) << "\n";
+       << summary << "\n";
     std::ofstream f(out.temp_path("summary.toml"), std::ios::binary | std::ios::trunc);
     f << os.str();
     f.flush();
@@ -528,6 +743,7 @@ void predict(const PredictOptions& o) {
                 tr.method.c_str(), common::sig6(s.t_end).c_str(), common::sig6(tr.c.front()).c_str(), common::sig6(tr.c.back()).c_str(),
                 tr.counters.steps, common::sig6(tr.mass_drift).c_str(), common::sig6(r.distance_l1).c_str(), common::sig6(tr.wall_s).c_str());
   }
+  if (unc) print_uncertainty(*unc, laws);
   std::printf("  wrote %s/{profile.csv, profile.h5, summary.toml%s} in %.3f s\n", out.dir().string().c_str(),
               o.plot ? ", profile.png" : "", r.wall_s);
 }
@@ -545,8 +761,19 @@ void register_predict(CLI::App& app) {
                   std::string("Transient back end (default ") + kDefaultTransientMethod + " or [solve] method)");
   sub->add_option("--laws", o->laws, "Law file (HDF5) or builtin:default | builtin:paper (GFP 2016 fits); overrides [laws] file");
   sub->add_flag("--plot", o->plot, "Also draw DIR/profile.png (cli/plot_profile.py, /usr/bin/python3)");
+  sub->add_option("--uncertainty", o->uncertainty,
+                  "Also propagate the law's errors: a Monte Carlo of N laws (default 200) and the delta method "
+                  "(docs/uncertainty.md)")
+      ->expected(0, 1)
+      ->default_str("200");
+  sub->add_option("--seed", o->seed, "Seed of --uncertainty's samples")->capture_default_str();
   sub->callback([o, sub] {
     o->has_transient = sub->count("--transient") > 0;
+    o->has_uncertainty = sub->count("--uncertainty") > 0;
+    if (o->has_uncertainty) (void)parse_uncertainty_samples(o->uncertainty);
+    (void)parse_seed(o->seed);
+    if (sub->count("--seed") > 0 && !o->has_uncertainty)
+      throw std::invalid_argument("--seed " + o->seed + ": used only with --uncertainty");
     if (o->has_transient && !(std::isfinite(o->transient) && o->transient > 0.0))
       throw std::invalid_argument("--transient " + common::sig6(o->transient) + ": must be a finite time > 0 [s]");
     predict(*o);

@@ -1,4 +1,4 @@
-# segflux::laws — eq. (3.3), F/G tables, rheology, the law file.
+# segflux::laws — eq. (3.3), F/G tables, rheology, the law file, the law's errors (perturb).
 # Static (segflux::laws, used inside the project) and a shared twin from the same
 # sources (segflux::laws_shared, libsegflux_laws.so) for consumers who want one.
 # The built-in default law: laws/data/default_laws.h5 compiled in as bytes.
@@ -15,7 +15,8 @@ set(_segflux_laws_sources
   src/table.cpp
   src/law_set.cpp
   src/law_file.cpp
-  src/smooth.cpp)
+  src/smooth.cpp
+  src/perturb.cpp)
 add_library(segflux_laws STATIC ${_segflux_laws_sources})
 add_library(segflux::laws ALIAS segflux_laws)
 add_library(segflux_laws_shared SHARED ${_segflux_laws_sources})
@@ -27,7 +28,8 @@ foreach(t segflux_laws segflux_laws_shared)
   target_include_directories(${t} PUBLIC
     $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
   target_include_directories(${t} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-  target_link_libraries(${t} PRIVATE HDF5::HDF5 segflux_warnings)
+  # Eigen (header-only): the eigen-decompositions of the covariances in perturb.cpp
+  target_link_libraries(${t} PRIVATE HDF5::HDF5 $<BUILD_INTERFACE:Eigen3::Eigen> segflux_warnings)
   target_compile_definitions(${t} PRIVATE SEGFLUX_VERSION="${PROJECT_VERSION}")
 endforeach()
 install(TARGETS segflux_laws segflux_laws_shared EXPORT segfluxTargets)

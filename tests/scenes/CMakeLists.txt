@@ -5,3 +5,6 @@ segflux_add_gtest(test_scenes unit SOURCES test_scenes.cpp test_traits.cpp LIBS 
 # constraints (regression).
 segflux_add_gtest(test_unit_ratio regression SOURCES test_unit_ratio.cpp
   LIBS segflux::scenes segflux::solvers segflux::common)
+# The law's errors propagated to a scene (Monte Carlo, delta method, a closed form,
+# reproducibility, failures counted; a few thousand scene solves: regression).
+segflux_add_gtest(test_uncertainty regression SOURCES test_uncertainty.cpp LIBS segflux::scenes)

@@ -19,8 +19,12 @@
 // contribute no coordinate. The exact constraints at R = 1 (LawSet::F_at/G_at) follow the
 // perturbed rheology by themselves.
 //
-// What is not modelled, said in README "Uncertainty": correlations between blocks (the
-// rheology and F, G are fitted to the same runs), and the interpolation error between nodes.
+// A row with a chosen fit takes the fit's coordinates and none of its nodes' (its node
+// standard errors are the fit's stderr_at: the same error). The exact R = 1 row of F, when
+// the law has exact_unit_ratio, is resampled from the perturbed rheology (G's stays 0).
+//
+// What is not modelled (docs/uncertainty.md): correlations between blocks (the rheology
+// and F, G are fitted to the same runs), and the interpolation error between nodes.
 #include <cstddef>
 #include <random>
 #include <string>
@@ -40,7 +44,8 @@ class LawPerturbation {
  public:
   /// The coordinates of `base` for the rheology and the tables named in `tables`
   /// ("F", "G", "drag", "diffusivity"; a name whose table is absent is ignored: the
-  /// scene that needs it fails on its own). Keeps a copy of `base`.
+  /// scene that needs it fails on its own; any other name is std::invalid_argument).
+  /// Keeps a copy of `base`.
   LawPerturbation(const LawSet& base, const std::vector<std::string>& tables);
 
   std::size_t size() const { return sources_.size(); }
@@ -55,9 +60,22 @@ class LawPerturbation {
   std::vector<double> draw(std::mt19937_64& rng) const;
 
  private:
+  enum class Kind { rheology, fit, node_shift, node_scale };
+  /// What coordinate k moves (coordinates_[k] goes with sources_[k]).
+  struct Coordinate {
+    Kind kind = Kind::rheology;
+    std::string table;      ///< fit, node_*: "F", "G", "drag", "diffusivity"
+    std::size_t fit = 0;    ///< fit: index into base_.fits
+    std::size_t row = 0;    ///< fit, node_*: the ratio row of the table
+    std::size_t node = 0;   ///< node_*: index into the table's values
+    double sigma = 0;       ///< node_shift: σ; node_scale: σ/value
+    std::size_t step = 0;   ///< rheology: index into rheology_steps_; fit: into fit_steps_
+  };
   LawSet base_;
   std::vector<ErrorSource> sources_;
-  // (further private members: the implementation's; see perturb.cpp)
+  std::vector<Coordinate> coordinates_;
+  std::vector<std::vector<double>> rheology_steps_;  ///< √λ_k (S v_k) over mu_c, b, mu_2, I_0, phi_c, a_phi
+  std::vector<std::vector<double>> fit_steps_;       ///< √λ_k (S v_k) over the fit's params
 };
 
 }  // namespace segflux::laws
