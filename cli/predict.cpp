@@ -584,7 +584,7 @@ void print_uncertainty(const scenes::UncertaintyResult& u, const laws::LawSet& l
   } else {
     std::printf("    delta method: %s\n", u.delta_log_ratio.reason.c_str());
   }
-  std::printf("    cost: %s s per sample (one thread), %s s for the %d samples on %d threads, delta method %s s\n",
+  std::printf("    cost: %s s per sample (one thread), %s s for the %d samples on %d thread(s), delta method %s s\n",
               sig6(u.sample_wall_s).c_str(), sig6(u.wall_s).c_str(), u.samples, u.threads,
               sig6(u.delta_wall_s).c_str());
 }

@@ -140,8 +140,10 @@ DeltaOutput delta_output(double base, const std::vector<double>& grad, const std
     d.dominant.push_back({src[order[j]], grad[order[j]], var > 0 ? grad[order[j]] * grad[order[j]] / var : 0.0});
 
   std::vector<std::string> why;
-  // the sampling error of the MC sd, ≈ sd/√(2n) for a normal output
+  // the sampling errors of the MC sd, ≈ sd/√(2n), and of its median, ≈ sd √(π/2)/√n, for a
+  // normal output: said beside a criterion that fails, so that a small N is not read as non-linear
   const double sd_err = ok > 0 ? 1.0 / std::sqrt(2.0 * ok) : kNaN;
+  const double med_err = ok > 0 ? std::sqrt(std::acos(-1.0) / 2.0 / ok) : kNaN;
   const bool zero = !(d.sd > 0) && !(mc.sd > 0);
   if (ok < 2) {
     d.agree = false;
@@ -149,22 +151,21 @@ DeltaOutput delta_output(double base, const std::vector<double>& grad, const std
   } else if (zero) {
     why.push_back("neither method gives a spread (the output does not depend on the law's errors)");
   } else {
-    const double rel = d.sd > 0 ? mc.sd / d.sd - 1.0 : std::numeric_limits<double>::infinity();
+    const double ratio = d.sd > 0 ? mc.sd / d.sd : std::numeric_limits<double>::infinity();
     const double off = mc.sd > 0 ? std::abs(mc.p50 - base) / mc.sd : 0.0;
-    if (std::abs(rel) > kSdTol) {
+    if (std::abs(ratio - 1.0) > kSdTol) {
       d.agree = false;
-      why.push_back("sd_MC/sd_delta = " + num(mc.sd / d.sd) + " (more than 20% apart): strongly non-linear");
+      why.push_back("sd_MC/sd_delta = " + num(ratio) + " (more than 20% apart; the MC sd's own sampling error is " +
+                    num(100.0 * sd_err) + "%): strongly non-linear");
     }
     if (off > kMedianTol) {
       d.agree = false;
-      why.push_back("the MC median is " + num(off) + " sd_MC off the base (more than 0.2): strongly non-linear");
+      why.push_back("the MC median is " + num(off) + " sd_MC off the base (more than 0.2; the median's own sampling "
+                    "error is " + num(med_err) + " sd): strongly non-linear");
     }
     if (d.agree)
-      why.push_back("sd_MC/sd_delta = " + num(mc.sd / d.sd) + ", MC median " + num(off) +
+      why.push_back("sd_MC/sd_delta = " + num(ratio) + ", MC median " + num(off) +
                     " sd_MC off the base (within 0.2 both)");
-    if (kSdTol < 3.0 * sd_err)
-      why.push_back("with " + std::to_string(ok) + " samples the MC sd itself is uncertain by ~" +
-                    num(100.0 * sd_err) + "% (sd/sqrt(2N)): too few to tell a 20% difference");
   }
   if (failed > 0) {
     d.agree = false;

@@ -164,7 +164,28 @@ if(py_rc EQUAL 0)
     REGEX "profile\\.png" HAS_FILES out/profile.png|out/profile.csv)
 endif()
 
+# --- predict --uncertainty (docs/uncertainty.md) ------------------------------
+set(CHUTE ${PROJECT_SOURCE_DIR}/examples/scenes/chute.toml)
+segflux_cli_case(cli.predict_uncertainty_chute unit RC 0 ARGS predict|${CHUTE}|-o|out|--uncertainty
+  REGEX "uncertainty \\(monte carlo over the law's errors: 200 samples, seed 1, 21 error sources; steady state\\):.*P\\(large grains rise: enriched at the top, c_top > c_bottom\\) = 0\\.[0-9]+ \\+- 0\\.[0-9]+ \\(binomial stderr\\).*c_top/c_bottom: median [0-9.e+-]+, 68% \\[.*delta method: sd of ln\\(ratio\\).*cost: [0-9.e-]+ s per sample"
+  HAS_FILES out/profile.csv|out/profile.h5|out/summary.toml)
+# builtin:paper: either its errors (once the law file states them) or, as today, the
+# plain statement that there are none, never a zero-width band
+segflux_cli_case(cli.predict_uncertainty_paper unit RC 0 ARGS predict|${CHUTE}|-o|out|--uncertainty|--laws|builtin:paper
+  REGEX "(uncertainty: the law has no errors: no band|P\\(large grains rise: enriched at the top, c_top > c_bottom\\) = [0-9])"
+  HAS_FILES out/summary.toml)
+segflux_cli_case(cli.predict_uncertainty_transient unit RC 0
+  ARGS predict|${CHUTE}|-o|out|--transient|0.5|--uncertainty|20|--seed|5
+  REGEX "20 samples, seed 5, 21 error sources; transient c at t_end = 0\\.5 s \\(cvode, each sample's own transient"
+  HAS_FILES out/profile.h5)
+segflux_cli_case(cli.bad_uncertainty_samples unit RC nonzero ARGS predict|-o|out|--uncertainty|0
+  REGEX "--uncertainty 0: the number of Monte Carlo samples must be a whole number in \\[2, 1000000\\]"
+  NO_FILE out/profile.csv)
+
 # --- the files predict writes, read back (gtest running the binary) -----------
 segflux_add_gtest(test_predict_outputs unit SOURCES test_predict_outputs.cpp
   LIBS segflux::common HDF5::HDF5 tomlplusplus::tomlplusplus)
 add_dependencies(test_predict_outputs segflux)
+segflux_add_gtest(test_predict_uncertainty unit SOURCES test_predict_uncertainty.cpp
+  LIBS segflux::common HDF5::HDF5 tomlplusplus::tomlplusplus)
+add_dependencies(test_predict_uncertainty segflux make_law_file)

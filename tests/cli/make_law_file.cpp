@@ -3,7 +3,10 @@
 //   F | G | drag | diffusivity   leave that table out ("a law file that has no G table")
 //   T@R                          keep only the R row of table T (e.g. G@4: G calibrated at R = 4 only)
 //   exact=0 | exact=1            the law's exact_unit_ratio (the paper law has 1)
+//   noerrors                     no error anywhere: no rheology covariance or standard error,
+//                                no smooth fits, every table's standard errors NaN
 // The CLI tests use it to make such files with laws::write_law_file.
+#include <cmath>
 #include <cstdio>
 #include <exception>
 #include <stdexcept>
@@ -27,11 +30,25 @@ void keep_row(std::optional<segflux::laws::Table>& slot, const std::string& name
   throw std::invalid_argument("table " + name + " has no row R = " + std::to_string(R));
 }
 
+void strip_errors(segflux::laws::LawSet& l) {
+  auto& r = l.rheology;
+  r.covariance.clear();
+  r.mu_c_err = r.b_err = r.mu_2_err = r.I_0_err = r.phi_c_err = r.a_phi_err = 0.0;
+  l.fits.clear();
+  for (auto* slot : {&l.F, &l.G, &l.drag, &l.diffusivity}) {
+    if (!*slot) continue;
+    const segflux::laws::Table& t = **slot;
+    *slot = segflux::laws::Table(t.name(), t.x_name(), t.x(), t.ratios(), t.values(),
+                                 std::vector<double>(t.values().size(), std::nan("")), t.counts(),
+                                 t.ratio_interpolation(), t.ratio_independent());
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   if (argc < 2) {
-    std::fprintf(stderr, "usage: make_law_file OUT.h5 [F|G|drag|diffusivity|T@R|exact=0|exact=1 ...]\n");
+    std::fprintf(stderr, "usage: make_law_file OUT.h5 [F|G|drag|diffusivity|T@R|exact=0|exact=1|noerrors ...]\n");
     return 2;
   }
   try {
@@ -45,6 +62,7 @@ int main(int argc, char** argv) {
       else if (t == "drag") l.drag.reset();
       else if (t == "diffusivity") l.diffusivity.reset();
       else if (t == "exact=0" || t == "exact=1") l.exact_unit_ratio = t == "exact=1";
+      else if (t == "noerrors") strip_errors(l);
       else if (at != std::string::npos && (t.substr(0, at) == "F" || t.substr(0, at) == "G"))
         keep_row(t[0] == 'F' ? l.F : l.G, t.substr(0, at), std::stod(t.substr(at + 1)));
       else throw std::invalid_argument("unknown argument '" + t + "'");
