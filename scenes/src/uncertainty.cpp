@@ -125,8 +125,10 @@ std::mt19937_64 sample_rng(std::uint64_t seed, std::uint64_t k) {
   return std::mt19937_64(seq);
 }
 
+/// `scale`: the output's natural size (1 for a logarithm, the domain's width for z_cm); sds
+/// below 1e-9 of it are round-off (z_cm of the vertical chute is W/2 by symmetry).
 DeltaOutput delta_output(double base, const std::vector<double>& grad, const std::vector<laws::ErrorSource>& src,
-                         const Band& mc, int ok, int failed) {
+                         const Band& mc, int ok, int failed, double scale) {
   DeltaOutput d;
   d.base = base;
   double var = 0;
@@ -144,12 +146,12 @@ DeltaOutput delta_output(double base, const std::vector<double>& grad, const std
   // normal output: said beside a criterion that fails, so that a small N is not read as non-linear
   const double sd_err = ok > 0 ? 1.0 / std::sqrt(2.0 * ok) : kNaN;
   const double med_err = ok > 0 ? std::sqrt(std::acos(-1.0) / 2.0 / ok) : kNaN;
-  const bool zero = !(d.sd > 0) && !(mc.sd > 0);
+  const bool zero = !(d.sd > 1e-9 * scale) && !(mc.sd > 1e-9 * scale);
   if (ok < 2) {
     d.agree = false;
     why.push_back("no Monte Carlo band to compare with (" + std::to_string(ok) + " samples succeeded)");
   } else if (zero) {
-    why.push_back("neither method gives a spread (the output does not depend on the law's errors)");
+    why.push_back("neither method gives a spread above round-off (the output does not depend on the law's errors)");
   } else {
     const double ratio = d.sd > 0 ? mc.sd / d.sd : std::numeric_limits<double>::infinity();
     const double off = mc.sd > 0 ? std::abs(mc.p50 - base) / mc.sd : 0.0;
@@ -324,8 +326,9 @@ UncertaintyResult propagate_uncertainty(const SceneSpec& spec, const laws::LawSe
     }
     for (double& v : u.delta_sd_log_c) v = std::sqrt(v);
     const int n = static_cast<int>(n_ok);
-    u.delta_log_ratio = delta_output(base.log_ratio, g_ratio, lp.sources(), u.log_ratio, n, u.failed);
-    u.delta_z_cm = delta_output(base.z_cm, g_zcm, lp.sources(), u.z_cm, n, u.failed);
+    const double width = base_scene.problem.faces.back() - base_scene.problem.faces.front();
+    u.delta_log_ratio = delta_output(base.log_ratio, g_ratio, lp.sources(), u.log_ratio, n, u.failed, 1.0);
+    u.delta_z_cm = delta_output(base.z_cm, g_zcm, lp.sources(), u.z_cm, n, u.failed, width);
   } else {
     for (DeltaOutput* d : {&u.delta_log_ratio, &u.delta_z_cm}) {
       d->sd = kNaN;

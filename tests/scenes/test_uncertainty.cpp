@@ -255,6 +255,10 @@ TEST(Uncertainty, VerticalChuteRatioIsWallOverCentre) {
   const auto u = scenes::propagate_uncertainty(spec, laws::default_law_set(), uniform(spec), o);
   EXPECT_EQ(u.ratio_name, "c_wall_over_c_centre");
   EXPECT_EQ(u.enriched_name, "p_enriched_walls");
+  // z_cm = W/2 by symmetry under every law: a spread of round-off, not a disagreement
+  EXPECT_NEAR(u.z_cm.p50, 0.03, 1e-12);
+  EXPECT_TRUE(u.delta_z_cm.agree) << u.delta_z_cm.reason;
+  EXPECT_NE(u.delta_z_cm.reason.find("round-off"), std::string::npos) << u.delta_z_cm.reason;
 }
 
 TEST(Uncertainty, BadInput) {
