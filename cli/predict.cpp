@@ -410,18 +410,18 @@ toml::table summary_table(const SceneFile& s, const laws::LawSet& laws, const Ru
 
 // --- --uncertainty: the law's errors propagated (scenes/uncertainty.hpp, docs/uncertainty.md)
 
-/// The sample count of `--uncertainty [N]`: a whole number in [2, 1000000].
+/// The sample count of `--uncertainty [N]`: a whole number in [2, 100000].
 int parse_uncertainty_samples(const std::string& v) {
   long n = 0;
   const char* b = v.data();
   const char* e = b + v.size();
   const auto r = std::from_chars(b, e, n);
-  if (v.empty() || r.ec != std::errc() || r.ptr != e || n < 2 || n > 1'000'000) {
+  if (v.empty() || r.ec != std::errc() || r.ptr != e || n < 2 || n > 100'000) {
     std::string hint;
     if (std::error_code ec; !v.empty() && fs::exists(v, ec))
       hint = " ('" + v + "' is a file: give the scene before --uncertainty, or write --uncertainty=N)";
     throw std::invalid_argument("--uncertainty " + v +
-                                ": the number of Monte Carlo samples must be a whole number in [2, 1000000]" + hint);
+                                ": the number of Monte Carlo samples must be a whole number in [2, 100000]" + hint);
   }
   return static_cast<int>(n);
 }
@@ -616,7 +616,11 @@ scenes::UncertaintyResult run_uncertainty(const PredictOptions& o, const SceneFi
     t.options.atol = s.atol;
     u.transient = t;
   }
-  return scenes::propagate_uncertainty(s.spec, laws, c0, u);
+  try {
+    return scenes::propagate_uncertainty(s.spec, laws, c0, u);
+  } catch (const std::invalid_argument& e) {  // the base scene ran: what is refused is the option
+    throw std::invalid_argument("--uncertainty " + o.uncertainty + ": " + e.what());
+  }
 }
 
 void predict(const PredictOptions& o) {

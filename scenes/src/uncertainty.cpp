@@ -20,6 +20,8 @@ namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 /// The thresholds of DeltaOutput::agree (uncertainty.hpp).
 constexpr double kSdTol = 0.2, kMedianTol = 0.2;
+/// The concentrations kept (one profile per sample, for the per-cell percentiles).
+constexpr double kMaxValues = 1e8;
 
 std::string num(double v) {
   std::ostringstream os;
@@ -184,6 +186,10 @@ UncertaintyResult propagate_uncertainty(const SceneSpec& spec, const laws::LawSe
                                         const std::vector<double>& c0, const UncertaintyOptions& options) {
   if (options.samples < 2)
     throw std::invalid_argument("uncertainty: samples = " + std::to_string(options.samples) + ": must be >= 2");
+  if (static_cast<double>(options.samples) * spec.cells > kMaxValues)
+    throw std::invalid_argument("uncertainty: " + std::to_string(options.samples) + " samples of " +
+                                std::to_string(spec.cells) + " cells keep more than 1e8 values (0.8 GB): fewer samples "
+                                "or a coarser grid");
   if (c0.size() != static_cast<std::size_t>(spec.cells))
     throw std::invalid_argument("uncertainty: c0 has " + std::to_string(c0.size()) + " values, the scene " +
                                 std::to_string(spec.cells) + " cells");
@@ -226,6 +232,7 @@ UncertaintyResult propagate_uncertainty(const SceneSpec& spec, const laws::LawSe
     try {
       std::mt19937_64 rng = sample_rng(options.seed, static_cast<std::uint64_t>(k));
       out[i] = eval(lp.at(lp.draw(rng)));
+      std::vector<double>().swap(out[i].log_c);  // only c is kept per sample
       ok[i] = 1;
     } catch (const std::exception& e) {
       error[i] = e.what();

@@ -179,7 +179,7 @@ segflux_cli_case(cli.predict_uncertainty_transient unit RC 0
   REGEX "20 samples, seed 5, 21 error sources; transient c at t_end = 0\\.5 s \\(cvode, each sample's own transient"
   HAS_FILES out/profile.h5)
 segflux_cli_case(cli.bad_uncertainty_samples unit RC nonzero ARGS predict|-o|out|--uncertainty|0
-  REGEX "--uncertainty 0: the number of Monte Carlo samples must be a whole number in \\[2, 1000000\\]"
+  REGEX "--uncertainty 0: the number of Monte Carlo samples must be a whole number in \\[2, 100000\\]"
   NO_FILE out/profile.csv)
 
 # --- the files predict writes, read back (gtest running the binary) -----------

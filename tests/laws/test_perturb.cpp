@@ -73,6 +73,14 @@ TEST(LawPerturbation, DefaultLawSourcesNoDoubleCounting) {
     // the F and G nodes carry the fits' stderr_at: counted through the fits, never node by node
     EXPECT_EQ(e.name.find("mu="), std::string::npos) << e.name;
   }
+  // the premise, on the shipped file: each fitted row's node errors are its chosen fit's stderr_at
+  for (const SmoothFit& fit : base.fits) {
+    if (!fit.chosen) continue;
+    const Table& t = base.require(fit.table);
+    ASSERT_EQ(t.ratios().size(), 1u);
+    for (std::size_t i = 0; i < t.x().size(); ++i)
+      EXPECT_NEAR(t.stderrs()[i], fit.stderr_at(t.x()[i]), 1e-12 * t.stderrs()[i]) << fit.table << " node " << i;
+  }
   EXPECT_EQ(rheo, 4u);
   EXPECT_EQ(F, 3u);
   EXPECT_EQ(G, 2u);

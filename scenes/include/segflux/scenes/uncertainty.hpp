@@ -106,8 +106,8 @@ struct UncertaintyResult {
 
 /// Both propagations for `spec` under the errors of `laws`, from the initial profile c0
 /// (cell values, as solve_steady and integrate take it). Throws what build_scene throws for
-/// the base law (the scene itself is wrong), std::invalid_argument for samples < 2, c0 of
-/// the wrong size or an unknown transient method.
+/// the base law (the scene itself is wrong), std::invalid_argument for samples < 2, more than
+/// 1e8 values to keep (samples × cells), c0 of the wrong size or an unknown transient method.
 UncertaintyResult propagate_uncertainty(const SceneSpec& spec, const laws::LawSet& laws,
                                         const std::vector<double>& c0, const UncertaintyOptions& options);
 
