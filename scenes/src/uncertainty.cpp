@@ -83,6 +83,9 @@ class Evaluator {
       mz += o.c[i] * z[i] * w[i];
     }
     o.z_cm = mz / m;
+    if (std::isnan(o.log_ratio) || !std::isfinite(o.z_cm))
+      throw std::runtime_error("the profile has no ratio or centre of mass (ln ratio = " + num(o.log_ratio) +
+                               ", z_cm = " + num(o.z_cm) + "): both ends, or every cell, emptied");
     return o;
   }
 
