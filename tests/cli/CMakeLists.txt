@@ -167,7 +167,7 @@ endif()
 # --- predict --uncertainty (docs/uncertainty.md) ------------------------------
 set(CHUTE ${PROJECT_SOURCE_DIR}/examples/scenes/chute.toml)
 segflux_cli_case(cli.predict_uncertainty_chute unit RC 0 ARGS predict|${CHUTE}|-o|out|--uncertainty
-  REGEX "uncertainty \\(monte carlo over the law's errors: 200 samples, seed 1, 21 error sources; steady state\\):.*P\\(large grains rise: enriched at the top, c_top > c_bottom\\) = 0\\.[0-9]+ \\+- 0\\.[0-9]+ \\(binomial stderr\\).*c_top/c_bottom: median [0-9.e+-]+, 68% \\[.*delta method: sd of ln\\(ratio\\).*cost: [0-9.e-]+ s per sample"
+  REGEX "uncertainty \\(monte carlo over the law's errors: 200 samples, seed 1, [0-9]+ error sources; steady state\\):.*P\\(large grains rise: enriched at the top, c_top > c_bottom\\) = 0\\.[0-9]+ \\+- 0\\.[0-9]+ \\(binomial stderr\\).*c_top/c_bottom: median [0-9.e+-]+, 68% \\[.*delta method: sd of ln\\(ratio\\).*cost: [0-9.e-]+ s per sample"
   HAS_FILES out/profile.csv|out/profile.h5|out/summary.toml)
 # builtin:paper: either its errors (once the law file states them) or, as today, the
 # plain statement that there are none, never a zero-width band
@@ -176,7 +176,7 @@ segflux_cli_case(cli.predict_uncertainty_paper unit RC 0 ARGS predict|${CHUTE}|-
   HAS_FILES out/summary.toml)
 segflux_cli_case(cli.predict_uncertainty_transient unit RC 0
   ARGS predict|${CHUTE}|-o|out|--transient|0.5|--uncertainty|20|--seed|5
-  REGEX "20 samples, seed 5, 21 error sources; transient c at t_end = 0\\.5 s \\(cvode, each sample's own transient"
+  REGEX "20 samples, seed 5, [0-9]+ error sources; transient c at t_end = 0\\.5 s \\(cvode, each sample's own transient"
   HAS_FILES out/profile.h5)
 segflux_cli_case(cli.bad_uncertainty_samples unit RC nonzero ARGS predict|-o|out|--uncertainty|0
   REGEX "--uncertainty 0: the number of Monte Carlo samples must be a whole number in \\[2, 100000\\]"

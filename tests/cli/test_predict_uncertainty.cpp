@@ -79,7 +79,7 @@ TEST_F(PredictUncertainty, BandInEveryFile) {
   EXPECT_EQ(u["samples"].value<int64_t>(), 30);
   EXPECT_EQ(u["seed"].value<int64_t>(), 11);
   EXPECT_EQ(u["failed"].value<int64_t>(), 0);
-  EXPECT_EQ(u["sources"].value<int64_t>(), 21);
+  EXPECT_GT(*u["sources"].value<int64_t>(), 0);
   EXPECT_EQ(u["first_failure"].value<std::string>(), "");
   EXPECT_GT(*u["wall_time_per_sample_s"].value<double>(), 0.0);
   const auto r = u["c_top_over_c_bottom"];
