@@ -114,7 +114,10 @@ std::optional<Table>& table_of(LawSet& s, const std::string& name) {
 }
 
 const std::optional<Table>& table_of(const LawSet& s, const std::string& name) {
-  return table_of(const_cast<LawSet&>(s), name);
+  if (name == "F") return s.F;
+  if (name == "G") return s.G;
+  if (name == "drag") return s.drag;
+  return s.diffusivity;
 }
 
 bool same_ratio(double a, double b) { return std::abs(a - b) <= kRatioTol * std::max(std::abs(a), std::abs(b)); }
