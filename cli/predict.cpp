@@ -474,6 +474,10 @@ void append_uncertainty_h5(const fs::path& path, const scenes::UncertaintyResult
       h5::attr(f, "uncertainty.first_failure", u.first_failure);
       h5::attr(f, "uncertainty.quantity", u.quantity);
       if (u.failed < u.samples) {
+        h5::attr(f, "uncertainty." + u.enriched_name, u.p_enriched);
+        h5::attr(f, "uncertainty." + u.enriched_name + "_stderr", u.p_enriched_stderr);
+        h5::attr(f, "uncertainty." + u.ratio_name,
+                 std::vector<double>{u.ratio.p05, u.ratio.p16, u.ratio.p50, u.ratio.p84, u.ratio.p95});
         h5::dataset(f, "c_p05", u.c_p05, "1 (relative)");
         h5::dataset(f, "c_p16", u.c_p16, "1 (relative)");
         h5::dataset(f, "c_p50", u.c_p50, "1 (relative)");

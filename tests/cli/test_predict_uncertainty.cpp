@@ -62,6 +62,7 @@ TEST_F(PredictUncertainty, BandInEveryFile) {
   EXPECT_EQ(h5::read_string_attr(f, "uncertainty.method"), "monte carlo over the law's errors");
   EXPECT_EQ(h5::read_string_attr(f, "uncertainty.quantity"), "steady state");
   EXPECT_EQ(h5::read_dataset(f, "sd_log_c_delta").size(), z.size());
+  const double pe_h5 = h5::read_double_attr(f, "uncertainty.p_enriched_top");
 
   // profile.csv: the five columns after the existing eleven, the same numbers (%.17g round-trips)
   std::ifstream csv(dir / "profile.csv");
@@ -90,6 +91,7 @@ TEST_F(PredictUncertainty, BandInEveryFile) {
   EXPECT_TRUE(r["mean"].is_floating_point() && r["sd"].is_floating_point() && r["base"].is_floating_point());
   EXPECT_TRUE(u["z_cm"]["p50"].is_floating_point());
   const double pe = *u["p_enriched_top"].value<double>();
+  EXPECT_EQ(pe, pe_h5);
   EXPECT_GE(pe, 0.0);
   EXPECT_LE(pe, 1.0);
   EXPECT_NEAR(*u["p_enriched_top_stderr"].value<double>(), std::sqrt(pe * (1 - pe) / 30), 1e-12);
