@@ -3,7 +3,8 @@
 //   F | G | drag | diffusivity   leave that table out ("a law file that has no G table")
 //   T@R                          keep only the R row of table T (e.g. G@4: G calibrated at R = 4 only)
 //   exact=0 | exact=1            the law's exact_unit_ratio (the paper law has 1)
-//   noerrors                     no error anywhere: no fits, every node stderr NaN, rheology errors 0
+//   noerrors                     no error anywhere: no rheology covariance or standard error,
+//                                no smooth fits, every table's standard errors NaN
 // The CLI tests use it to make such files with laws::write_law_file.
 #include <cmath>
 #include <cstdio>
@@ -30,11 +31,11 @@ void keep_row(std::optional<segflux::laws::Table>& slot, const std::string& name
 }
 
 void strip_errors(segflux::laws::LawSet& l) {
+  auto& r = l.rheology;
+  r.covariance.clear();
+  r.mu_c_err = r.b_err = r.mu_2_err = r.I_0_err = r.phi_c_err = r.a_phi_err = 0.0;
   l.fits.clear();
-  l.rheology.mu_c_err = l.rheology.b_err = l.rheology.mu_2_err = l.rheology.I_0_err = l.rheology.phi_c_err =
-      l.rheology.a_phi_err = 0.0;
-  l.rheology.covariance.clear();
-  for (std::optional<segflux::laws::Table>* slot : {&l.F, &l.G, &l.drag, &l.diffusivity}) {
+  for (auto* slot : {&l.F, &l.G, &l.drag, &l.diffusivity}) {
     if (!*slot) continue;
     const segflux::laws::Table& t = **slot;
     *slot = segflux::laws::Table(t.name(), t.x_name(), t.x(), t.ratios(), t.values(),
