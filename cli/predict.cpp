@@ -546,6 +546,7 @@ void append_uncertainty_h5(const fs::path& path, const scenes::UncertaintyResult
       h5::attr(f, "uncertainty.samples", static_cast<long>(u.samples));
       h5::attr(f, "uncertainty.failed", static_cast<long>(u.failed));
       h5::attr(f, "uncertainty.first_failure", u.first_failure);
+      h5::attr(f, "uncertainty.clamped", static_cast<long>(u.clamped));
       h5::attr(f, "uncertainty.quantity", u.quantity);
       if (u.failed < u.samples) {
         h5::attr(f, "uncertainty." + u.enriched_name, u.p_enriched);
@@ -596,6 +597,11 @@ toml::table uncertainty_table(const scenes::UncertaintyResult& u) {
   t.insert("failed", static_cast<int64_t>(u.failed));
   t.insert("first_failure", u.first_failure);
   if (u.failed > 0) t.insert("first_failure_sample", static_cast<int64_t>(u.first_failure_sample));
+  t.insert("clamped", static_cast<int64_t>(u.clamped));
+  if (u.clamped > 0) {
+    t.insert("first_clamped_sample", static_cast<int64_t>(u.first_clamped_sample));
+    t.insert("first_clamped", u.first_clamped);
+  }
   t.insert("quantity", u.quantity);
   t.insert("threads", static_cast<int64_t>(u.threads));
   t.insert("wall_time_s", u.wall_s);
@@ -635,7 +641,9 @@ void print_uncertainty(const scenes::UncertaintyResult& u, const laws::LawSet& l
                 u.first_failure.c_str());
     return;
   }
-  std::string p = sig6(u.p_enriched) + " +- " + sig6(u.p_enriched_stderr) + " (binomial stderr)";
+  char se[32];
+  std::snprintf(se, sizeof se, "%.2g", u.p_enriched_stderr);  // an error to two digits
+  std::string p = sig6(u.p_enriched) + " +- " + se + " (binomial stderr)";
   if (u.p_enriched == 0.0 || u.p_enriched == 1.0)
     p = sig6(u.p_enriched) + " (all " + std::to_string(ok) + " samples; the opposite has probability < " +
         sig6(3.0 / ok) + " at 95% confidence)";
@@ -651,6 +659,10 @@ void print_uncertainty(const scenes::UncertaintyResult& u, const laws::LawSet& l
   if (u.failed > 0)
     std::printf("    failed: %d of %d samples (band over the others; first, sample %ld: %s)\n", u.failed, u.samples,
                 u.first_failure_sample, u.first_failure.c_str());
+  if (u.clamped > 0)
+    std::printf("    clamped: %d of %d samples reached beyond a table's calibrated range and were evaluated at its "
+                "edge (first, sample %ld: %s)\n",
+                u.clamped, u.samples, u.first_clamped_sample, u.first_clamped.c_str());
   if (u.delta_ok) {
     std::printf("    delta method: sd of ln(ratio) %s (MC %s), %s; dominant:", sig6(u.delta_log_ratio.sd).c_str(),
                 sig6(u.log_ratio.sd).c_str(), u.delta_log_ratio.agree ? "agrees" : "DISAGREES");

@@ -204,6 +204,12 @@ UncertaintyResult propagate_uncertainty(const SceneSpec& spec, const laws::LawSe
   const SceneResult base_scene = build_scene(spec, laws);
   const laws::LawPerturbation lp(laws, base_scene.tables_used);
   const Evaluator eval(spec, c0, options.transient);
+  // A sample whose law moves a point just outside a table's calibrated range (e.g. a
+  // perturbed rheology shifting I at the plates below the drag table's first node) is
+  // evaluated again with the tables clamped at their edges, and counted as clamped.
+  SceneSpec spec_clamped = spec;
+  spec_clamped.policy = laws::OutOfRange::clamp;
+  const Evaluator eval_clamped(spec_clamped, c0, options.transient);
 
   UncertaintyResult u;
   u.samples = options.samples;
@@ -225,7 +231,8 @@ UncertaintyResult propagate_uncertainty(const SceneSpec& spec, const laws::LawSe
   const int N = options.samples;
   std::vector<Outputs> out(static_cast<std::size_t>(N));
   std::vector<std::string> error(static_cast<std::size_t>(N));
-  std::vector<char> ok(static_cast<std::size_t>(N), 0);
+  std::vector<char> ok(static_cast<std::size_t>(N), 0), clamped(static_cast<std::size_t>(N), 0);
+  std::vector<std::string> clamp_note(static_cast<std::size_t>(N));
   std::vector<double> wall(static_cast<std::size_t>(N), 0.0);
   const auto t_mc = std::chrono::steady_clock::now();
 #pragma omp parallel for schedule(dynamic) num_threads(u.threads)
@@ -234,7 +241,15 @@ UncertaintyResult propagate_uncertainty(const SceneSpec& spec, const laws::LawSe
     const std::size_t i = static_cast<std::size_t>(k);
     try {
       std::mt19937_64 rng = sample_rng(options.seed, static_cast<std::uint64_t>(k));
-      out[i] = eval(lp.at(lp.draw(rng)));
+      const laws::LawSet law = lp.at(lp.draw(rng));
+      try {
+        out[i] = eval(law);
+      } catch (const laws::OutOfRangeError& e) {
+        if (spec.policy == laws::OutOfRange::clamp) throw;
+        clamp_note[i] = e.what();
+        clamped[i] = 1;
+        out[i] = eval_clamped(law);
+      }
       std::vector<double>().swap(out[i].log_c);  // only c is kept per sample
       ok[i] = 1;
     } catch (const std::exception& e) {
@@ -253,6 +268,10 @@ UncertaintyResult propagate_uncertainty(const SceneSpec& spec, const laws::LawSe
   long enriched = 0;
   for (int k = 0; k < N; ++k) {
     const std::size_t i = static_cast<std::size_t>(k);
+    if (clamped[i] && u.clamped++ == 0) {
+      u.first_clamped_sample = k;
+      u.first_clamped = clamp_note[i];
+    }
     if (!ok[i]) {
       if (u.failed++ == 0) {
         u.first_failure_sample = k;

@@ -116,12 +116,18 @@ TEST(Uncertainty, DefaultLawOnDefaultScene) {
   auto spec = default_scene();
   scenes::UncertaintyOptions o;
   o.samples = 300;
+  // The cells at the plates sit at I ≈ 0.0068, the drag table's first node: a perturbed
+  // rheology moves some just below it. Under out_of_range = error those samples are
+  // re-evaluated clamped and counted; under clamp they are not counted. Same band either way.
   const auto u = scenes::propagate_uncertainty(spec, laws::default_law_set(), uniform(spec), o);
-  EXPECT_GT(u.failed, 0);
-  EXPECT_NE(u.first_failure.find("table drag: I = "), std::string::npos) << u.first_failure;
+  EXPECT_EQ(u.failed, 0) << u.first_failure;
+  EXPECT_GT(u.clamped, 0);
+  EXPECT_NE(u.first_clamped.find("table drag: I = "), std::string::npos) << u.first_clamped;
   spec.policy = laws::OutOfRange::clamp;
   const auto c = scenes::propagate_uncertainty(spec, laws::default_law_set(), uniform(spec), o);
   EXPECT_EQ(c.failed, 0) << c.first_failure;
+  EXPECT_EQ(c.clamped, 0);
+  EXPECT_EQ(c.c_p50, u.c_p50);
   ASSERT_TRUE(c.delta_ok) << c.delta_failure;
   EXPECT_LT(std::abs(c.log_ratio.sd / c.delta_log_ratio.sd - 1.0), 0.2) << c.delta_log_ratio.reason;
   EXPECT_EQ(c.p_enriched, 1.0);  // the paper cell's large grains rise under every sampled law

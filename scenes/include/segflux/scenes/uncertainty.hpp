@@ -5,9 +5,13 @@
 //       tables the scene uses (SceneResult::tables_used), each a complete law → build_scene
 //       → solve_steady (or, with a transient, solvers::integrate to t_end from c0). Sample
 //       k draws its ξ from its own generator seeded by (seed, k), so the band depends on
-//       the seed only, not on the threads (OpenMP over the samples). A sample whose scene
-//       fails (tanθ ≤ the perturbed μ_c, μ or I out of a table's range, …) is counted, the
-//       first failure (lowest k) kept with its message; the band is over the others.
+//       the seed only, not on the threads (OpenMP over the samples). A sample whose law
+//       takes a point outside a table's calibrated range (under out_of_range = error) is
+//       evaluated again with the tables clamped at their edges and counted as clamped (the
+//       first kept with its message): the base law is inside, the sample's law only just
+//       outside. A sample whose scene fails otherwise (tanθ ≤ the perturbed μ_c, …) is
+//       counted as failed, the first failure (lowest k) kept with its message; the band is
+//       over the others.
 //   (b) the delta method: central differences in each ξ_k at ξ = 0,
 //       ∂y/∂ξ_k ≈ (y(+h e_k) − y(−h e_k))/(2h), var y = Σ_k (∂y/∂ξ_k)², for ln c per cell,
 //       ln of the ratio and the centre of mass. h = kDeltaStepSteady for the steady state,
@@ -85,6 +89,9 @@ struct UncertaintyResult {
   int failed = 0;               ///< of them, whose scene or solve threw
   long first_failure_sample = -1;
   std::string first_failure;    ///< its message ("" when none failed)
+  int clamped = 0;              ///< of the successful samples, evaluated with the tables clamped
+  long first_clamped_sample = -1;
+  std::string first_clamped;    ///< the out-of-range message that made it clamp
   std::uint64_t seed = 0;
   int threads = 1;
   /// Per cell, over the successful samples.
