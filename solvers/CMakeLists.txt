@@ -5,7 +5,8 @@ add_library(segflux_solvers
   src/transient.cpp
   src/operator.cpp
   src/implicit.cpp
-  src/sundials.cpp)
+  src/sundials.cpp
+  src/expm.cpp)
 # Boost 1.74's ublas (needed by odeint's rosenbrock4) uses std::allocator::construct,
 # removed in C++20: that one file is compiled as C++17 (it uses nothing newer).
 add_library(segflux_solvers_odeint OBJECT src/odeint.cpp)

@@ -89,7 +89,7 @@ void refuse_if_hopeless(const std::string& method, const Problem& p, const Expli
                         double dt_stable, double seconds_per_step, const TransientOptions& opt,
                         Monitor& mon);
 
-// Back ends (implicit.cpp, sundials.cpp, odeint.cpp): integrate c in place
+// Back ends (implicit.cpp, sundials.cpp, odeint.cpp, expm.cpp): integrate c in place
 // from 0 to opt.t_end and fill the counters.
 void run_implicit(const Problem& p, const Tridiag& a, std::vector<double>& c,
                   const TransientOptions& opt, Counters& k, Monitor& mon);
@@ -99,6 +99,8 @@ void run_arkode_imex(const Problem& p, std::vector<double>& c, const TransientOp
                      Counters& k, Monitor& mon);
 void run_dopri5(const Problem& p, const Tridiag& a, std::vector<double>& c,
                 const TransientOptions& opt, Counters& k, Monitor& mon);
+void run_expm(const Problem& p, const Tridiag& a, std::vector<double>& c, const TransientOptions& opt,
+              Counters& k, Monitor& mon);
 void run_rosenbrock4(const Problem& p, const Tridiag& a, std::vector<double>& c,
                      const TransientOptions& opt, Counters& k, Monitor& mon);
 

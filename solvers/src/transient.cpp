@@ -12,7 +12,7 @@ namespace segflux::solvers {
 
 const std::vector<std::string>& transient_methods() {
   static const std::vector<std::string> names{"implicit", "cvode", "arkode-imex", "dopri5",
-                                              "rosenbrock4"};
+                                              "rosenbrock4", "expm"};
   return names;
 }
 
@@ -98,7 +98,8 @@ TransientResult integrate(const Problem& p, const std::vector<double>& c0,
     else if (method == "cvode") detail::run_cvode(p, a, r.c, opt, r.counters, mon);
     else if (method == "arkode-imex") detail::run_arkode_imex(p, r.c, opt, r.counters, mon);
     else if (method == "dopri5") detail::run_dopri5(p, a, r.c, opt, r.counters, mon);
-    else detail::run_rosenbrock4(p, a, r.c, opt, r.counters, mon);
+    else if (method == "rosenbrock4") detail::run_rosenbrock4(p, a, r.c, opt, r.counters, mon);
+    else detail::run_expm(p, a, r.c, opt, r.counters, mon);
   }
   r.t_reached = opt.t_end;
   for (std::size_t i = 0; i < n; ++i)
