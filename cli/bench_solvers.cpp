@@ -18,6 +18,7 @@
 #include "segflux/common/format.hpp"
 #include "segflux/laws/law_set.hpp"
 #include "segflux/scenes/scene.hpp"
+#include "cost.hpp"
 #include "work_precision.hpp"
 
 namespace segflux::cli {
@@ -34,6 +35,8 @@ struct BenchSolversOptions {
   std::string plot_script;
   std::size_t headline_n = 200;
   std::string scenes = "flux";
+  bool cost = false;
+  std::string export_dir;
 };
 
 // The three analytic scene types with their default parameters and the
@@ -133,7 +136,62 @@ std::string headline(const std::vector<bench::Row>& rows, std::size_t n) {
   return os.str();
 }
 
+// `--cost`: µs per call and error against the expm reference for the default
+// scene (plane_shear: the paper cell of `segflux predict` with no argument) and
+// the chute, N = 200, 400, 2000; `--export DIR` also writes the problems for
+// bench/solvers/scipy_bdf.py.
+void run_cost(const BenchSolversOptions& o) {
+  const fs::path dir(o.out);
+  fs::create_directories(dir);
+  std::vector<bench::Scene> set;
+  for (auto& sc : flux_scenes())
+    if (sc.name == "plane_shear" || sc.name == "chute") set.push_back(sc);
+  bench::CostConfig cfg;
+  if (o.quick) {
+    cfg.sizes = {50};
+    cfg.tolerances = {1e-6, 1e-10};
+    cfg.repeats = 1;
+  }
+  if (!o.export_dir.empty()) {
+    fs::create_directories(o.export_dir);
+    cfg.export_dir = o.export_dir;
+  }
+  const auto rows = bench::cost(set, cfg);
+  std::ostringstream csv, txt;
+  csv << "scene,kind,N,t_end,method,rtol,atol,error,wall_s,steps,linear_solves,nonlinear_iterations,"
+         "factorizations,ref_check,status\n";
+  for (const auto& r : rows)
+    csv << r.scene << ',' << r.kind << ',' << r.n << ',' << common::sig6(r.t_end) << ',' << r.method << ','
+        << common::sig6(r.rtol) << ',' << common::sig6(r.atol) << ',' << common::sig6(r.error) << ','
+        << common::sig6(r.wall_s) << ',' << r.steps << ',' << r.linear_solves << ',' << r.nonlinear_iterations << ','
+        << r.factorizations << ',' << common::sig6(r.ref_check) << ',' << r.status << '\n';
+  write_atomic(dir / "cost.csv", csv.str());
+  txt << "Cost per call (min of " << cfg.repeats << " runs; us; error = relative L1 against expm at rtol 1e-13,"
+      << " itself within ref_check of cvode at rtol 1e-12)\n";
+  txt << "  scene        kind   N     method      rtol    error      us/call    steps  us/step  error/rtol\n";
+  for (const auto& r : rows) {
+    char line[300];
+    if (r.status != "ok") {
+      std::snprintf(line, sizeof line, "  %-12s %-5s %5zu  %-10s %7.0e  refused\n", r.scene.c_str(), r.kind.c_str(),
+                    r.n, r.method.c_str(), r.rtol);
+    } else {
+      std::snprintf(line, sizeof line, "  %-12s %-5s %5zu  %-10s %7.0e  %9.2e  %9.1f  %6ld  %7.2f  %9.3g\n",
+                    r.scene.c_str(), r.kind.c_str(), r.n, r.method.c_str(), r.rtol, r.error, 1e6 * r.wall_s, r.steps,
+                    1e6 * r.wall_s / static_cast<double>(std::max(1L, r.steps)), r.error / r.rtol);
+    }
+    txt << line;
+  }
+  txt << "  reference check |expm(1e-13) - cvode(1e-12)| (rel L1):";
+  for (const auto& r : rows)
+    if (r.method == "expm" && r.rtol == cfg.tolerances.front())
+      txt << ' ' << r.scene << '/' << r.kind << '/' << r.n << ' ' << common::sig6(r.ref_check);
+  txt << '\n';
+  write_atomic(dir / "cost.txt", txt.str());
+  std::cout << txt.str() << "wrote " << (dir / "cost.csv").string() << ", " << (dir / "cost.txt").string() << '\n';
+}
+
 void run_bench_solvers(const BenchSolversOptions& o) {
+  if (o.cost || !o.export_dir.empty()) return run_cost(o);
   bench::Config cfg;
   if (o.quick) {
     cfg.grid_sizes = {50};
@@ -226,6 +284,12 @@ void register_bench_solvers(CLI::App& bench) {
   cmd->add_option("--scenes", o->scenes, "flux (the analytic scenes of segflux::scenes, default parameters) or synthetic")
       ->check(CLI::IsMember({"flux", "synthetic"}))
       ->capture_default_str();
+  cmd->add_flag("--cost", o->cost,
+                "only the cost table: us per call and error of expm, cvode (tridiagonal and band), implicit on the "
+                "default scene and the chute, N = 200, 400, 2000 (DIR/cost.csv, DIR/cost.txt)");
+  cmd->add_option("--export", o->export_dir,
+                  "with --cost: also write each problem (faces, w, D, c0, t_end, reference c) as text to this "
+                  "directory, for bench/solvers/scipy_bdf.py");
   cmd->add_option("--headline-n", o->headline_n, "grid size of the headline table and the figure")
       ->capture_default_str();
   cmd->callback([o] { run_bench_solvers(*o); });

@@ -42,8 +42,6 @@
 #include <complex>
 #include <limits>
 #include <sstream>
-#include <cstdio>
-#include <cstdlib>
 
 #include "backend.hpp"
 
@@ -110,6 +108,18 @@ class ResolventSet {
       zr_[j] = r_.zeta[j].real() / tau;
       zi_[j] = r_.zeta[j].imag() / tau;
     }
+    wfr_.resize(k_);
+    wfi_.resize(k_);
+    wcr_.resize(k_);
+    wci_.resize(k_);
+    wfa_.resize(k_);
+    for (std::size_t j = 0; j < k_; ++j) {
+      wfr_[j] = r_.wf[j].real() / tau_;
+      wfi_[j] = r_.wf[j].imag() / tau_;
+      wcr_[j] = r_.wc[j].real() / tau_;
+      wci_[j] = r_.wc[j].imag() / tau_;
+      wfa_[j] = std::abs(r_.wf[j]) / tau_;
+    }
     for (std::size_t i = 0; i < n_; ++i) {
       const double di = a_.di[i], lo = a_.lo[i], up = (i + 1 < n_) ? a_.up[i] : 0.0;
       double* cr = &cpr_[i * k_];
@@ -156,18 +166,6 @@ class ResolventSet {
         yi[j] = br * vi[j] + bi * vr[j];
       }
     }
-    wfr_.resize(k_);
-    wfi_.resize(k_);
-    wcr_.resize(k_);
-    wci_.resize(k_);
-    wfa_.resize(k_);
-    for (std::size_t j = 0; j < k_; ++j) {
-      wfr_[j] = r_.wf[j].real() / tau_;
-      wfi_[j] = r_.wf[j].imag() / tau_;
-      wcr_[j] = r_.wc[j].real() / tau_;
-      wci_[j] = r_.wc[j].imag() / tau_;
-      wfa_[j] = std::abs(r_.wf[j]) / tau_;
-    }
     for (std::size_t i = n_; i-- > 0;) {
       double* yr = &yr_[i * k_];
       double* yi = &yi_[i * k_];
@@ -181,15 +179,17 @@ class ResolventSet {
           yi[j] -= cr[j] * xi[j] + ci[j] * xr[j];
         }
       }
-      double f = 0, g = 0, m = 0;
+      // Four partial sums per quantity: independent chains the compiler can pipeline.
+      double f[4] = {0, 0, 0, 0}, g[4] = {0, 0, 0, 0}, m[4] = {0, 0, 0, 0};
       for (std::size_t j = 0; j < k_; ++j) {
-        f += wfr_[j] * yr[j] - wfi_[j] * yi[j];
-        g += wcr_[j] * yr[j] - wci_[j] * yi[j];
-        m += wfa_[j] * std::sqrt(yr[j] * yr[j] + yi[j] * yi[j]);
+        const std::size_t l = j & 3;
+        f[l] += wfr_[j] * yr[j] - wfi_[j] * yi[j];
+        g[l] += wcr_[j] * yr[j] - wci_[j] * yi[j];
+        m[l] += wfa_[j] * (std::fabs(yr[j]) + std::fabs(yi[j]));  // ≥ |w||x|, ≤ √2 |w||x|
       }
-      fine[i] = f;
-      coarse[i] = g;
-      mag[i] = m;
+      fine[i] = (f[0] + f[1]) + (f[2] + f[3]);
+      coarse[i] = (g[0] + g[1]) + (g[2] + g[3]);
+      mag[i] = (m[0] + m[1]) + (m[2] + m[3]);
     }
   }
 
@@ -204,7 +204,7 @@ class ResolventSet {
 
 }  // namespace
 
-void run_expm(const Problem& p, const Tridiag& a, std::vector<double>& c, const TransientOptions& opt,
+void run_expm(const Problem&, const Tridiag& a, std::vector<double>& c, const TransientOptions& opt,
               Counters& k, Monitor& mon) {
   const std::size_t n = c.size();
   // The rule's error is relative to max|c| in every component; where c << max c only
@@ -240,7 +240,6 @@ void run_expm(const Problem& p, const Tridiag& a, std::vector<double>& c, const 
     }
     const double err = std::sqrt(s / static_cast<double>(n));
     const double err_round = std::sqrt(s_round / static_cast<double>(n));
-    if (std::getenv("XD")) std::fprintf(stderr, "t %g tau %g err %g round %g\n", t, rs.tau(), err, err_round);
     if (err <= 1.0 && std::isfinite(err)) {
       c.swap(fine);
       ++k.steps;

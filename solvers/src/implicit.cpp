@@ -22,10 +22,16 @@
 // large steps); see TransientOptions::clip_negative.
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "backend.hpp"
 
 namespace segflux::solvers::detail {
+
+namespace {
+const double kEps = std::numeric_limits<double>::epsilon();
+const double kTolScale = 300.0;  // global error ≈ 1.0–1.3 rtol on the chute and plane-shear scenes (bench --cost)
+}  // namespace
 
 void run_implicit(const Problem&, const Tridiag& a, std::vector<double>& c,
                   const TransientOptions& opt, Counters& k, Monitor& mon) {
@@ -40,14 +46,20 @@ void run_implicit(const Problem&, const Tridiag& a, std::vector<double>& c,
   ++k.rhs_evals;
   k.jac_evals = 1;  // A is the Jacobian, built once
 
+  // Tolerance proportionality (Shampine, Numerical Solution of ODEs, 1994, §9):
+  // a local error per step of tol gives a global error ∝ tol^{2/3} for this
+  // 2nd-order pair, so the step is controlled with tol = kTolScale·rtol^{3/2}
+  // (global error ∝ rtol), floored at 100 ε where the estimate is round-off.
+  const double tol = std::max(std::min(opt.rtol, kTolScale * std::pow(opt.rtol, 1.5)), 100 * kEps);
+  const double atol = opt.atol * tol / opt.rtol;
   double h = opt.h0;
   if (!(h > 0)) {
     // Time scale τ = ‖c‖/‖A c‖ in the error weights; a 2nd-order step of
     // τ·rtol^{1/3} has a local error of order rtol.
     std::vector<double> zero(n, 0.0);
-    const double nc = wrms(c, c, zero, opt.rtol, opt.atol);
-    const double nf = wrms(f0, c, zero, opt.rtol, opt.atol);
-    h = (nf > 0) ? 0.5 * std::cbrt(opt.rtol) * nc / nf : opt.t_end;
+    const double nc = wrms(c, c, zero, tol, atol);
+    const double nf = wrms(f0, c, zero, tol, atol);
+    h = (nf > 0) ? 0.5 * std::cbrt(tol) * nc / nf : opt.t_end;
   }
   double t = 0.0;
   while (t < opt.t_end) {
@@ -57,6 +69,7 @@ void run_implicit(const Problem&, const Tridiag& a, std::vector<double>& c,
     // Do not leave a sliver to the end: stretch the step by up to 10 %.
     if (t + 1.1 * h >= opt.t_end) h = opt.t_end - t;
     solver.factor(d * h);
+    ++k.factorizations;
     for (std::size_t i = 0; i < n; ++i) r[i] = c[i] + d * h * f0[i];
     solver.solve(r.data(), y2.data());
     a.apply(y2.data(), f2.data());
@@ -67,7 +80,7 @@ void run_implicit(const Problem&, const Tridiag& a, std::vector<double>& c,
     solver.solve(r.data(), est.data());
     k.rhs_evals += 2;
     k.linear_solves += 3;
-    const double err = wrms(est, c, y3, opt.rtol, opt.atol);
+    const double err = wrms(est, c, y3, tol, atol);
     const bool ok = err <= 1.0 && std::isfinite(err);
     double fac = (err > 0) ? 0.9 * std::pow(err, -1.0 / 3.0) : 5.0;
     if (!std::isfinite(fac)) fac = 0.2;

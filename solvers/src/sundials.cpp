@@ -1,8 +1,13 @@
 // "cvode" and "arkode-imex": SUNDIALS 6.4 back ends.
 //
-// cvode: CVODE BDF (orders 1–5), Newton with the banded (ml = mu = 1) direct
-//   solver SUNLinSol_Band on the analytic Jacobian A (the system is linear,
-//   so the Jacobian is exact and constant).
+// cvode: CVODE BDF (orders 1–5), Newton on the linear system (I − γA)x = b
+//   solved by the Thomas algorithm (ShiftedSolver, operator.hpp) in a custom
+//   SUNLinearSolver of type MATRIX_EMBEDDED: CVODE forms no matrix, and the
+//   solver refactors whenever CVODE's current γ (CVodeGetCurrentGamma) differs
+//   from the factored one, so every Newton solve is exact (one O(N) factor,
+//   cheaper than any stale-γ correction). TransientOptions::cvode_band selects
+//   SUNLinSol_Band on the analytic Jacobian A instead (the reference path the
+//   tests compare with).
 // arkode-imex: ARKStep additive Runge–Kutta (default ARK 4(3) tableau). The SG
 //   flux is split exactly into an upwind-advection part (explicit) and the
 //   remaining symmetric diffusion D·B(|Pe|) (implicit, linear, banded solve);
@@ -96,6 +101,37 @@ int stab_cfl(N_Vector, realtype, realtype* hstab, void* ud) {
   return 0;
 }
 
+// The tridiagonal SUNLinearSolver: content is a TridiagLS, ops gettype/setup/solve/free.
+struct TridiagLS {
+  ShiftedSolver solver;
+  void* cvode_mem = nullptr;
+  long solves = 0, factorizations = 0;
+  std::vector<double> rhs;
+  explicit TridiagLS(const Tridiag& a) : solver(a), rhs(a.size()) {}
+};
+SUNLinearSolver_Type tri_gettype(SUNLinearSolver) { return SUNLINEARSOLVER_MATRIX_EMBEDDED; }
+int tri_setup(SUNLinearSolver, SUNMatrix) { return SUNLS_SUCCESS; }  // γ is read at each solve
+int tri_solve(SUNLinearSolver S, SUNMatrix, N_Vector x, N_Vector b, realtype) {
+  auto* t = static_cast<TridiagLS*>(S->content);
+  realtype gamma = 0;
+  if (CVodeGetCurrentGamma(t->cvode_mem, &gamma) != CV_SUCCESS) return SUNLS_PSET_FAIL_UNREC;
+  if (gamma != t->solver.shift()) {
+    t->solver.factor(gamma);
+    ++t->factorizations;
+  }
+  const double* pb = N_VGetArrayPointer(b);
+  std::copy(pb, pb + t->rhs.size(), t->rhs.begin());
+  t->solver.solve(t->rhs.data(), N_VGetArrayPointer(x));
+  ++t->solves;
+  return SUNLS_SUCCESS;
+}
+int tri_free(SUNLinearSolver S) {
+  if (!S) return SUNLS_SUCCESS;
+  S->content = nullptr;  // owned by run_cvode
+  SUNLinSolFreeEmpty(S);
+  return SUNLS_SUCCESS;
+}
+
 class Checker {
  public:
   Checker(std::string method, char* (*name)(long), const std::string& msg)
@@ -144,10 +180,24 @@ void run_cvode(const Problem&, const Tridiag& a, std::vector<double>& c,
   check(CVodeInit(mem.p, rhs_whole, 0.0, y.get()), "CVodeInit");
   check(CVodeSetUserData(mem.p, &ud), "CVodeSetUserData");
   check(CVodeSStolerances(mem.p, opt.rtol, opt.atol), "CVodeSStolerances");
-  Mat J(made(SUNBandMatrix(n, 1, 1, sc.ctx), "SUNBandMatrix"));
-  LinSol ls(made(SUNLinSol_Band(y.get(), J.get(), sc.ctx), "SUNLinSol_Band"));
-  check(CVodeSetLinearSolver(mem.p, ls.get(), J.get()), "CVodeSetLinearSolver");
-  check(CVodeSetJacFn(mem.p, jac_band), "CVodeSetJacFn");
+  Mat J;
+  LinSol ls;
+  TridiagLS tri(a);
+  tri.cvode_mem = mem.p;
+  if (opt.cvode_band) {
+    J.reset(made(SUNBandMatrix(n, 1, 1, sc.ctx), "SUNBandMatrix"));
+    ls.reset(made(SUNLinSol_Band(y.get(), J.get(), sc.ctx), "SUNLinSol_Band"));
+    check(CVodeSetLinearSolver(mem.p, ls.get(), J.get()), "CVodeSetLinearSolver");
+    check(CVodeSetJacFn(mem.p, jac_band), "CVodeSetJacFn");
+  } else {
+    ls.reset(made(SUNLinSolNewEmpty(sc.ctx), "SUNLinSolNewEmpty"));
+    ls->content = &tri;
+    ls->ops->gettype = tri_gettype;
+    ls->ops->setup = tri_setup;
+    ls->ops->solve = tri_solve;
+    ls->ops->free = tri_free;
+    check(CVodeSetLinearSolver(mem.p, ls.get(), nullptr), "CVodeSetLinearSolver");
+  }
   check(CVodeSetMaxNumSteps(mem.p, opt.max_steps), "CVodeSetMaxNumSteps");
   check(CVodeSetStopTime(mem.p, opt.t_end), "CVodeSetStopTime");
   if (opt.h0 > 0) check(CVodeSetInitStep(mem.p, opt.h0), "CVodeSetInitStep");
@@ -170,10 +220,19 @@ void run_cvode(const Problem&, const Tridiag& a, std::vector<double>& c,
   k.steps = v;
   check(CVodeGetNumRhsEvals(mem.p, &v), "CVodeGetNumRhsEvals");
   k.rhs_evals = v;
-  check(CVodeGetNumJacEvals(mem.p, &v), "CVodeGetNumJacEvals");
-  k.jac_evals = v;
   check(CVodeGetNumNonlinSolvIters(mem.p, &v), "CVodeGetNumNonlinSolvIters");
-  k.linear_solves = v;
+  k.nonlinear_iterations = v;
+  if (opt.cvode_band) {
+    check(CVodeGetNumJacEvals(mem.p, &v), "CVodeGetNumJacEvals");
+    k.jac_evals = v;
+    check(CVodeGetNumLinSolvSetups(mem.p, &v), "CVodeGetNumLinSolvSetups");
+    k.factorizations = v;
+    k.linear_solves = k.nonlinear_iterations;  // a direct solver: one solve per Newton iteration
+  } else {
+    k.jac_evals = 1;  // A, built once
+    k.factorizations = tri.factorizations;
+    k.linear_solves = tri.solves;
+  }
   check(CVodeGetNumErrTestFails(mem.p, &v), "CVodeGetNumErrTestFails");
   k.failed_steps = v;
 }
@@ -233,7 +292,10 @@ void run_arkode_imex(const Problem& p, std::vector<double>& c, const TransientOp
   check(ARKStepGetNumJacEvals(mem.p, &v), "ARKStepGetNumJacEvals");
   k.jac_evals = v;
   check(ARKStepGetNumNonlinSolvIters(mem.p, &v), "ARKStepGetNumNonlinSolvIters");
-  k.linear_solves = v;
+  k.nonlinear_iterations = v;
+  k.linear_solves = v;  // a direct solver: one solve per Newton iteration
+  check(ARKStepGetNumLinSolvSetups(mem.p, &v), "ARKStepGetNumLinSolvSetups");
+  k.factorizations = v;
   check(ARKStepGetNumErrTestFails(mem.p, &v), "ARKStepGetNumErrTestFails");
   k.failed_steps = v;
 }

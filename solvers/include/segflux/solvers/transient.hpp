@@ -2,10 +2,12 @@
 // Time integration of the semi-discrete (linear, tridiagonal) system dc/dt = A c.
 // Back ends, chosen by name at the edge (CLI / bench):
 //   "implicit"    own scheme: TR-BDF2 or backward Euler on a tridiagonal (Thomas) solve
-//   "cvode"       SUNDIALS CVODE, BDF, band linear solver, analytic Jacobian
+//   "cvode"       SUNDIALS CVODE, BDF, Newton with a tridiagonal (Thomas) SUNLinearSolver
 //   "arkode-imex" SUNDIALS ARKODE ARKStep, advection explicit, diffusion implicit
 //   "dopri5"      Boost.Odeint runge_kutta_dopri5, adaptive
 //   "rosenbrock4" Boost.Odeint rosenbrock4, adaptive, with the Jacobian
+//   "expm"        exp(tA)c0 exactly in time: contour integral of the resolvent,
+//                 one complex tridiagonal solve per quadrature node (expm.cpp)
 // Every back end returns the solution with its counters and wall time; library
 // failures become SolverError naming the back end and the flag.
 //
@@ -54,17 +56,24 @@ struct TransientOptions {
   /// iterates non-negative (it cuts the step when a component would go
   /// negative). Off by default: clip_negative gives c ≥ 0 at lower cost.
   bool cvode_constraints = false;
+  /// CVODE only: SUNLinSol_Band on a band matrix instead of the tridiagonal
+  /// SUNLinearSolver (same answer to round-off; slower; kept as the reference
+  /// the tests compare the tridiagonal solver with).
+  bool cvode_band = false;
   /// rosenbrock4 works on odeint's dense ublas matrices (O(N²) memory,
   /// O(N³) per step); it refuses above this many cells.
   std::size_t rosenbrock4_max_cells = 600;
 };
 
+/// What each back end counts (0 where it does not apply):
 struct Counters {
-  long steps = 0;
-  long rhs_evals = 0;
-  long jac_evals = 0;
-  long linear_solves = 0;
-  long failed_steps = 0;
+  long steps = 0;         ///< accepted steps (expm: accepted substeps)
+  long rhs_evals = 0;     ///< evaluations of A·c
+  long jac_evals = 0;     ///< Jacobian evaluations (A is built once: 1 where the back end reuses it)
+  long linear_solves = 0; ///< linear systems solved (expm: complex tridiagonal solves, one per node per substep)
+  long nonlinear_iterations = 0;  ///< Newton iterations (cvode, arkode-imex)
+  long factorizations = 0;        ///< matrix factorizations (cvode: of I − γA; implicit: of I − d h A)
+  long failed_steps = 0;  ///< rejected steps (error test failures)
 };
 
 struct TransientResult {
