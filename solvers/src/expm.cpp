@@ -89,117 +89,117 @@ int coarse_points(double rtol) {
   return std::clamp(n, 8, 34);
 }
 
-/// All nodes of the rule factored for one substep τ: z_j = ζ_j/τ, z_j − A.
+/// The rule for one substep τ: nodes z_j = ζ_j/τ, solves of (z_j − A)x = c.
+/// Nodes go in blocks of kBlock through a fused Thomas sweep (forward
+/// elimination with the right-hand side, then back substitution accumulating
+/// the sums), so the working set (4 doubles per cell and node of a block) stays
+/// in cache at N = 2000, and the inner loops over the block vectorise.
 class ResolventSet {
  public:
-  ResolventSet(const Tridiag& a, const Rules& r) : a_(a), r_(r), n_(a.size()), k_(r.zeta.size()) {
-    cpr_.resize(n_ * k_);
-    cpi_.resize(n_ * k_);
-    ivr_.resize(n_ * k_);
-    ivi_.resize(n_ * k_);
-    yr_.resize(n_ * k_);
-    yi_.resize(n_ * k_);
-    zr_.resize(k_);
-    zi_.resize(k_);
+  static constexpr std::size_t kBlock = 8;
+  ResolventSet(const Tridiag& a, const Rules& r)
+      : a_(a), r_(r), n_(a.size()), k_(r.zeta.size()), nb_((k_ + kBlock - 1) / kBlock) {
+    const std::size_t m = nb_ * kBlock;
+    zr_.assign(m, 1.0);  // padding nodes: z = 1 (harmless), weight 0
+    zi_.assign(m, 0.0);
+    wfr_.assign(m, 0.0);
+    wfi_.assign(m, 0.0);
+    wcr_.assign(m, 0.0);
+    wci_.assign(m, 0.0);
+    wfa_.assign(m, 0.0);
+    cpr_.resize(n_ * kBlock);
+    cpi_.resize(n_ * kBlock);
+    yr_.resize(n_ * kBlock);
+    yi_.resize(n_ * kBlock);
   }
-  void factor(double tau) {
+  void set_tau(double tau) {
     tau_ = tau;
     for (std::size_t j = 0; j < k_; ++j) {
       zr_[j] = r_.zeta[j].real() / tau;
       zi_[j] = r_.zeta[j].imag() / tau;
-    }
-    wfr_.resize(k_);
-    wfi_.resize(k_);
-    wcr_.resize(k_);
-    wci_.resize(k_);
-    wfa_.resize(k_);
-    for (std::size_t j = 0; j < k_; ++j) {
-      wfr_[j] = r_.wf[j].real() / tau_;
-      wfi_[j] = r_.wf[j].imag() / tau_;
-      wcr_[j] = r_.wc[j].real() / tau_;
-      wci_[j] = r_.wc[j].imag() / tau_;
-      wfa_[j] = std::abs(r_.wf[j]) / tau_;
-    }
-    for (std::size_t i = 0; i < n_; ++i) {
-      const double di = a_.di[i], lo = a_.lo[i], up = (i + 1 < n_) ? a_.up[i] : 0.0;
-      double* cr = &cpr_[i * k_];
-      double* ci = &cpi_[i * k_];
-      double* vr = &ivr_[i * k_];
-      double* vi = &ivi_[i * k_];
-      const double* pr = (i > 0) ? &cpr_[(i - 1) * k_] : nullptr;
-      const double* pi = (i > 0) ? &cpi_[(i - 1) * k_] : nullptr;
-      for (std::size_t j = 0; j < k_; ++j) {
-        // den = z − di + lo·cp_{i−1}; inv = 1/den; cp = −up·inv
-        double dr = zr_[j] - di, dim = zi_[j];
-        if (pr) {
-          dr += lo * pr[j];
-          dim += lo * pi[j];
-        }
-        const double s = 1.0 / (dr * dr + dim * dim);
-        vr[j] = dr * s;
-        vi[j] = -dim * s;
-        cr[j] = -up * vr[j];
-        ci[j] = -up * vi[j];
-      }
+      wfr_[j] = r_.wf[j].real() / tau;
+      wfi_[j] = r_.wf[j].imag() / tau;
+      wcr_[j] = r_.wc[j].real() / tau;
+      wci_[j] = r_.wc[j].imag() / tau;
+      wfa_[j] = std::abs(r_.wf[j]) / tau;
     }
   }
   double tau() const { return tau_; }
   std::size_t nodes() const { return k_; }
   /// fine = Re Σ wf_j x_j, coarse = Re Σ wc_j x_j, mag = Σ |wf_j||x_j|, x_j = (z_j − A)^{-1} c / τ.
   void apply(const double* c, double* fine, double* coarse, double* mag) {
-    for (std::size_t i = 0; i < n_; ++i) {
-      const double lo = a_.lo[i];
-      const double* vr = &ivr_[i * k_];
-      const double* vi = &ivi_[i * k_];
-      double* yr = &yr_[i * k_];
-      double* yi = &yi_[i * k_];
-      const double* qr = (i > 0) ? &yr_[(i - 1) * k_] : nullptr;
-      const double* qi = (i > 0) ? &yi_[(i - 1) * k_] : nullptr;
-      for (std::size_t j = 0; j < k_; ++j) {
-        // y = (c_i + lo·y_{i−1})·inv
-        double br = c[i], bi = 0.0;
-        if (qr) {
-          br += lo * qr[j];
-          bi += lo * qi[j];
+    std::fill(fine, fine + n_, 0.0);
+    std::fill(coarse, coarse + n_, 0.0);
+    std::fill(mag, mag + n_, 0.0);
+    constexpr std::size_t B = kBlock;
+    for (std::size_t b = 0; b < nb_; ++b) {
+      const double* zr = &zr_[b * B];
+      const double* zi = &zi_[b * B];
+      // Forward: den = z − di + lo·cp_{i−1}, cp_i = −up/den, y_i = (c_i + lo·y_{i−1})/den.
+      for (std::size_t i = 0; i < n_; ++i) {
+        const double di = a_.di[i], lo = (i > 0) ? a_.lo[i] : 0.0, up = (i + 1 < n_) ? a_.up[i] : 0.0;
+        const std::size_t q = (i > 0) ? i - 1 : 0;
+        const double* pr = &cpr_[q * B];
+        const double* pi = &cpi_[q * B];
+        const double* qr = &yr_[q * B];
+        const double* qi = &yi_[q * B];
+        double* cr = &cpr_[i * B];
+        double* ci = &cpi_[i * B];
+        double* yr = &yr_[i * B];
+        double* yi = &yi_[i * B];
+        const double ri = c[i];
+        for (std::size_t j = 0; j < B; ++j) {
+          const double dr = zr[j] - di + lo * pr[j], dm = zi[j] + lo * pi[j];
+          const double s = 1.0 / (dr * dr + dm * dm);
+          const double vr = dr * s, vi = -dm * s;
+          const double br = ri + lo * qr[j], bi = lo * qi[j];
+          cr[j] = -up * vr;
+          ci[j] = -up * vi;
+          yr[j] = br * vr - bi * vi;
+          yi[j] = br * vi + bi * vr;
         }
-        yr[j] = br * vr[j] - bi * vi[j];
-        yi[j] = br * vi[j] + bi * vr[j];
       }
-    }
-    for (std::size_t i = n_; i-- > 0;) {
-      double* yr = &yr_[i * k_];
-      double* yi = &yi_[i * k_];
-      if (i + 1 < n_) {
-        const double* cr = &cpr_[i * k_];
-        const double* ci = &cpi_[i * k_];
-        const double* xr = &yr_[(i + 1) * k_];
-        const double* xi = &yi_[(i + 1) * k_];
-        for (std::size_t j = 0; j < k_; ++j) {
-          yr[j] -= cr[j] * xr[j] - ci[j] * xi[j];
-          yi[j] -= cr[j] * xi[j] + ci[j] * xr[j];
+      const double* wfr = &wfr_[b * B];
+      const double* wfi = &wfi_[b * B];
+      const double* wcr = &wcr_[b * B];
+      const double* wci = &wci_[b * B];
+      const double* wfa = &wfa_[b * B];
+      // Back substitution x_i = y_i − cp_i x_{i+1}, and the weighted sums.
+      for (std::size_t i = n_; i-- > 0;) {
+        double* yr = &yr_[i * B];
+        double* yi = &yi_[i * B];
+        if (i + 1 < n_) {
+          const double* cr = &cpr_[i * B];
+          const double* ci = &cpi_[i * B];
+          const double* xr = &yr_[(i + 1) * B];
+          const double* xi = &yi_[(i + 1) * B];
+          for (std::size_t j = 0; j < B; ++j) {
+            const double ur = yr[j] - (cr[j] * xr[j] - ci[j] * xi[j]);
+            const double ui = yi[j] - (cr[j] * xi[j] + ci[j] * xr[j]);
+            yr[j] = ur;
+            yi[j] = ui;
+          }
         }
+        double f = 0, g = 0, m = 0;
+        for (std::size_t j = 0; j < B; ++j) {
+          f += wfr[j] * yr[j] - wfi[j] * yi[j];
+          g += wcr[j] * yr[j] - wci[j] * yi[j];
+          m += wfa[j] * (std::fabs(yr[j]) + std::fabs(yi[j]));  // ≥ |w||x|, ≤ √2 |w||x|
+        }
+        fine[i] += f;
+        coarse[i] += g;
+        mag[i] += m;
       }
-      // Four partial sums per quantity: independent chains the compiler can pipeline.
-      double f[4] = {0, 0, 0, 0}, g[4] = {0, 0, 0, 0}, m[4] = {0, 0, 0, 0};
-      for (std::size_t j = 0; j < k_; ++j) {
-        const std::size_t l = j & 3;
-        f[l] += wfr_[j] * yr[j] - wfi_[j] * yi[j];
-        g[l] += wcr_[j] * yr[j] - wci_[j] * yi[j];
-        m[l] += wfa_[j] * (std::fabs(yr[j]) + std::fabs(yi[j]));  // ≥ |w||x|, ≤ √2 |w||x|
-      }
-      fine[i] = (f[0] + f[1]) + (f[2] + f[3]);
-      coarse[i] = (g[0] + g[1]) + (g[2] + g[3]);
-      mag[i] = (m[0] + m[1]) + (m[2] + m[3]);
     }
   }
 
  private:
   const Tridiag& a_;
   const Rules& r_;
-  std::size_t n_, k_;
+  std::size_t n_, k_, nb_;
   double tau_ = 0;
-  std::vector<double> cpr_, cpi_, ivr_, ivi_, yr_, yi_, zr_, zi_;
-  std::vector<double> wfr_, wfi_, wcr_, wci_, wfa_;
+  std::vector<double> zr_, zi_, wfr_, wfi_, wcr_, wci_, wfa_;
+  std::vector<double> cpr_, cpi_, yr_, yi_;
 };
 
 }  // namespace
@@ -222,7 +222,7 @@ void run_expm(const Problem&, const Tridiag& a, std::vector<double>& c, const Tr
   std::vector<double> fine(n), coarse(n), mag(n);
   const double eps = std::numeric_limits<double>::epsilon();
   long left = 1;  // substeps still to take, each of length rs.tau()
-  rs.factor(opt.t_end);
+  rs.set_tau(opt.t_end);
   k.jac_evals = 1;
   int halvings = 0;
   double t = 0.0;
@@ -241,13 +241,17 @@ void run_expm(const Problem&, const Tridiag& a, std::vector<double>& c, const Tr
     const double err = std::sqrt(s / static_cast<double>(n));
     const double err_round = std::sqrt(s_round / static_cast<double>(n));
     if (err <= 1.0 && std::isfinite(err)) {
+      // A cell cut off by plug faces on both sides does not move (the rule
+      // would return it to a few ulps).
+      for (std::size_t i = 0; i < n; ++i)
+        if (a.di[i] == 0 && a.lo[i] == 0 && a.up[i] == 0) fine[i] = c[i];
       c.swap(fine);
       ++k.steps;
       t = (--left == 0) ? opt.t_end : t + rs.tau();
       // Comfortably accurate: try substeps twice as long (the estimate guards them).
       if (err < 0.05 && left >= 2 && left % 2 == 0) {
         left /= 2;
-        rs.factor((opt.t_end - t) / static_cast<double>(left));
+        rs.set_tau((opt.t_end - t) / static_cast<double>(left));
       }
       continue;
     }
@@ -266,7 +270,7 @@ void run_expm(const Problem&, const Tridiag& a, std::vector<double>& c, const Tr
       too_many(static_cast<double>(k.steps + left),
                "the error estimate of the contour rule (" + std::to_string(err) +
                    " of the tolerance, at high Peclet number)");
-    rs.factor((opt.t_end - t) / static_cast<double>(left));
+    rs.set_tau((opt.t_end - t) / static_cast<double>(left));
   }
 }
 

@@ -49,8 +49,9 @@ void run_implicit(const Problem&, const Tridiag& a, std::vector<double>& c,
   // Tolerance proportionality (Shampine, Numerical Solution of ODEs, 1994, §9):
   // a local error per step of tol gives a global error ∝ tol^{2/3} for this
   // 2nd-order pair, so the step is controlled with tol = kTolScale·rtol^{3/2}
-  // (global error ∝ rtol), floored at 100 ε where the estimate is round-off.
-  const double tol = std::max(std::min(opt.rtol, kTolScale * std::pow(opt.rtol, 1.5)), 100 * kEps);
+  // (global error ∝ rtol), floored at 10 ε, below which the estimate is round-off (so at
+  // rtol = 1e-12 the global error is ≈ 10–20 rtol).
+  const double tol = std::max(std::min(opt.rtol, kTolScale * std::pow(opt.rtol, 1.5)), 10 * kEps);
   const double atol = opt.atol * tol / opt.rtol;
   double h = opt.h0;
   if (!(h > 0)) {

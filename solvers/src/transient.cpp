@@ -144,4 +144,29 @@ TransientResult integrate(const Problem& p, const std::vector<double>& c0,
   return r;
 }
 
+std::vector<TransientResult> integrate_at(const Problem& p, const std::vector<double>& c0,
+                                          const std::string& method, const std::vector<double>& times,
+                                          const TransientOptions& opt) {
+  for (std::size_t k = 0; k < times.size(); ++k)
+    if (!(times[k] > (k ? times[k - 1] : 0.0)) || !std::isfinite(times[k])) {
+      std::ostringstream os;
+      os << "solvers::integrate_at: times[" << k << "] = " << times[k]
+         << ": the output times must be finite, > 0 and strictly increasing";
+      throw std::invalid_argument(os.str());
+    }
+  std::vector<TransientResult> out;
+  out.reserve(times.size());
+  TransientOptions o = opt;
+  const std::vector<double>* c = &c0;
+  double t = 0.0;
+  for (double tk : times) {
+    o.t_end = tk - t;
+    out.push_back(integrate(p, *c, method, o));
+    out.back().t_reached = tk;
+    c = &out.back().c;
+    t = tk;
+  }
+  return out;
+}
+
 }  // namespace segflux::solvers

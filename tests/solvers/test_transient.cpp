@@ -56,8 +56,9 @@ class EveryMethod : public ::testing::TestWithParam<std::string> {};
 
 TEST(Transient, MethodNamesAndUnknownMethod) {
   const auto& m = transient_methods();
-  ASSERT_EQ(m.size(), 5u);
+  ASSERT_EQ(m.size(), 6u);
   EXPECT_EQ(m[0], "implicit");
+  EXPECT_EQ(m[5], "expm");
   Problem p = chute(10);
   try {
     integrate(p, bump(p), "euler", TransientOptions{});
@@ -88,7 +89,8 @@ TEST_P(EveryMethod, MatchesMatrixExponentialAtFiniteTime) {
   EXPECT_LE(r.mass_drift, 1e-12);
   EXPECT_LE(r.raw_mass_drift, 1e-12);  // on an ordinary problem, without the final projection
   EXPECT_GT(r.counters.steps, 0);
-  EXPECT_GT(r.counters.rhs_evals, 0);
+  // expm evaluates no A·c: it solves (z − A)x = c at its quadrature nodes
+  EXPECT_GT(r.counters.rhs_evals + (GetParam() == "expm" ? r.counters.linear_solves : 0), 0);
   EXPECT_GT(r.wall_s, 0.0);
   EXPECT_EQ(r.method, GetParam());
 }
@@ -235,6 +237,12 @@ TEST_P(EveryMethod, MaxStepsIsAHardLimit) {
   TransientOptions opt;
   opt.t_end = 1.0;
   opt.max_steps = 5;
+  if (GetParam() == "expm") {
+    // expm reaches t_end in one contour sum here (no stepping): the limit holds,
+    // and its refusal under max_steps is tested in test_expm.cpp.
+    EXPECT_LE(integrate(p, bump(p), GetParam(), opt).counters.steps, opt.max_steps);
+    return;
+  }
   try {
     integrate(p, bump(p), GetParam(), opt);
     FAIL() << GetParam() << " finished in 5 steps";

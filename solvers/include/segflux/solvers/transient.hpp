@@ -103,4 +103,15 @@ const std::vector<std::string>& transient_methods();
 TransientResult integrate(const Problem& p, const std::vector<double>& c0,
                           const std::string& method, const TransientOptions& opt);
 
+/// c at each of `times` (strictly increasing, > 0; opt.t_end is ignored): one
+/// integrate() from each output to the next, so result k holds c(times[k]),
+/// the counters and wall time of the interval (times[k−1], times[k]], and every
+/// guarantee of integrate(); errors add up over the intervals. For "expm" each
+/// interval costs one contour sum when its estimate passes (no stepping
+/// between outputs), the cheap way to sample a transient at many times.
+/// Throws std::invalid_argument for unordered or non-positive times.
+std::vector<TransientResult> integrate_at(const Problem& p, const std::vector<double>& c0,
+                                          const std::string& method, const std::vector<double>& times,
+                                          const TransientOptions& opt);
+
 }  // namespace segflux::solvers
