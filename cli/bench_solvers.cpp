@@ -83,13 +83,15 @@ void write_atomic(const fs::path& path, const std::string& text) {
 std::string wp_csv(const std::vector<bench::Row>& rows) {
   std::ostringstream os;
   os << "method,scene,N,tolerance,error,wall_s,steps,rhs_evals,jac_evals,"
-        "kind,t_end,atol,error_time,failed_steps,mass_drift,raw_mass_drift,raw_min_c,status\n";
+        "kind,t_end,atol,error_time,failed_steps,mass_drift,raw_mass_drift,raw_min_c,status,"
+        "linear_solves,nonlinear_iterations,factorizations\n";
   for (const auto& r : rows)
     os << r.method << ',' << r.scene << ',' << r.n << ',' << common::sig6(r.rtol) << ',' << common::sig6(r.error)
        << ',' << common::sig6(r.wall_s) << ',' << r.steps << ',' << r.rhs_evals << ',' << r.jac_evals << ','
        << r.kind << ',' << common::sig6(r.t_end) << ',' << common::sig6(r.atol) << ',' << common::sig6(r.error_time) << ','
        << r.failed_steps << ',' << common::sig6(r.mass_drift) << ',' << common::sig6(r.raw_mass_drift) << ','
-       << common::sig6(r.min_c) << ',' << r.status << '\n';
+       << common::sig6(r.min_c) << ',' << r.status << ',' << r.linear_solves << ',' << r.nonlinear_iterations
+       << ',' << r.factorizations << '\n';
   return os.str();
 }
 

@@ -22,9 +22,9 @@ except ImportError as e:  # the CLI turns the exit status into an error message
                      "install python3-matplotlib and run with /usr/bin/python3\n" % e)
     sys.exit(2)
 
-METHODS = ["implicit", "cvode", "arkode-imex", "dopri5", "rosenbrock4"]
-MARKERS = dict(zip(METHODS, "osD^v"))
-COLORS = dict(zip(METHODS, ["C0", "C1", "C2", "C3", "C4"]))  # fixed, even when a method has no points
+METHODS = ["implicit", "cvode", "arkode-imex", "dopri5", "rosenbrock4", "expm"]
+MARKERS = dict(zip(METHODS, "osD^vP"))
+COLORS = dict(zip(METHODS, ["C0", "C1", "C2", "C3", "C4", "C5"]))  # fixed, even when a method has no points
 
 
 def main():

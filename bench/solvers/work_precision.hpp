@@ -190,6 +190,7 @@ struct Row {
   double error = NAN, error_time = NAN, wall_s = NAN, mass_drift = NAN, raw_mass_drift = NAN,
          min_c = NAN;
   long steps = 0, rhs_evals = 0, jac_evals = 0, failed_steps = 0;
+  long linear_solves = 0, nonlinear_iterations = 0, factorizations = 0;
 };
 
 struct ConvRow {
@@ -245,6 +246,9 @@ inline Row run_one(const Problem& p, const std::vector<double>& c0, const std::s
     r.rhs_evals = res.counters.rhs_evals;
     r.jac_evals = res.counters.jac_evals;
     r.failed_steps = res.counters.failed_steps;
+    r.linear_solves = res.counters.linear_solves;
+    r.nonlinear_iterations = res.counters.nonlinear_iterations;
+    r.factorizations = res.counters.factorizations;
     r.mass_drift = res.mass_drift;
     r.raw_mass_drift = res.raw_mass_drift;
     r.min_c = res.raw_min_c;

@@ -50,17 +50,45 @@ TEST(BenchSolversCli, QuickRunWritesAllMethodsAndFigure) {
     std::getline(ss, scene, ',');
     methods.insert(method);
     scenes.insert(scene);
-    if (line.size() >= 3 && line.substr(line.size() - 3) == ",ok") ok_methods.insert(method);
+    if (line.find(",ok,") != std::string::npos) ok_methods.insert(method);
     ++rows;
   }
-  const std::set<std::string> all{"implicit", "cvode", "arkode-imex", "dopri5", "rosenbrock4"};
+  const std::set<std::string> all{"implicit", "cvode", "arkode-imex", "dopri5", "rosenbrock4", "expm"};
   EXPECT_EQ(methods, all);
   EXPECT_EQ(ok_methods, all);  // every method succeeds on at least one run
   EXPECT_EQ(scenes.size(), 3u);
-  EXPECT_GE(rows, 5 * 3 * 2 * 2);
+  EXPECT_GE(rows, 6 * 3 * 2 * 2);
   EXPECT_TRUE(fs::exists(dir / "convergence.csv"));
   EXPECT_TRUE(fs::exists(dir / "work_precision.png"));
   EXPECT_GT(fs::file_size(dir / "work_precision.png"), 1000u);
+  fs::remove_all(dir);
+  fs::remove(dir.string() + ".log");
+}
+
+// `--cost --quick --export`: the cost table of expm, cvode (tridiagonal and band)
+// and implicit on the default scene and the chute, and the problems as text.
+TEST(BenchSolversCli, QuickCostRunWritesTableAndProblems) {
+  const fs::path dir = fs::temp_directory_path() / ("segflux_bench_cost_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  const std::string cmd = std::string(SEGFLUX_BINARY_DIR) + "/segflux bench solvers --cost --quick -o '" +
+                          dir.string() + "' --export '" + (dir / "problems").string() + "' > '" + dir.string() +
+                          ".log' 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << "see " << dir.string() << ".log";
+  std::ifstream f(dir / "cost.csv");
+  ASSERT_TRUE(f) << "no cost.csv";
+  std::string header, line;
+  std::getline(f, header);
+  EXPECT_EQ(header.rfind("scene,kind,N,t_end,method,rtol,atol,error,wall_s", 0), 0u) << header;
+  std::set<std::string> methods;
+  while (std::getline(f, line)) {
+    std::stringstream ss(line);
+    std::string field;
+    for (int k = 0; k < 5; ++k) std::getline(ss, field, ',');
+    if (line.find(",ok") != std::string::npos) methods.insert(field);
+  }
+  EXPECT_EQ(methods, (std::set<std::string>{"expm", "cvode", "cvode-band", "implicit"}));
+  for (const char* p : {"chute_short_50.txt", "chute_long_50.txt", "plane_shear_short_50.txt"})
+    EXPECT_TRUE(fs::exists(dir / "problems" / p)) << p;
   fs::remove_all(dir);
   fs::remove(dir.string() + ".log");
 }
