@@ -22,17 +22,17 @@
 // exactly 1 at λ = 0, so the steady state is a fixed point to round-off.
 //
 // Non-normality: at high Péclet number A is far from normal (the similarity
-// to the symmetric matrix has condition number ~ √(c_eq max / c_eq min)) and
-// exp(τA)c is approximated well only if the rational approximation is good on
-// the pseudospectra of τA, roughly the union over faces of the ellipses of the
-// local symbol, X = −α(1 − cos θ), Y = β sin θ with α = τ(a + b)/Δ, β = τ|w|/Δ
-// (Reichel & Trefethen, Linear Algebra Appl. 162 (1992) 153). The ellipse lies
-// inside the parabola X = M′ − Y²/(4M′) iff τ ≤ 2M′(α/τ + β/τ)/(β/τ)², i.e.
-// τ ≤ 2M′Δ(a + b)/w² (→ 4M′D/w² at small cell Péclet, a CFL-like 4M′Δ/|w| at
-// large): t_end is cut into equal substeps that short (M′ = M/2), and a
-// substep whose estimate fails is halved. A run that would need more than
-// max_steps substeps, or whose rounding alone exceeds the tolerance, is
-// refused with a SolverError saying which.
+// to the symmetric matrix has condition number ~ √(c_eq max / c_eq min)), and
+// the rule is accurate only where the rational approximation is good on the
+// pseudospectra of τA (roughly the ellipses of the local symbol; docs/numerics.md
+// gives the bound on τ they imply, far too pessimistic to use). So the whole
+// interval is tried first; a substep whose estimate fails is halved (the rest
+// of the interval cut into twice as many equal substeps), and after a
+// comfortably accurate substep (estimate < 0.05) their length is doubled again.
+// Measured against exp(tA)c in long double at total Péclet 1 … 1e4 with plug and
+// pure-advection faces (tests/solvers/test_expm.cpp): error ≤ 1.3e-12 at
+// rtol = 1e-6. Refused with a SolverError (no fallback): a tolerance below the
+// rounding of the sum, or more than max_steps substeps (or 40 halvings).
 //
 // Pivots: for Im z > 0 every pivot of z − A has Im ≥ Im z (they are those of
 // the complex-symmetric z − B), and z = M/τ > 0 at u = 0 gives an M-matrix, so

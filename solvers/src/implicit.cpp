@@ -10,12 +10,11 @@
 // e = h Σ (b_i − b̂_i) f_i is filtered as (I − d h A)^{-1} e (Hosea & Shampine §3)
 // so it stays bounded on the stiff modes, and the step is accepted when its
 // weighted RMS norm (weights 1/(atol + rtol |c|), as in SUNDIALS) is ≤ 1:
-// rtol then means a local error per step, as for CVODE. Step-size update
-// h ← h · clamp(0.9 err^{−1/3}, 0.2, 5). Since the local error of this
-// 2nd-order scheme is O(h³), the global error scales like rtol^{2/3}: measured
-// by `segflux bench solvers` (chute, N = 200, t = 0.05) it is 8·rtol at
-// rtol = 1e-6 and 17·rtol at 1e-7 (CVODE stays below rtol there); ask for a
-// tighter rtol than the accuracy wanted.
+// The step tolerance is 300·rtol^{3/2}, not rtol (tolerance proportionality,
+// below), so that the global error follows rtol: error/rtol ≈ 0.8–1.3 from
+// rtol = 1e-6 to 1e-10 on the bench's chute and plane-shear scenes
+// (`segflux bench solvers --cost`; before: 1.1 at 1e-6 growing to 720 at 1e-12).
+// Step-size update h ← h · clamp(0.9 err^{−1/3}, 0.2, 5).
 // Mass: each stage is a linear combination of the previous state and of A·(·),
 // whose weighted column sums vanish (operator.hpp), so Σ h c is kept to round-off.
 // Positivity is not guaranteed (the trapezoidal stage is not positive for

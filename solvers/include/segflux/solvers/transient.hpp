@@ -15,7 +15,7 @@
 // value is a SolverError), c ≥ 0 (clip_negative, default on), and the mass of
 // each connected region (between plug faces) equal to that of c0 to round-off
 // (a final rescaling; raw_mass_drift reports the drift before it). As
-// integrated, none of the five schemes is positivity preserving in general;
+// integrated, none of the six schemes is positivity preserving in general;
 // the negatives seen stay below 10·(atol + rtol·max c) (tests/solvers).
 // Explicit parts (dopri5, the advection of arkode-imex) refuse a run whose
 // stable step would need more than max_steps steps or max_wall_s (estimated
