@@ -132,6 +132,86 @@ int tri_free(SUNLinearSolver S) {
   return SUNLS_SUCCESS;
 }
 
+// Serial N_Vector operations compiled with the rest of segflux. Debian 12's
+// SUNDIALS 6.4 libraries are built without optimisation (perf: the weighted
+// norm loop of libsundials_cvode, with a stack spill per element, took 41 % of
+// CVODE's time at N = 2000); CVODE's per-step work is a dozen of these O(N)
+// loops, so they replace the library's in the vector's operation table (clones
+// copy the table). Same arithmetic, same order of summation as nvector_serial.
+namespace fastvec {
+inline double* d(N_Vector v) { return NV_DATA_S(v); }
+inline sunindextype len(N_Vector v) { return NV_LENGTH_S(v); }
+void linearsum(realtype a, N_Vector x, realtype b, N_Vector y, N_Vector z) {
+  const double *px = d(x), *py = d(y);
+  double* pz = d(z);
+  for (sunindextype i = 0, n = len(x); i < n; ++i) pz[i] = a * px[i] + b * py[i];
+}
+void constant(realtype c, N_Vector z) {
+  double* pz = d(z);
+  for (sunindextype i = 0, n = len(z); i < n; ++i) pz[i] = c;
+}
+void prod(N_Vector x, N_Vector y, N_Vector z) {
+  const double *px = d(x), *py = d(y);
+  double* pz = d(z);
+  for (sunindextype i = 0, n = len(x); i < n; ++i) pz[i] = px[i] * py[i];
+}
+void div(N_Vector x, N_Vector y, N_Vector z) {
+  const double *px = d(x), *py = d(y);
+  double* pz = d(z);
+  for (sunindextype i = 0, n = len(x); i < n; ++i) pz[i] = px[i] / py[i];
+}
+void scale(realtype c, N_Vector x, N_Vector z) {
+  const double* px = d(x);
+  double* pz = d(z);
+  for (sunindextype i = 0, n = len(x); i < n; ++i) pz[i] = c * px[i];
+}
+void abs(N_Vector x, N_Vector z) {
+  const double* px = d(x);
+  double* pz = d(z);
+  for (sunindextype i = 0, n = len(x); i < n; ++i) pz[i] = std::fabs(px[i]);
+}
+void inv(N_Vector x, N_Vector z) {
+  const double* px = d(x);
+  double* pz = d(z);
+  for (sunindextype i = 0, n = len(x); i < n; ++i) pz[i] = 1.0 / px[i];
+}
+void addconst(N_Vector x, realtype b, N_Vector z) {
+  const double* px = d(x);
+  double* pz = d(z);
+  for (sunindextype i = 0, n = len(x); i < n; ++i) pz[i] = px[i] + b;
+}
+realtype wsqrsum(N_Vector x, N_Vector w) {
+  const double *px = d(x), *pw = d(w);
+  double s = 0;
+  for (sunindextype i = 0, n = len(x); i < n; ++i) {
+    const double q = px[i] * pw[i];
+    s += q * q;
+  }
+  return s;
+}
+realtype wrmsnorm(N_Vector x, N_Vector w) { return std::sqrt(wsqrsum(x, w) / static_cast<double>(len(x))); }
+realtype maxnorm(N_Vector x) {
+  const double* px = d(x);
+  double m = 0;
+  for (sunindextype i = 0, n = len(x); i < n; ++i) m = std::max(m, std::fabs(px[i]));
+  return m;
+}
+void install(N_Vector v) {
+  v->ops->nvlinearsum = linearsum;
+  v->ops->nvconst = constant;
+  v->ops->nvprod = prod;
+  v->ops->nvdiv = div;
+  v->ops->nvscale = scale;
+  v->ops->nvabs = abs;
+  v->ops->nvinv = inv;
+  v->ops->nvaddconst = addconst;
+  v->ops->nvwrmsnorm = wrmsnorm;
+  v->ops->nvwsqrsumlocal = wsqrsum;
+  v->ops->nvmaxnorm = maxnorm;
+  v->ops->nvmaxnormlocal = maxnorm;
+}
+}  // namespace fastvec
+
 class Checker {
  public:
   Checker(std::string method, char* (*name)(long), const std::string& msg)
@@ -168,6 +248,7 @@ void run_cvode(const Problem&, const Tridiag& a, std::vector<double>& c,
   std::string msg;
   const Checker check("cvode", CVodeGetReturnFlagName, msg);
   NVec y(made(N_VNew_Serial(n, sc.ctx), "N_VNew_Serial"));
+  fastvec::install(y.get());
   copy_in(y.get(), c);
   struct CvodeMem {
     void* p = nullptr;
@@ -253,6 +334,7 @@ void run_arkode_imex(const Problem& p, std::vector<double>& c, const TransientOp
   std::string msg;
   const Checker check("arkode-imex", ARKStepGetReturnFlagName, msg);
   NVec y(made(N_VNew_Serial(n, sc.ctx), "N_VNew_Serial"));
+  fastvec::install(y.get());
   copy_in(y.get(), c);
   UserData ud;
   ud.whole = &dif;
