@@ -12,9 +12,11 @@
 // solved, each node one complex tridiagonal solve, O(N).
 //
 // Error estimate: two nested rules on the same parabola. The coarse one is the
-// N-point rule above; the fine one halves the step and runs to |u| ≤ √17 (where
-// e^{Re ζ} = e^{−16M} = e^{−2.09N}), error ≈ 0.45·(coarse error)² on λ ≤ 0, and
-// shares every coarse node. The fine sum is returned; |fine − coarse| plus the
+// N-point rule above; the fine one halves the step and runs to
+// |u| ≤ √(9 + 52.7/N), where e^{Re ζ} = 1e-3·e^{−1.047N} (its truncation is then
+// 1e-3 of the coarse error, its discretisation error ≈ 0.45·(coarse error)²;
+// measured on λ ≤ 0: fine ≈ 1e-5·coarse), and shares every coarse node. The
+// fine sum is returned; |fine − coarse| plus the
 // rounding of the sum (8 ε Σ|terms|) estimates the coarse error, and a substep
 // is accepted when its weighted RMS norm (weights 1/(atol + rtol|c|), as for the
 // other back ends) is ≤ 1, so the returned result is far more accurate than
@@ -64,7 +66,9 @@ Rules make_rules(int n_coarse) {
   const double n = n_coarse;
   r.M = M_PI * n / 24.0;
   const double h = 6.0 / n, hf = 0.5 * h;
-  const int J = static_cast<int>(std::floor(std::sqrt(17.0) / hf));
+  // J + 1 nodes, rounded up to whole blocks of the solver (8): the extra nodes
+  // only extend the fine rule's truncation, at no extra cost.
+  const int J = 8 * ((static_cast<int>(std::floor(std::sqrt(9.0 + 52.7 / n) / hf)) + 8) / 8) - 1;
   const int Jc = static_cast<int>(std::floor(3.0 / hf + 1e-9));
   cplx sf = 0, sc = 0;
   for (int j = 0; j <= J; ++j) {
