@@ -4,6 +4,7 @@
 // DIR/work_precision.png (drawn by bench/solvers/plot_work_precision.py with
 // /usr/bin/python3). What is measured and against which reference:
 // bench/solvers/work_precision.hpp.
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -188,6 +189,27 @@ void run_cost(const BenchSolversOptions& o) {
     if (r.method == "expm" && r.rtol == cfg.tolerances.front())
       txt << ' ' << r.scene << '/' << r.kind << '/' << r.n << ' ' << common::sig6(r.ref_check);
   txt << '\n';
+  // The uncertainty Monte Carlo's budget: 200 transients of the default scene at
+  // N = 400 (N = 50 with --quick), and one transient sampled at 50 times.
+  for (const auto& sc : set) {
+    if (sc.name != "plane_shear") continue;
+    const std::size_t n = o.quick ? 50 : 400;
+    const solvers::Problem p = sc.make(n);
+    const std::vector<double> c0(n, 1.0);
+    solvers::TransientOptions to;
+    to.t_end = sc.t_short;
+    const auto t0 = std::chrono::steady_clock::now();
+    for (int k = 0; k < 200; ++k) solvers::integrate(p, c0, "expm", to);
+    const double mc = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    std::vector<double> times;
+    for (int k = 1; k <= 50; ++k) times.push_back(sc.t_long * k / 50.0);
+    const auto t1 = std::chrono::steady_clock::now();
+    const auto series = solvers::integrate_at(p, c0, "expm", times, to);
+    const double ts = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
+    txt << "  200 expm transients of the default scene (plane_shear, N = " << n << ", t_short, rtol 1e-6, atol 1e-12): "
+        << common::sig6(mc) << " s; one sampled at 50 times to t_long (integrate_at): " << common::sig6(ts)
+        << " s\n";
+  }
   write_atomic(dir / "cost.txt", txt.str());
   std::cout << txt.str() << "wrote " << (dir / "cost.csv").string() << ", " << (dir / "cost.txt").string() << '\n';
 }
