@@ -156,7 +156,11 @@ void run_cost(const BenchSolversOptions& o) {
     cfg.repeats = 1;
   }
   if (!o.export_dir.empty()) {
-    fs::create_directories(o.export_dir);
+    std::error_code ec;
+    fs::create_directories(o.export_dir, ec);
+    if (ec || !fs::is_directory(o.export_dir))
+      throw std::runtime_error("bench solvers: --export " + o.export_dir + ": cannot create the directory (" +
+                               (ec ? ec.message() : std::string("exists and is not a directory")) + ")");
     cfg.export_dir = o.export_dir;
   }
   const auto rows = bench::cost(set, cfg);
