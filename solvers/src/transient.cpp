@@ -8,15 +8,36 @@
 #include "backend.hpp"
 #include "sum.hpp"
 
+#if defined(__SSE2__)
+#include <xmmintrin.h>
+#endif
+
 namespace segflux::solvers {
 
 const std::vector<std::string>& transient_methods() {
   static const std::vector<std::string> names{"implicit", "cvode", "arkode-imex", "dopri5",
-                                              "rosenbrock4"};
+                                              "rosenbrock4", "expm"};
   return names;
 }
 
 namespace detail {
+
+/// Flush-to-zero and denormals-are-zero (x86 MXCSR bits 15 and 6) while a back
+/// end runs, restored after. Where a region empties, c falls to 1e-300 and
+/// below and products with it become subnormal, ~100× slower per operation
+/// on x86: measured, CVODE at N = 2000 on the chute spent 43 % of its time in
+/// one weighted-norm loop over such values. Values below 2.2e-308 are far
+/// below any atol; the guarantees of integrate() are unchanged.
+class FlushSubnormals {
+ public:
+#if defined(__SSE2__)
+  FlushSubnormals() : old_(_mm_getcsr()) { _mm_setcsr(old_ | 0x8040u); }
+  ~FlushSubnormals() { _mm_setcsr(old_); }
+
+ private:
+  unsigned old_;
+#endif
+};
 
 std::string limits_text(const Problem& p, const ExplicitLimits& lim) {
   const auto cz = [&](std::size_t f) { return 0.5 * (p.faces[f + 2] - p.faces[f]); };
@@ -94,11 +115,13 @@ TransientResult integrate(const Problem& p, const std::vector<double>& c0,
   // One cell or t_end = 0: nothing moves (zero-flux walls); no library is called.
   if (n > 1 && opt.t_end > 0) {
     const detail::Tridiag a = detail::build_operator(p);
+    const detail::FlushSubnormals ftz;
     if (method == "implicit") detail::run_implicit(p, a, r.c, opt, r.counters, mon);
     else if (method == "cvode") detail::run_cvode(p, a, r.c, opt, r.counters, mon);
     else if (method == "arkode-imex") detail::run_arkode_imex(p, r.c, opt, r.counters, mon);
     else if (method == "dopri5") detail::run_dopri5(p, a, r.c, opt, r.counters, mon);
-    else detail::run_rosenbrock4(p, a, r.c, opt, r.counters, mon);
+    else if (method == "rosenbrock4") detail::run_rosenbrock4(p, a, r.c, opt, r.counters, mon);
+    else detail::run_expm(p, a, r.c, opt, r.counters, mon);
   }
   r.t_reached = opt.t_end;
   for (std::size_t i = 0; i < n; ++i)
@@ -141,6 +164,31 @@ TransientResult integrate(const Problem& p, const std::vector<double>& c0,
   r.wall_s = mon.elapsed();
   if (opt.progress) opt.progress(opt.t_end, opt.t_end);
   return r;
+}
+
+std::vector<TransientResult> integrate_at(const Problem& p, const std::vector<double>& c0,
+                                          const std::string& method, const std::vector<double>& times,
+                                          const TransientOptions& opt) {
+  for (std::size_t k = 0; k < times.size(); ++k)
+    if (!(times[k] > (k ? times[k - 1] : 0.0)) || !std::isfinite(times[k])) {
+      std::ostringstream os;
+      os << "solvers::integrate_at: times[" << k << "] = " << times[k]
+         << ": the output times must be finite, > 0 and strictly increasing";
+      throw std::invalid_argument(os.str());
+    }
+  std::vector<TransientResult> out;
+  out.reserve(times.size());
+  TransientOptions o = opt;
+  const std::vector<double>* c = &c0;
+  double t = 0.0;
+  for (double tk : times) {
+    o.t_end = tk - t;
+    out.push_back(integrate(p, *c, method, o));
+    out.back().t_reached = tk;
+    c = &out.back().c;
+    t = tk;
+  }
+  return out;
 }
 
 }  // namespace segflux::solvers
