@@ -59,12 +59,16 @@ using common::Section;
 
 /// The transient back end when neither --method nor [solve] method names one.
 /// Chosen from `segflux bench solvers` (bench/solvers/results, README "Accuracy
-/// and cost"): at the promised rtol = 1e-6, CVODE is the fastest back end whose
-/// measured error stays within the tolerance on short and long horizons of the
-/// three scene types and that never refuses. `implicit` (TR-BDF2) is faster to
-/// the steady state but its global error at rtol 1e-6 is ≈ 8× rtol; dopri5 is
-/// faster on short horizons but refuses stiff (long, fine-grid) problems.
-constexpr const char* kDefaultTransientMethod = "cvode";
+/// and cost"): `expm` is exact in time (c(t) = exp(tA) c0 by a contour integral with
+/// a nested error estimate), its measured error stays below rtol on every scene,
+/// horizon and Péclet number tested, and one call costs 35–330 µs at N = 200–2000
+/// whatever t_end (56–3900× scipy's BDF at equal error). It refuses rather than
+/// return an answer it cannot vouch for (SolverError); predict then runs the
+/// fallback, CVODE (BDF, the fastest stepping back end within its tolerance), and
+/// says so in summary.toml ([transient] fallback). A method named by the user is
+/// never replaced.
+constexpr const char* kDefaultTransientMethod = "expm";
+constexpr const char* kFallbackTransientMethod = "cvode";
 
 /// The built-in default scene: the paper's shear cell (GFP 2016 §2, fig. 2e,f):
 /// vertical gravity 7.5 m/s², P₀ = 1600 Pa, V = 2.5 m/s, h = 40 d, d = 1.5 mm,
@@ -100,6 +104,7 @@ struct SceneFile {
   std::string laws_file;   // empty: built-in law set
   Initial initial;
   std::string method = kDefaultTransientMethod;
+  bool method_chosen = false;  // named by [solve] method or --method: never replaced by the fallback
   double t_end = 0.0;      // 0: no transient
   double rtol = 1e-6, atol = 1e-12;
   toml::table used;        // the scene actually used, defaults filled in
@@ -160,6 +165,7 @@ SceneFile read_scene(const common::Document& doc, const fs::path& base_dir, cons
     }
   }
   if (auto solve = root.optional_table("solve")) {
+    s.method_chosen = solve->has("method");
     s.method = solve->choice("method", solvers::transient_methods(), kDefaultTransientMethod);
     s.t_end = solve->positive("t_end", 0.0);
     s.rtol = solve->positive("rtol", s.rtol);
@@ -303,6 +309,7 @@ struct Run {
   std::optional<solvers::TransientResult> transient;
   double steady_mass_drift = 0, steady_residual = 0, distance_l1 = 0, distance_max = 0;
   double wall_s = 0;
+  std::string fallback;  // non-empty when the default transient back end refused and the fallback ran
 };
 
 // c: the transient's at t_end with a transient, else the steady c; c_steady always
@@ -432,6 +439,7 @@ toml::table summary_table(const SceneFile& s, const laws::LawSet& laws, const Ru
     const auto& tr = *r.transient;
     toml::table tt;
     tt.insert("method", tr.method);
+    if (!r.fallback.empty()) tt.insert("fallback", r.fallback);
     tt.insert("t_end", s.t_end);
     tt.insert("wall_time_s", tr.wall_s);
     // The returned c is projected (clipped negatives, each region rescaled to its
@@ -729,6 +737,7 @@ void predict(const PredictOptions& o) {
       throw std::invalid_argument("--method " + o.method + ": unknown transient method (known: " + list + ")");
     }
     s.method = o.method;
+    s.method_chosen = true;
   }
   if (o.has_transient) s.t_end = o.transient;
   finish_used(s);
@@ -783,7 +792,14 @@ void predict(const PredictOptions& o) {
                    t, t_end, 100.0 * frac, el, eta);
       std::fflush(stderr);
     };
-    r.transient = solvers::integrate(p, r.c0, s.method, opt);
+    try {
+      r.transient = solvers::integrate(p, r.c0, s.method, opt);
+    } catch (const solvers::SolverError& e) {
+      if (s.method_chosen) throw;
+      r.fallback = s.method + " refused (" + e.what() + "); " + kFallbackTransientMethod + " used";
+      std::fprintf(stderr, "%ssegflux predict: %s\n", shown ? "\n" : "", r.fallback.c_str());
+      r.transient = solvers::integrate(p, r.c0, kFallbackTransientMethod, opt);
+    }
     if (shown) std::fprintf(stderr, "\n");
     const auto w = p.widths();
     double l1 = 0, cmax = 0, dmax = 0, ms = 0;
@@ -799,7 +815,11 @@ void predict(const PredictOptions& o) {
   }
   const std::vector<double>& c = r.transient ? r.transient->c : r.c_steady;
   std::optional<scenes::UncertaintyResult> unc;
-  if (o.has_uncertainty) unc = run_uncertainty(o, s, laws, r.c0);
+  if (o.has_uncertainty) {
+    SceneFile as_run = s;  // the samples' transients use the back end the base run used
+    if (r.transient) as_run.method = r.transient->method;
+    unc = run_uncertainty(o, as_run, laws, r.c0);
+  }
   r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
   common::OutputSet out(o.out);

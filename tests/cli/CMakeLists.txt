@@ -204,6 +204,17 @@ foreach(kind bands zeros)
   set_tests_properties(plot.synthetic_${kind} PROPERTIES LABELS regression)
 endforeach()
 
+# --- the default transient back end (expm) and its fallback (cvode) ----------
+set(EXPM_REFUSES ${CMAKE_CURRENT_SOURCE_DIR}/scenes/chute_expm_refuses.toml)
+segflux_cli_case(cli.predict_transient_fallback unit RC 0 ARGS predict|${EXPM_REFUSES}|-o|out
+  REGEX "transient \\(cvode, t = 0.5 s\\).*expm refused \\(expm: refusing: the rounding error of the contour sum.*cvode used"
+  HAS_FILES out/summary.toml)
+# a back end the user names is never replaced: the same scene with --method expm fails
+segflux_cli_case(cli.predict_transient_named_no_fallback unit RC 1 ARGS predict|${EXPM_REFUSES}|-o|out|--method|expm
+  REGEX "expm: refusing: the rounding error of the contour sum" NO_FILE out)
+segflux_cli_case(cli.predict_transient_default_expm unit RC 0 ARGS predict|${PROJECT_SOURCE_DIR}/examples/scenes/chute.toml|-o|out|--transient|0.5
+  REGEX "transient \\(expm, t = 0.5 s\\)" HAS_FILES out/summary.toml)
+
 # --- predict --uncertainty (docs/uncertainty.md) ------------------------------
 set(CHUTE ${PROJECT_SOURCE_DIR}/examples/scenes/chute.toml)
 segflux_cli_case(cli.predict_uncertainty_chute unit RC 0 ARGS predict|${CHUTE}|-o|out|--uncertainty
