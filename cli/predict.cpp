@@ -310,6 +310,7 @@ struct Run {
   double steady_mass_drift = 0, steady_residual = 0, distance_l1 = 0, distance_max = 0;
   double wall_s = 0;
   std::string fallback;  // non-empty when the default transient back end refused and the fallback ran
+  std::string surface_layer;  // non-empty when the steady state is a layer at a free surface thinner than a cell
 };
 
 // c: the transient's at t_end with a transient, else the steady c; c_steady always
@@ -434,6 +435,7 @@ toml::table summary_table(const SceneFile& s, const laws::LawSet& laws, const Ru
   st.insert("accuracy", "largest face flux of the steady profile relative to the largest advective flux |w| c: " +
                             common::sig6(r.steady_residual));
   if (!r.steady.note.empty()) st.insert("note", r.steady.note);
+  if (!r.surface_layer.empty()) st.insert("surface_layer", r.surface_layer);
   t.insert("steady", std::move(st));
   if (r.transient) {
     const auto& tr = *r.transient;
@@ -771,6 +773,14 @@ void predict(const PredictOptions& o) {
   const double m0 = solvers::mass(p, r.c0);
   r.steady_mass_drift = std::abs(solvers::mass(p, r.c_steady) - m0) / m0;
   r.steady_residual = steady_flux_residual(p, r.c_steady);
+  for (const auto& [k, v] : r.scene.diagnostics)
+    if (k == "surface_exponent" && std::get<double>(v) >= 1.0)
+      r.surface_layer = "surface_exponent K = " + common::sig6(std::get<double>(v)) +
+                        " >= 1: the steady c ~ (h - z)^-K is not integrable at the free surface, so the large "
+                        "grains end in a layer thinner than any cell (the top cell holds a fraction " +
+                        common::sig6(r.c_steady.back() * p.widths().back() / solvers::mass(p, r.c_steady)) +
+                        " of the mass on every grid): c_top and c_top/c_bottom grow with the number of cells; "
+                        "z_cm and the direction do not";
 
   if (s.t_end > 0.0) {
     solvers::TransientOptions opt;
@@ -848,6 +858,7 @@ void predict(const PredictOptions& o) {
               show(r.c_steady.front()).c_str(), show(r.c_steady.back()).c_str(), r.steady.regions,
               show(r.steady_mass_drift).c_str(), show(r.steady_residual).c_str());
   if (!r.steady.note.empty()) std::printf("  steady note: %s\n", r.steady.note.c_str());
+  if (!r.surface_layer.empty()) std::printf("  steady: warning: %s\n", r.surface_layer.c_str());
   if (r.transient) {
     const auto& tr = *r.transient;
     std::printf("  transient (%s, t = %s s): c_bottom = %s, c_top = %s, steps = %ld, mass drift = %s "

@@ -194,6 +194,15 @@ SceneResult build_scene(const SceneSpec& spec, const laws::LawSet& laws) {
   // (SteadyResult::isolated_cells): a plug centre next to a flowing face belongs to
   // that flowing region and takes its concentration.
   r.diagnostics.emplace_back("plug_centres", static_cast<long>(plug));
+  // The chute's free surface: P ∝ (h − z) while F_net, μ, I, φ are uniform, so
+  // w/D = F_net/(C_d μ P a d²) = K/(h − z) at every face and the zero-flux steady state
+  // is c ∝ (h − z)^(−K). For K ≥ 1 that is not integrable: the dilute model puts the
+  // large grains in a layer at the surface thinner than any cell (the top cell holds
+  // all but a grid-independent fraction of the mass), so c_top and c_top/c_bottom grow
+  // with N while z_cm and the direction do not. K from the last interior face.
+  if (const auto* chute = std::get_if<Chute>(&spec.params); chute && n > 1 && r.problem.D.back() > 0.0)
+    r.diagnostics.emplace_back("surface_exponent",
+                               (chute->h - r.problem.faces[n - 1]) * r.problem.w.back() / r.problem.D.back());
   if (spec.policy == laws::OutOfRange::clamp) r.clamped = clamped_tables(r, laws, spec.grain.ratio());
   return r;
 }

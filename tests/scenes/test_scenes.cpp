@@ -20,6 +20,7 @@
 #include "segflux/laws/law_set.hpp"
 #include "segflux/scenes/profile_csv.hpp"
 #include "segflux/scenes/scene.hpp"
+#include "segflux/solvers/steady.hpp"
 
 namespace {
 
@@ -331,6 +332,37 @@ TEST(FluxChute, BagnoldProfile) {
   c.theta_deg = 15.0;
   s.params = c;
   EXPECT_THROW(scenes::build_scene(s, L), std::invalid_argument);
+}
+
+// The chute's free surface: w/D = K/(h − z) at every face, K by hand from eq. 3.3 and the
+// drag (F_net/(C_d μ P a d²) × (h − z), P ∝ h − z), the steady c ∝ (h − z)^(−K) to
+// round-off of the SG march, and for K ≥ 1 a top-cell mass fraction that does not change
+// with the grid (the layer at the surface is thinner than any cell).
+TEST(FluxChute, SurfaceExponentAndTheLayerThinnerThanACell) {
+  const laws::LawSet& L = laws::default_law_set();
+  scenes::SceneSpec s;
+  s.params = scenes::Chute{};  // 22°, h = 0.03 m: the shipped example
+  double fraction[2];
+  for (int k = 0; k < 2; ++k) {
+    s.cells = k == 0 ? 60 : 240;
+    const auto r = scenes::build_scene(s, L);
+    const double K = r.diagnostic("surface_exponent");
+    const auto& f = r.problem.faces;
+    for (std::size_t j = 1; j + 1 < f.size(); ++j)
+      expect_rel((0.03 - f[j]) * r.problem.w[j - 1] / r.problem.D[j - 1], K, 1e-10, "(h - z) w/D");
+    // by hand at one face: F_net/(C_d μ P a d²) × (h − z)
+    const std::size_t j = 5;
+    const double mu = r.faces.mu[j], P = r.faces.P[j], I = r.faces.I[j], d = s.grain.d;
+    const double Fnet = r.faces.F_seg[j] + s.grain.rho * kPi * s.grain.dc * s.grain.dc / 4.0 * r.gz;
+    const double Cd = (*L.drag)(I, s.grain.ratio()), a = (*L.diffusivity)(I, s.grain.ratio());
+    expect_rel(Fnet / (Cd * mu * P * a * d * d) * (0.03 - r.faces.z[j]), K, 1e-9, "K by hand");
+    ASSERT_GT(K, 1.0);  // the shipped chute under the default law: the layer case
+    const auto st = solvers::solve_steady(r.problem, std::vector<double>(s.cells, 1.0));
+    const auto w = r.problem.widths();
+    fraction[k] = st.c.back() * w.back() / solvers::mass(r.problem, st.c);
+  }
+  // the fraction outside the top cell, 1 − fraction, is the same on both grids to 1e-6 of itself
+  expect_rel(1.0 - fraction[1], 1.0 - fraction[0], 1e-6, "mass outside the top cell");
 }
 
 TEST(FluxVerticalChute, SymmetryPlugWidthAndLinearShearStress) {
