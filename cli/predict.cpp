@@ -458,6 +458,8 @@ toml::table summary_table(const SceneFile& s, const laws::LawSet& laws, const Ru
     tt.insert("rhs_evals", static_cast<int64_t>(tr.counters.rhs_evals));
     tt.insert("jac_evals", static_cast<int64_t>(tr.counters.jac_evals));
     tt.insert("linear_solves", static_cast<int64_t>(tr.counters.linear_solves));
+    tt.insert("nonlinear_iterations", static_cast<int64_t>(tr.counters.nonlinear_iterations));
+    tt.insert("factorizations", static_cast<int64_t>(tr.counters.factorizations));
     tt.insert("failed_steps", static_cast<int64_t>(tr.counters.failed_steps));
     tt.insert("distance_to_steady_l1", r.distance_l1);
     tt.insert("distance_to_steady_max", r.distance_max);

@@ -151,8 +151,8 @@ TEST_F(PredictOutputs, TransientReportsTheRawValuesBeforeTheProjection) {
   // The transient's c is clipped at 0 and rescaled to the initial mass per region
   // (solvers/transient.hpp): mass_drift is after that (round-off), raw_mass_drift,
   // raw_min_c before, clipped_mass what the clipping removed. Both the own scheme
-  // and CVODE (the default).
-  for (const std::string method : {"implicit", "cvode"}) {
+  // and CVODE (the fallback of the default, expm), and expm itself.
+  for (const std::string method : {"implicit", "cvode", "expm"}) {
     const fs::path out = dir / method;
     ASSERT_EQ(run(kSegflux + " predict " + kScene + " -o " + out.string() + " --transient 1.5 --method " + method), 0);
     const toml::table s = toml::parse_file((out / "summary.toml").string());
@@ -180,6 +180,22 @@ TEST_F(PredictOutputs, TransientReportsTheRawValuesBeforeTheProjection) {
     }
     EXPECT_LE((*t)["mass_drift"].value_or(1.0), 1e-12) << method << ": after the projection: round-off";
     EXPECT_TRUE((*t)["projection"].is_string());
+    // The counters are named for what they count (solvers/transient.hpp Counters): on this
+    // linear problem only CVODE iterates (Newton: at least one iteration per step, each a
+    // linear solve); the own scheme solves once per stage and never iterates; expm solves
+    // one complex tridiagonal system per contour node and takes no Newton step.
+    const auto count = [&](const char* k) { return (*t)[k].value_or(int64_t{-1}); };
+    const int64_t steps = count("steps"), nli = count("nonlinear_iterations"), ls = count("linear_solves");
+    ASSERT_GE(steps, 1) << method;
+    ASSERT_GE(nli, 0) << method;
+    ASSERT_GE(count("factorizations"), 0) << method;
+    if (method == "cvode") {
+      EXPECT_GE(nli, steps) << "cvode: a Newton iteration per step at least";
+      EXPECT_GE(ls, 1) << "cvode: linear solves";
+    } else {
+      EXPECT_EQ(nli, 0) << method << ": no Newton iteration on a linear problem";
+      EXPECT_GE(ls, steps) << method;
+    }
   }
 }
 
