@@ -181,8 +181,10 @@ TEST_F(PredictOutputs, TransientReportsTheRawValuesBeforeTheProjection) {
     EXPECT_LE((*t)["mass_drift"].value_or(1.0), 1e-12) << method << ": after the projection: round-off";
     EXPECT_TRUE((*t)["projection"].is_string());
     // The counters are named for what they count (solvers/transient.hpp Counters): on this
-    // linear problem only CVODE iterates (Newton: at least one iteration per step, each a
-    // linear solve); the own scheme solves once per stage and never iterates; expm solves
+    // linear problem only CVODE iterates (Newton: at least one iteration per step; its
+    // linear solves are the tridiagonal solver's own count of calls, which on this run is
+    // below CVODE's count of Newton iterations, 98 against 141: not explained yet, so only
+    // bounds are asserted); the own scheme solves once per stage and never iterates; expm solves
     // one complex tridiagonal system per contour node and takes no Newton step.
     const auto count = [&](const char* k) { return (*t)[k].value_or(int64_t{-1}); };
     const int64_t steps = count("steps"), nli = count("nonlinear_iterations"), ls = count("linear_solves");
