@@ -1,5 +1,5 @@
 // `segflux dem EXPERIMENT.toml [-o DIR] [--threads N] [--checkpoint-every STRAIN] [--resume]`
-// Runs one DEM experiment (rheology, segregation, drag, diffusion; see
+// Runs one DEM experiment (rheology, segregation, drag, diffusion, free_intruder; see
 // dem/README.md) and writes DIR/run.h5 and DIR/summary.toml. Progress goes to
 // stderr; the summary's main numbers to stdout.
 #include <cmath>
@@ -50,6 +50,12 @@ void print_kind(const dem::SegregationSummary& s) {
 }
 void print_kind(const dem::DragSummary& s) { std::printf("  C_d = %.4g ± %.2g\n", s.C_d, s.C_d_err); }
 void print_kind(const dem::DiffusionSummary& s) { std::printf("  a = %.4g ± %.2g\n", s.a, s.a_err); }
+void print_kind(const dem::FreeIntruderSummary& s) {
+  std::printf("  released at z/h = %.3f, last at z/h = %.3f after %.3g s: rise velocity = %.4g ± %.2g m/s",
+              s.z_release_over_h, s.z_final_over_h, s.measure_time, s.rise_velocity, s.rise_velocity_err);
+  if (s.reached_top) std::printf(" (reached z/h = %.3g after %.3g s)", s.stop, s.t_top);
+  std::printf("\n");
+}
 
 // The summary's main numbers on stdout (the kind's own after the flow's).
 void print_summary(const dem::Summary& summary) {
@@ -86,7 +92,7 @@ void register_dem(CLI::App& app) {
     bool resume = false, quiet = false;
   };
   auto o = std::make_shared<Opts>();
-  CLI::App* sub = app.add_subcommand("dem", "Run a DEM experiment (rheology | segregation | drag | diffusion)");
+  CLI::App* sub = app.add_subcommand("dem", "Run a DEM experiment (rheology | segregation | drag | diffusion | free_intruder)");
   sub->add_option("experiment", o->file, "Experiment file (TOML)")->required()->check(CLI::ExistingFile);
   sub->add_option("-o,--output", o->out,
                   "Output directory (run.h5, summary.toml, checkpoint.bin); checked writable and locked for the "

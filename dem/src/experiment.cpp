@@ -163,6 +163,12 @@ void start_measuring(Driver& r, const DragConfig& k, DragMeasure&) {
   r.sys.mutable_params().pull_fz = k.force;
   r.sys.refresh_forces();
 }
+// The free intruder is let go of its trap where it stands.
+void start_measuring(Driver& r, const FreeIntruderConfig&, FreeIntruderMeasure& m) {
+  r.sys.mutable_params().intruder_mode = IntruderMode::free;
+  r.sys.refresh_forces();
+  m.z_release = r.sys.particles().z[r.sys.intruder()];
+}
 
 // A sample is taken: the kind's own series.
 void sample(const Driver&, const auto&, auto&) {}
@@ -174,6 +180,11 @@ void sample(const Driver& r, const DragConfig&, DragMeasure& m) {
 void sample(const Driver& r, const DiffusionConfig&, DiffusionMeasure& m) {
   for (int id : r.bulk_ids) m.zsnap.push_back(r.sys.particles().z[r.sys.index_of(id)]);
 }
+// the first sample at which the free intruder's centre is at the stop height or above
+void sample(const Driver& r, const FreeIntruderConfig& k, FreeIntruderMeasure& m) {
+  const double frac = (r.sys.particles().z[r.sys.intruder()] - r.sys.bottom_surface()) / r.sys.gap();
+  if (m.t_top < 0 && frac >= k.stop) m.t_top = r.sys.time(), m.strain_top = r.sys.strain();
+}
 
 // The disks the profiles leave out: the trapped intruders' surroundings.
 std::vector<Exclusion> profile_exclusion(const Driver&, const auto&, const auto&) { return {}; }
@@ -182,6 +193,11 @@ std::vector<Exclusion> profile_exclusion(const Driver& r, const SegregationConfi
   std::vector<Exclusion> ex;
   for (int i : r.sys.intruders()) ex.push_back({P.x[i], P.z[i], r.rc + r.c.measure.exclusion_margin_d * r.d});
   return ex;
+}
+std::vector<Exclusion> profile_exclusion(const Driver& r, const FreeIntruderConfig&, const FreeIntruderMeasure&) {
+  const Particles& P = r.sys.particles();
+  const int i = r.sys.intruder();
+  return {{P.x[i], P.z[i], r.rc + r.c.measure.exclusion_margin_d * r.d}};
 }
 
 // The kind's own end of the measurement (besides its strain): the drag's intruder
@@ -192,6 +208,8 @@ bool kind_done(const Driver& r, const DragConfig& k, const DragMeasure&) {
   const double frac = (zi - r.sys.bottom_surface()) / r.sys.gap();
   return (k.force > 0 && frac >= k.stop) || (k.force < 0 && frac <= k.stop);
 }
+// the free intruder: it has reached the stop height (near the top plate)
+bool kind_done(const Driver&, const FreeIntruderConfig&, const FreeIntruderMeasure& m) { return m.t_top >= 0; }
 
 // ----------------------------------------------------------------- steps ---
 void Driver::build() {
@@ -672,8 +690,9 @@ void Driver::write_h5(const std::filesystem::path& path, const Summary& s, const
       if (pre == "intruder_" ? k != 0 : nin < 2) continue;
       const IntruderSeries* in = &meas.intruders[k];
       common::h5::dataset(ts, pre + "z", in->z, "m");
-      // the drag's intruder is pulled, not trapped, while it is measured
-      if (intruder->trap && !std::holds_alternative<DragConfig>(c.kind))
+      // the drag's intruder is pulled, the free one free, while they are measured
+      if (intruder->trap && !std::holds_alternative<DragConfig>(c.kind) &&
+          !std::holds_alternative<FreeIntruderConfig>(c.kind))
         common::h5::dataset(ts, pre == "intruder_" ? std::string("trap_z0") : pre + "trap_z0", in->trap_z0, "m");
       common::h5::dataset(ts, pre + "contact_fz", in->contact_fz, "N");
       common::h5::dataset(ts, pre + "contact_fx", in->contact_fx, "N");

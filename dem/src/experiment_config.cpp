@@ -29,6 +29,9 @@ std::optional<Intruder> intruder_of(const ExperimentKind& k) {
         if constexpr (std::is_same_v<T, SegregationConfig>) return x.intruder;
         // held by a trap at z0 until the measurement starts pulling it
         else if constexpr (std::is_same_v<T, DragConfig>) return Intruder{x.diameter_d, x.z0, Trap{x.k}, {}, {}, {}, {}};
+        // the free intruder too, until it is released
+        else if constexpr (std::is_same_v<T, FreeIntruderConfig>)
+          return Intruder{x.diameter_d, x.z0, Trap{x.k}, {}, {}, {}, {}};
         else return x.intruder;
       },
       k);
@@ -263,6 +266,20 @@ DragConfig read_drag(const Section& root, const std::optional<Section>& in, doub
   return d;
 }
 
+// [intruder] of the free intruder (defaults without it): mode = "release" only (the
+// kind says it), the holding trap's k and z0, the stop height.
+FreeIntruderConfig read_free_intruder(const std::optional<Section>& in, double width_d) {
+  FreeIntruderConfig f;
+  if (!in) return f;
+  read_intruder_place(*in, width_d, f.diameter_d, f.z0);
+  in->choice("mode", {"release"}, "release");
+  f.k = in->positive("k", f.k);
+  f.stop = in->positive("stop", f.stop);
+  if (f.stop >= 1) in->fail("stop", "must be in (0, 1) (a fraction of the gap)");
+  if (f.stop <= f.z0) in->fail("stop", "must be above z0 = " + common::num(f.z0) + " (the intruder rises from z0 to stop)");
+  return f;
+}
+
 // The kind's own settings; [intruder] is required by segregation (defaults) and
 // drag, optional for the others.
 ExperimentKind read_kind(const std::string& name, const Section& root, double width_d) {
@@ -274,6 +291,7 @@ ExperimentKind read_kind(const std::string& name, const Section& root, double wi
   if (name == "rheology") return RheologyConfig{passenger()};
   if (name == "segregation") return SegregationConfig{read_intruder(in, width_d, true)};
   if (name == "drag") return read_drag(root, in, width_d);
+  if (name == "free_intruder") return read_free_intruder(in, width_d);
   return DiffusionConfig{passenger()};
 }
 
@@ -445,10 +463,11 @@ ExperimentConfig from_document(const common::Document& doc) {
 // defaults (a free intruder's k, a trap's force and stop).
 toml::table intruder_table(const ExperimentKind& kind, const Intruder& in) {
   const DragConfig* drag = std::get_if<DragConfig>(&kind);
+  const FreeIntruderConfig* rel = std::get_if<FreeIntruderConfig>(&kind);
   const DragConfig pull = drag ? *drag : DragConfig{};
-  const char* mode = drag ? "force" : in.trap ? "trap" : "free";
+  const char* mode = drag ? "force" : rel ? "release" : in.trap ? "trap" : "free";
   toml::table t{{"diameter_d", in.diameter_d}, {"mode", mode}, {"k", in.trap_k()},
-                {"z0", in.z0}, {"force", pull.force}, {"stop", pull.stop}};
+                {"z0", in.z0}, {"force", pull.force}, {"stop", rel ? rel->stop : pull.stop}};
   if (in.trap && std::isfinite(in.trap->start)) t.insert("start", in.trap->start);
   if (in.trap && in.trap->clamped()) t.insert("hold", in.trap->hold), t.insert("hold_strain", in.trap->hold_strain);
   // several intruders (or a chosen x0): every one's, as arrays (z0 above is the first's)

@@ -91,8 +91,16 @@ struct DiffusionMeasure {
   void save(common::BinaryWriter& w) const { w.put(zsnap); }
   void load(common::BinaryReader& r) { r.get(zsnap); }
 };
+struct FreeIntruderMeasure {
+  double z_release = 0;  ///< the intruder's height when it was let go
+  double t_top = -1;     ///< the time it reached the stop height (< 0: not yet)
+  double strain_top = -1;
+  void save(common::BinaryWriter& w) const { w.all(z_release, t_top, strain_top); }
+  void load(common::BinaryReader& r) { r.all(z_release, t_top, strain_top); }
+};
 /// Alternatives in the order of ExperimentKind.
-using KindMeasure = std::variant<RheologyMeasure, SegregationMeasure, DragMeasure, DiffusionMeasure>;
+using KindMeasure =
+    std::variant<RheologyMeasure, SegregationMeasure, DragMeasure, DiffusionMeasure, FreeIntruderMeasure>;
 static_assert(std::variant_size_v<KindMeasure> == std::variant_size_v<ExperimentKind>);
 
 struct Measurement {

@@ -311,6 +311,46 @@ void summarise_kind(const RunFacts& run, const Measurement& m, const FlowValues&
   s.a = a;
   s.a_err = std::fabs(a) * std::hypot(D.err / D.mean, flow.gdot_err / flow.gdot);
 }
+
+// The free intruder after its release: heights, the mean rise velocity and the stop.
+// The velocity is the mean of the samples' increments, (z_last − z_release)/T, and its
+// error the blocking/Sokal error of that mean (the increments of a diffusing height are
+// correlated over the intruder's velocity correlation time only).
+void summarise_kind(const RunFacts& run, const Measurement& m, const FlowValues& flow, const FreeIntruderConfig& k,
+                    FreeIntruderSummary& s) {
+  const ExperimentConfig& c = run.c;
+  const FreeIntruderMeasure& fm = std::get<FreeIntruderMeasure>(m.kind);
+  const std::vector<double>& z = m.intruders.at(0).z;
+  const std::vector<double>& t = m.flow.t;
+  const double bottom = run.sys.bottom_surface();
+  s.z0 = run.traps.at(0).z0;
+  s.z_release = fm.z_release;
+  s.z_release_over_h = (fm.z_release - bottom) / flow.gap.mean;
+  s.z_final = z.empty() ? NAN : z.back();
+  s.z_final_over_h = (s.z_final - bottom) / flow.gap.mean;
+  // the samples are means over each interval; the first's is taken at its end time, the
+  // release counts as the sample at the measurement's start
+  std::vector<double> inc;
+  double zp = fm.z_release, tp = m.start_time;
+  for (std::size_t i = 0; i < z.size(); ++i) {
+    inc.push_back((z[i] - zp) / (t[i] - tp));
+    zp = z[i], tp = t[i];
+  }
+  // increments over equal sample strains, so at a steady gap over nearly equal times: the
+  // mean of the rates, weighted by their durations, is (z_last − z_release)/T exactly
+  s.measure_time = t.empty() ? NAN : t.back() - m.start_time;
+  s.rise_velocity = t.empty() ? NAN : (z.back() - fm.z_release) / s.measure_time;
+  const Stat v = stat(inc);
+  s.rise_velocity_err = v.err;
+  s.rise_velocity_err_reliable = v.reliable;
+  if (z.size() >= 3) s.rise_velocity_fit = weighted_linear_fit(t, z, {}).slope;
+  s.reached_top = fm.t_top >= 0;
+  if (s.reached_top) s.t_top = fm.t_top - m.start_time, s.strain_top = fm.strain_top - m.start;
+  s.stop = k.stop;
+  s.weight = -laws::intruder_weight_z(c.cell.rho, 2 * run.rc, c.load.gz);
+  s.m_c = run.m_c;
+  s.dc = 2 * run.rc;
+}
 }  // namespace
 
 Summary summarise(const RunFacts& run, const Measurement& m) {

@@ -87,6 +87,17 @@ void diffusion_fields(S& s, F&& f) {
   f("a", s.a, req), f("a_err", s.a_err, req);
 }
 
+template <class S, class F>
+void free_intruder_fields(S& s, F&& f) {
+  f("z0", s.z0, opt), f("z_release", s.z_release, opt), f("z_release_over_h", s.z_release_over_h, opt);
+  f("z_final", s.z_final, opt), f("z_final_over_h", s.z_final_over_h, opt);
+  f("rise_velocity", s.rise_velocity, req), f("rise_velocity_err", s.rise_velocity_err, opt);
+  f("rise_velocity_err_reliable", s.rise_velocity_err_reliable, opt);
+  f("rise_velocity_fit", s.rise_velocity_fit, opt), f("measure_time", s.measure_time, opt);
+  f("reached_top", s.reached_top, opt), f("t_top", s.t_top, opt), f("strain_top", s.strain_top, opt);
+  f("stop", s.stop, opt), f("weight", s.weight, opt), f("m_c", s.m_c, opt), f("dc", s.dc, opt);
+}
+
 // Every field of a summary of any kind: the flow's, then the kind's own.
 template <class S, class F>
 void all_fields(S& s, F&& f) {
@@ -95,6 +106,7 @@ void all_fields(S& s, F&& f) {
   if constexpr (std::is_same_v<T, SegregationSummary>) segregation_fields(s, f);
   if constexpr (std::is_same_v<T, DragSummary>) drag_fields(s, f);
   if constexpr (std::is_same_v<T, DiffusionSummary>) diffusion_fields(s, f);
+  if constexpr (std::is_same_v<T, FreeIntruderSummary>) free_intruder_fields(s, f);
 }
 
 struct Writer {

@@ -5,7 +5,7 @@
 # regression, answer; regenerate: cmake --build build --target regenerate_answers).
 # With PASS_REGULAR_EXPRESSION ctest ignores the exit status: a failed answer
 # check or a failed run fails the test through FAIL_REGULAR_EXPRESSION.
-foreach(ex rheology_small drag_small diffusion_small segregation_fig1c segregation_soft_clamped)
+foreach(ex rheology_small drag_small diffusion_small segregation_fig1c segregation_soft_clamped free_intruder_small)
   set(measure 1)
   if(ex STREQUAL "diffusion_small")
     set(measure 4.5)  # at least twice the MSD lag of 2 strains
@@ -26,3 +26,6 @@ set_tests_properties(example_dem_segregation_fig1c PROPERTIES LABELS "regression
 # the short run cannot settle a soft trap: the test checks the clamp acted and was reported
 set_tests_properties(example_dem_segregation_soft_clamped PROPERTIES LABELS "regression;answer"
   PASS_REGULAR_EXPRESSION "F_seg_spring = [-0-9.e]+ ± [0-9.e]+ N.*the clamp moved the trap centre by [-0-9.e]+ m")
+# the short run (1 strain after release) checks that the release and the rise velocity are reported
+set_tests_properties(example_dem_free_intruder_small PROPERTIES LABELS "regression;answer"
+  PASS_REGULAR_EXPRESSION "released at z/h = [0-9.]+, last at z/h = [0-9.]+ after [0-9.e-]+ s: rise velocity = [-0-9.e]+ ± [0-9.e]+ m/s")

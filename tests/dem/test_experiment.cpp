@@ -128,15 +128,17 @@ TEST(Experiment, TwoIntrudersResumeBitForBitAndEachIsSummarised) {
 }
 
 // The kinds with series of their own in the checkpoint (the drag's bulk velocity, the
-// diffusion's heights): interrupted at every checkpoint, they end where an
+// diffusion's heights, the free intruder's release): interrupted at every checkpoint, they end where an
 // uninterrupted run does.
 TEST(Experiment, ResumedDragAndDiffusionRunsContinueBitForBit) {
-  std::string drag = kSmall, diffusion = kSmall;
+  std::string drag = kSmall, diffusion = kSmall, released = kSmall;
   drag.replace(drag.find("\"segregation\""), 13, "\"drag\"");
   drag.replace(drag.find("z0 = 0.5"), 8, "z0 = 0.3\nforce = 0.05");
   diffusion.replace(diffusion.find("\"segregation\""), 13, "\"diffusion\"");
   diffusion += "msd_lag1 = 0.04\nmsd_lag2 = 0.1\n";
-  for (const auto& [name, text] : {std::pair{"drag", drag}, std::pair{"diffusion", diffusion}}) {
+  released.replace(released.find("\"segregation\""), 13, "\"free_intruder\"");  // its release height in the checkpoint
+  for (const auto& [name, text] :
+       {std::pair{"drag", drag}, std::pair{"diffusion", diffusion}, std::pair{"free_intruder", released}}) {
     const ExperimentConfig cfg = parse_experiment(text, std::string(name) + ".toml");
     RunOptions a;
     a.out_dir = fresh(std::string("resume_") + name + "_a");

@@ -409,3 +409,84 @@ TEST(DemValidation, SeveralIntrudersDoNotChangeTheForceOnOne) {
 }
 
 #endif
+
+namespace {
+struct Released {
+  std::vector<double> t, z, fz, vz, trap_z0, window_z, window_gap;
+};
+Released read_series(const std::string& name, bool trapped) {
+  H5::H5File f((fs::path(SEGFLUX_BINARY_DIR) / "tests" / "dem" / ("smoke_" + name) / "run.h5").string(),
+               H5F_ACC_RDONLY);
+  const H5::Group g = f.openGroup("series");
+  namespace h5 = segflux::common::h5;
+  Released s{h5::read_dataset(g, "t"), h5::read_dataset(g, "intruder_z"), h5::read_dataset(g, "intruder_contact_fz"),
+             h5::read_dataset(g, "intruder_vz"), {}, h5::read_dataset(g, "steady_window_intruder_z"),
+             h5::read_dataset(g, "steady_window_gap")};
+  if (trapped) s.trap_z0 = h5::read_dataset(g, "trap_z0");
+  return s;
+}
+}  // namespace
+
+// The free intruder (experiment = "free_intruder"): held through the spin-up exactly as a
+// segregation run's trap with the same k and z0 holds it (the steady test's windows are
+// the same numbers, bit for bit), then free: over the measurement the impulse of its
+// contact forces and its weight, Σ (F_z,contact + m_c g_z) Δt, is its momentum change
+// m_c Δv_z, where the trapped intruder's is that minus the trap's impulse. Smoke only
+// (20 d cell, 3–6 + 20 strains, ≈ 10 CPU-s for both runs).
+TEST(DemValidation, ReleasedIntruderIsHeldThroughTheSpinUpThenFeelsOnlyContactsAndGravity) {
+  if (kFull) GTEST_SKIP() << "smoke only: the full-size check is examples/validate/free_intruder.py";
+  const std::string body = cell(20, 420, 1600, 2.5, 0, -7.5) + run_table(3, 6, 20) +
+                           "[intruder]\ndiameter_d = 4\nz0 = 0.3\nk = 810\n";
+  const RunResult rf = run("free_intruder", "experiment = \"free_intruder\"\nseed = 3\n" + body + "stop = 0.85\n");
+  const RunResult rt = run("free_intruder_trapped", "experiment = \"segregation\"\nseed = 3\n" + body);
+  const auto& sf = std::get<FreeIntruderSummary>(rf.summary);
+  const Released f = read_series("free_intruder", false), t = read_series("free_intruder_trapped", true);
+  // the spin-up: the same windows, the same heights
+  ASSERT_FALSE(f.window_z.empty());
+  EXPECT_EQ(f.window_z, t.window_z);
+  EXPECT_EQ(f.window_gap, t.window_gap);
+  EXPECT_EQ(flow(rf.summary).steady_strain, flow(rt.summary).steady_strain);
+  // the trajectory and the summary agree: the mean rise velocity is (z_last − z_release)/T
+  ASSERT_GT(f.z.size(), 10u);
+  EXPECT_DOUBLE_EQ(sf.z_final, f.z.back());
+  EXPECT_NEAR(sf.rise_velocity, (f.z.back() - sf.z_release) / sf.measure_time, 1e-12);
+  // it stops at the stop height, or runs its whole measurement
+  if (sf.reached_top)
+    EXPECT_LT(flow(rf.summary).measure_strain, 20.0);
+  else
+    EXPECT_GE(flow(rf.summary).measure_strain, 20.0 - 1e-9);
+  // released where the trap held it: the last window's mean height, within the trap's
+  // noise (force fluctuations of ≈ ±1 N over k = 810 N/m: ±1.2 mm; 3 mm = 2 d)
+  EXPECT_NEAR(sf.z_release, f.window_z.back(), 3e-3);
+  // impulses over the measurement; the samples' means times their durations are the sums
+  // over the steps (Δt_k = t_k − t_{k−1}, the first from the measurement's start)
+  const double gz = -7.5, k = 810;
+  auto impulse = [&](const Released& s, double t0, bool with_trap) {
+    double J = 0, Jtrap = 0, tp = t0;
+    for (std::size_t i = 0; i < s.t.size(); ++i) {
+      const double dt = s.t[i] - tp;
+      J += (s.fz[i] + sf.m_c * gz) * dt;
+      if (with_trap) Jtrap += -k * (s.z[i] - s.trap_z0[i]) * dt;
+      tp = s.t[i];
+    }
+    return std::pair{J, Jtrap};
+  };
+  const auto [Jf, unused] = impulse(f, f.t.back() - sf.measure_time, false);
+  (void)unused;
+  // the trapped run's samples are as long as the free one's (same sample strain and gap)
+  const auto [Jt, Jt_trap] = impulse(t, t.t.front() - (t.t[1] - t.t[0]), true);
+  double vmax = 0;
+  for (const Released* s : {&f, &t})
+    for (double v : s->vz) vmax = std::max(vmax, std::fabs(v));
+  // The momentum change m_c Δv_z is bounded by 2 m_c max|v_z|; the samples' mean
+  // velocities (up to 0.25 m/s here) understate the instantaneous ones, hence 3 m_c
+  // max|v̄_z| (0.056 N s for seed 3). That tells a trap still acting (its impulse was
+  // −0.59 N s in the trapped run) and a missing weight (m_c g T = 0.14 N s) apart.
+  const double tol = 3 * sf.m_c * vmax;
+  std::printf("free: J = %.4g N s; trapped: J = %.4g N s, the trap's %.4g N s; tolerance %.3g N s (m_c g T = %.3g)\n",
+              Jf, Jt, Jt_trap, tol, sf.weight * sf.measure_time);
+  EXPECT_LT(tol, 0.5 * sf.weight * sf.measure_time) << "the test could not tell a missing weight";
+  EXPECT_NEAR(Jf, 0.0, tol);
+  EXPECT_NEAR(Jt + Jt_trap, 0.0, tol);  // the same balance sees the trap when there is one
+  EXPECT_GT(std::fabs(Jt_trap), 3 * tol);
+}

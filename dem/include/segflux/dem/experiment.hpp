@@ -11,6 +11,8 @@
 //                  ξ = F / ⟨v_z − v_z,bulk⟩,  C_d = ξ γ̇ / (μ P)   (2D: ξ in kg/s)
 //   diffusion    mean squared displacement of bulk grains along z:
 //                  D = [MSD(Δ2) − MSD(Δ1)] / (2 (Δ2 − Δ1)),  a = D / (γ̇ d²)
+//   free_intruder  intruder held by a trap at z0 until the measurement, then released:
+//                  its trajectory z(t) and mean rise velocity (z_end − z_release)/T
 //
 // Steps: build → compaction under P0 (V = 0) → shear until steady (the plate
 // height and the wall shear stress stop drifting, tested over sliding windows)
@@ -137,11 +139,20 @@ struct DragConfig {
 struct DiffusionConfig {
   std::optional<Intruder> intruder;
 };
+/// [intruder] of the free intruder: held by a trap at z0 through compaction and spin-up,
+/// free (gravity and contacts only) from the measurement's start.
+struct FreeIntruderConfig {
+  double diameter_d = 4.0;
+  double z0 = 0.5;    ///< the trap centre that holds it until the release, a fraction of the gap
+  double k = 810;     ///< the holding trap [N/m] (stiff: it sags by m_c g / k ≈ 0.4 d at g = 7.5 m/s²)
+  double stop = 0.9;  ///< the run ends when the intruder's centre reaches this fraction of the gap
+};
 
 /// The kind of experiment and its own settings (the index is the kind).
-using ExperimentKind = std::variant<RheologyConfig, SegregationConfig, DragConfig, DiffusionConfig>;
+using ExperimentKind =
+    std::variant<RheologyConfig, SegregationConfig, DragConfig, DiffusionConfig, FreeIntruderConfig>;
 
-/// "rheology" | "segregation" | "drag" | "diffusion" (the file's `experiment`).
+/// "rheology" | "segregation" | "drag" | "diffusion" | "free_intruder" (the file's `experiment`).
 std::string_view kind_name(const ExperimentKind& k);
 
 struct ExperimentConfig {

@@ -102,11 +102,29 @@ struct DiffusionSummary : FlowSummary {
   double a = NAN, a_err = NAN;
 };
 
+/// A free intruder released after the spin-up. Heights are the cell's z (as z_mean's);
+/// the *_over_h are (z − bottom surface)/gap.
+struct FreeIntruderSummary : FlowSummary {
+  double z0 = NAN;                               ///< the holding trap's centre at the release [m]
+  double z_release = NAN, z_release_over_h = NAN;  ///< the intruder's height at the release [m]
+  double z_final = NAN, z_final_over_h = NAN;      ///< its last sample's mean height [m]
+  /// (z_final − z_release)/T over the measured time T: the mean of the samples' velocity
+  /// increments; error: blocking/Sokal over those increments
+  double rise_velocity = NAN, rise_velocity_err = NAN;
+  bool rise_velocity_err_reliable = false;
+  double rise_velocity_fit = NAN;  ///< least-squares slope of the samples' z(t) (no error: correlated residuals)
+  double measure_time = NAN;       ///< T [s]
+  bool reached_top = false;        ///< the run stopped at [intruder] stop
+  double t_top = NAN, strain_top = NAN;  ///< time and strain from the release to the stop height (reached_top)
+  double stop = NAN, weight = NAN, m_c = NAN, dc = NAN;
+};
+
 /// Alternatives in the order of ExperimentKind (experiment.hpp) and of kExperimentNames.
-using Summary = std::variant<RheologySummary, SegregationSummary, DragSummary, DiffusionSummary>;
+using Summary = std::variant<RheologySummary, SegregationSummary, DragSummary, DiffusionSummary, FreeIntruderSummary>;
 
 /// The values of `experiment` (the file's and the summary's), in variant order.
-inline constexpr std::array<std::string_view, 4> kExperimentNames{"rheology", "segregation", "drag", "diffusion"};
+inline constexpr std::array<std::string_view, 5> kExperimentNames{"rheology", "segregation", "drag", "diffusion",
+                                                                  "free_intruder"};
 static_assert(std::variant_size_v<Summary> == kExperimentNames.size());
 
 namespace detail {
