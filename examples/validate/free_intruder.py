@@ -19,9 +19,9 @@ Usage (from the repository root, after a build):
 Prints each run's release height and mean rise velocity, the ensemble's mean rise
 velocity (error: the seeds' standard error), the predicted one over the same heights,
 their ratio, and the drag coefficients: the law's, C_d = F_net γ̇/(μ P w) from the
-predicted profile, and the one the free intruder implies with the same F_net, γ̇, μ, P.
-The trapped force at the release height is measured too, from the spin-up's windows
-(the intruder is held there by the stiff trap: F_seg = k (z̄ − z0) + m_c g).
+predicted profile, and the one the free intruder implies with the same F_net, γ̇, μ, P;
+the seeds' spread against 2 ∫D dt; and the time over which the trapped intruder relaxes
+from its compaction height to its trap during the spin-up (C_d μ P / k strains).
 """
 import argparse
 import math
