@@ -9,9 +9,12 @@ add_test(NAME example.validate_free_intruder
     -DWORKDIR=${CMAKE_CURRENT_BINARY_DIR}/work/free_intruder
     -P ${CMAKE_CURRENT_SOURCE_DIR}/run_free_intruder.cmake)
 set_tests_properties(example.validate_free_intruder PROPERTIES LABELS regression)
-# the drag from the pulled intruders' mean velocity (drag_runs/ summaries)
-file(GLOB drag_summaries ${CMAKE_CURRENT_SOURCE_DIR}/drag_runs/seed*/summary.toml)
-add_test(NAME example.validate_drag_mobility
-  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/drag_mobility.py ${drag_summaries})
-set_tests_properties(example.validate_drag_mobility PROPERTIES LABELS regression
-  PASS_REGULAR_EXPRESSION "C_d from the mean velocity: [0-9.]+ \\+- [0-9.]+")
+# the drag from the pulled intruders' mean velocity, one ensemble per pull force
+# (drag_runs_F<force>/ summaries)
+foreach(force 0.25 0.5 1.0)
+  file(GLOB drag_summaries ${CMAKE_CURRENT_SOURCE_DIR}/drag_runs_F${force}/seed*/summary.toml)
+  add_test(NAME example.validate_drag_mobility_F${force}
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/drag_mobility.py ${drag_summaries})
+  set_tests_properties(example.validate_drag_mobility_F${force} PROPERTIES LABELS regression
+    PASS_REGULAR_EXPRESSION "C_d from the mean velocity: [0-9.]+ \\+- [0-9.]+")
+endforeach()
