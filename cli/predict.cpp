@@ -313,8 +313,6 @@ struct Run {
   std::string surface_layer;  // non-empty when the steady state is a layer at a free surface thinner than a cell
 };
 
-// c: the transient's at t_end with a transient, else the steady c; c_steady always
-// (last, so that the columns before it keep their places).
 // What c (the CSV's c, profile.h5's c, c_bottom, c_top) is.
 std::string c_meaning(const SceneFile& s, const Run& r) {
   return r.transient ? "transient at t_end = " + common::num(s.t_end) + " s (" + r.transient->method +
@@ -491,40 +489,46 @@ toml::table summary_table(const SceneFile& s, const laws::LawSet& laws, const Ru
 
 // --- --uncertainty: the law's errors propagated (scenes/uncertainty.hpp, docs/uncertainty.md)
 
+/// All of v read as a signed whole number; nullopt when v is empty, not a number, has
+/// characters after the number or is out of range (the callers check the bounds).
+std::optional<std::int64_t> whole_number(const std::string& v) {
+  std::int64_t n = 0;
+  const char* e = v.data() + v.size();
+  const auto r = std::from_chars(v.data(), e, n);
+  if (v.empty() || r.ec != std::errc() || r.ptr != e) return std::nullopt;
+  return n;
+}
+
 /// The sample count of `--uncertainty [N]`: a whole number in [2, 100000].
 int parse_uncertainty_samples(const std::string& v) {
-  long n = 0;
-  const char* b = v.data();
-  const char* e = b + v.size();
-  const auto r = std::from_chars(b, e, n);
-  if (v.empty() || r.ec != std::errc() || r.ptr != e || n < 2 || n > 100'000) {
+  const auto n = whole_number(v);
+  if (!n || *n < 2 || *n > 100'000) {
     std::string hint;
     if (std::error_code ec; !v.empty() && fs::exists(v, ec))
       hint = " ('" + v + "' is a file: give the scene before --uncertainty, or write --uncertainty=N)";
     throw std::invalid_argument("--uncertainty " + v +
                                 ": the number of Monte Carlo samples must be a whole number in [2, 100000]" + hint);
   }
-  return static_cast<int>(n);
+  return static_cast<int>(*n);
 }
 
 /// `--seed S`: a whole number in [0, 2^63 − 1] (summary.toml stores it as a TOML integer).
 std::uint64_t parse_seed(const std::string& v) {
-  std::int64_t n = 0;
-  const char* b = v.data();
-  const char* e = b + v.size();
-  const auto r = std::from_chars(b, e, n);
-  if (v.empty() || r.ec != std::errc() || r.ptr != e || n < 0)
+  const auto n = whole_number(v);
+  if (!n || *n < 0)
     throw std::invalid_argument("--seed " + v + ": must be a whole number in [0, 9223372036854775807]");
-  return static_cast<std::uint64_t>(n);
+  return static_cast<std::uint64_t>(*n);
 }
 
 constexpr const char* kUncertaintyMethod = "monte carlo over the law's errors";
 constexpr const char* kNoErrors = "the law has no errors: no band";
 
-// One row per cell; the band's percentile columns (c_p05 … c_p95) when `unc` has a band.
+// One row per cell. c: the transient's at t_end with a transient, else the steady c;
+// c_steady always (after the fields, so that the columns before it keep their places);
+// the band's percentile columns (c_p05 … c_p95) when `unc` has a band.
 void write_csv(const fs::path& path, const scenes::Fields& f, const std::vector<double>& c,
                const std::vector<double>& c_steady, const scenes::UncertaintyResult* unc) {
-  const bool band = unc && !unc->sources.empty() && unc->failed < unc->samples;
+  const bool band = unc && unc->has_band();
   std::ofstream out(path, std::ios::binary | std::ios::trunc);
   if (!out) throw std::runtime_error("cannot write '" + path.string() + "'");
   out << "z,c,P,tau,mu,I,gammadot,phi,F_seg,w,D,c_steady" << (band ? ",c_p05,c_p16,c_p50,c_p84,c_p95" : "") << '\n';
@@ -560,7 +564,7 @@ void append_uncertainty_h5(const fs::path& path, const scenes::UncertaintyResult
       h5::attr(f, "uncertainty.first_failure", u.first_failure);
       h5::attr(f, "uncertainty.clamped", static_cast<long>(u.clamped));
       h5::attr(f, "uncertainty.quantity", u.quantity);
-      if (u.failed < u.samples) {
+      if (u.has_band()) {
         h5::attr(f, "uncertainty." + u.enriched_name, u.p_enriched);
         h5::attr(f, "uncertainty." + u.enriched_name + "_stderr", u.p_enriched_stderr);
         h5::attr(f, "uncertainty." + u.ratio_name,

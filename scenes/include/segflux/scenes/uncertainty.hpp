@@ -87,6 +87,8 @@ struct UncertaintyResult {
   std::vector<laws::ErrorSource> sources;  ///< empty: the law has no errors (nothing else is filled)
   int samples = 0;              ///< asked for
   int failed = 0;               ///< of them, whose scene or solve threw
+  /// The law has errors and at least one sample succeeded: the percentiles and bands are filled.
+  bool has_band() const { return !sources.empty() && failed < samples; }
   long first_failure_sample = -1;
   std::string first_failure;    ///< its message ("" when none failed)
   int clamped = 0;              ///< of the successful samples, evaluated with the tables clamped
