@@ -138,8 +138,8 @@ LawSet make_paper() {
     G[i] = 0.0;
     eF[i] = std::nan("");  // the rheology's error (F_error_at), not a node's
     eG[i] = 0.0;           // exact
-    F[n + i] = 2.4 + 0.73 * std::exp(-(mu[i] - kMuC) / 0.051);  // R = 4
-    G[n + i] = -(2.0 + 5.5 * std::exp(-(mu[i] - kMuC) / 0.076));
+    F[n + i] = fF.eval(mu[i]);  // R = 4: the fits above, F = 2.4 + 0.73 e^{−(μ−μ_c)/0.051},
+    G[n + i] = fG.eval(mu[i]);  // G = −(2 + 5.5 e^{−(μ−μ_c)/0.076})
     eF[n + i] = fF.stderr_at(mu[i]);
     eG[n + i] = fG.stderr_at(mu[i]);
   }
